@@ -1,0 +1,77 @@
+#include "core/fit/fitter.h"
+
+#include <atomic>
+
+#include "core/fit/robust_fit.h"
+#include "core/fit/seed_fit.h"
+#include "core/util/error.h"
+#include "core/util/parallel.h"
+
+namespace glint {
+
+void FitterOptions::Check() const {
+  sampler.Check();
+  fit.Check();
+  GLINT_CHECK_INPUT(incremental_steps >= 0 && incremental_steps <= 1000, "fitter: incremental_steps must be in 0..1000");
+}
+
+Fitter::Fitter(Mesh mesh, Camera camera, FitterOptions options)
+    : mesh_(std::move(mesh)), camera_(std::move(camera)), options_(std::move(options)) {
+  options_.Check();
+  camera_.Check();
+  GLINT_CHECK_INPUT(mesh_.NumVertices() > 0, "fitter: the mesh has no vertices");
+  if (mesh_.valid.size() != mesh_.positions.size()) mesh_.valid.assign(mesh_.positions.size(), 1);
+  GLINT_CHECK_INPUT(mesh_.normals.size() == mesh_.positions.size(), "fitter: the mesh has no normals");
+  geometry_ = ComputeVertexGeometry(mesh_, camera_, options_.sampler);
+  model_.assign(mesh_.NumVertices(), UndeterminedVertex());
+}
+
+PhotoSamples Fitter::SamplePhotoOnly(const Photo& photo, const LightSpec& light) const {
+  return SamplePhoto(mesh_, camera_, geometry_, photo, light, options_.sampler);
+}
+
+int Fitter::AddSamples(PhotoSamples samples) {
+  assert(static_cast<int>(samples.rgb.size()) == mesh_.NumVertices());
+  photos_.push_back(std::move(samples));
+  return static_cast<int>(photos_.size()) - 1;
+}
+
+int Fitter::AddPhoto(const Photo& photo, const LightSpec& light) {
+  const int index = AddSamples(SamplePhotoOnly(photo, light));
+  Refine(options_.incremental_steps);
+  return index;
+}
+
+void Fitter::Refine(int max_steps) { Update(true, max_steps, "refine"); }
+void Fitter::Converge() { Update(true, options_.fit.max_cycles, "converge"); }
+void Fitter::FitAll() { Update(false, options_.fit.max_cycles, "fit"); }
+
+void Fitter::Update(bool warm, int max_steps, const char* stage) {
+  const int n = mesh_.NumVertices();
+  std::atomic<int> done{0};
+  FitOptions seed_options = options_.fit;
+  seed_options.max_cycles = max_steps;
+  ParallelFor(n, [&](std::size_t b, std::size_t e) {
+    std::vector<VertexSample> samples;
+    for (std::size_t v = b; v < e; ++v) {
+      if (!mesh_.valid[v] || !geometry_.visible[v]) {
+        model_[v] = UndeterminedVertex();
+        model_[v].fitted = true;
+        continue;
+      }
+      GatherVertexSamples(geometry_, photos_, static_cast<int>(v), &samples);
+      if (options_.fit.method == FitMethod::kSeed) {
+        model_[v] = FitVertexSeed(samples, seed_options);
+      } else {
+        const VertexModel prev = model_[v];
+        model_[v] = FitVertexRobust(samples, options_.fit, warm ? &prev : nullptr, max_steps);
+      }
+      const int d = ++done;
+      if (progress_ && (d % 16384 == 0)) progress_(stage, d, n);
+    }
+  }, 64);
+  if (progress_) progress_(stage, n, n);
+  ++version_;
+}
+
+}  // namespace glint

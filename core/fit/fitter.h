@@ -1,0 +1,70 @@
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "core/camera/camera.h"
+#include "core/fit/sampler.h"
+#include "core/fit/vertex_model.h"
+#include "core/lights/lights.h"
+#include "core/mesh/mesh.h"
+#include "core/photo/photo.h"
+
+namespace glint {
+
+struct FitterOptions {
+  SamplerOptions sampler;
+  FitOptions fit;
+  int incremental_steps = 4;  // LM steps (seed: cycles) per vertex after each AddPhoto
+  void Check() const;
+};
+
+// Per-vertex fitting over a growing set of photos: the incremental API the daemon
+// calls per capture, and the batch fit the CLI runs.
+class Fitter {
+ public:
+  using Progress = std::function<void(const char* stage, int done, int total)>;
+
+  Fitter(Mesh mesh, Camera camera, FitterOptions options);
+
+  // Samples the photo (InputError when its size or light is wrong: nothing is
+  // added then), appends its samples and refines every vertex by at most
+  // incremental_steps steps, warm-started from the current model. Returns the
+  // photo's index.
+  int AddPhoto(const Photo& photo, const LightSpec& light);
+  // Appends already-sampled data without refining (batch loading).
+  int AddSamples(PhotoSamples samples);
+  PhotoSamples SamplePhotoOnly(const Photo& photo, const LightSpec& light) const;
+
+  // Warm-started refinement, at most max_steps per vertex.
+  void Refine(int max_steps);
+  // Warm-started refinement until every vertex converged (or max_cycles).
+  void Converge();
+  // A full fit from scratch over every photo.
+  void FitAll();
+
+  const std::vector<VertexModel>& Model() const { return model_; }
+  // Increases on every model update.
+  uint64_t Version() const { return version_; }
+  const Mesh& GetMesh() const { return mesh_; }
+  const Camera& GetCamera() const { return camera_; }
+  const VertexGeometry& Geometry() const { return geometry_; }
+  const std::vector<PhotoSamples>& Photos() const { return photos_; }
+  const FitterOptions& Options() const { return options_; }
+
+  void SetProgress(Progress progress) { progress_ = std::move(progress); }
+
+ private:
+  void Update(bool warm, int max_steps, const char* stage);
+
+  Mesh mesh_;
+  Camera camera_;
+  FitterOptions options_;
+  VertexGeometry geometry_;
+  std::vector<PhotoSamples> photos_;
+  std::vector<VertexModel> model_;
+  uint64_t version_ = 0;
+  Progress progress_;
+};
+
+}  // namespace glint

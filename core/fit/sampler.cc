@@ -1,0 +1,117 @@
+#include "core/fit/sampler.h"
+
+#include <cmath>
+#include <optional>
+
+#include "core/model/phong.h"
+#include "core/render/renderer.h"
+#include "core/util/error.h"
+#include "core/util/parallel.h"
+
+namespace glint {
+namespace {
+double CosDeg(double deg) { return std::cos(deg * M_PI / 180.0); }
+}  // namespace
+
+void SamplerOptions::Check() const {
+  GLINT_CHECK_INPUT(grazing_view_deg > 0 && grazing_view_deg <= 90, "sampler: grazing_view_deg must be in (0, 90]");
+  GLINT_CHECK_INPUT(grazing_light_deg > 0 && grazing_light_deg <= 90, "sampler: grazing_light_deg must be in (0, 90]");
+  GLINT_CHECK_INPUT(highlight_deg >= 0 && highlight_deg < 90, "sampler: highlight_deg must be in [0, 90)");
+  GLINT_CHECK_INPUT(depth_tolerance_px > 0, "sampler: depth_tolerance_px must be positive");
+  shadow.Check();
+}
+
+VertexGeometry ComputeVertexGeometry(const Mesh& mesh, const Camera& camera, const SamplerOptions& options) {
+  options.Check();
+  const int n = mesh.NumVertices();
+  VertexGeometry g;
+  g.normal_world.resize(n);
+  g.view_dir_world.resize(n);
+  g.pixel.assign(n, Eigen::Vector2d(-1, -1));
+  g.visible.assign(n, 0);
+  const std::vector<ScreenVertex> sv = ProjectVertices(mesh, camera);
+  const GBuffer gb = Rasterize(sv, mesh.faces, camera.width, camera.height, camera.model == CameraModel::kPinhole);
+  const double cos_view = CosDeg(options.grazing_view_deg);
+  ParallelFor(n, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const Eigen::Vector3d p = mesh.positions[i].cast<double>();
+      g.normal_world[i] = mesh.normals[i].cast<double>();
+      g.view_dir_world[i] = p.allFinite() ? camera.ViewDirWorld(p) : Eigen::Vector3d::UnitZ();
+      if (!mesh.valid.empty() && !mesh.valid[i]) continue;
+      if (!sv[i].ok) continue;
+      const Eigen::Vector2d px(sv[i].x, sv[i].y);
+      g.pixel[i] = px;
+      const double n_dot_e = g.normal_world[i].dot(g.view_dir_world[i]);
+      if (!(n_dot_e > cos_view)) continue;
+      const int x0 = static_cast<int>(std::floor(px.x())), y0 = static_cast<int>(std::floor(px.y()));
+      if (x0 < 0 || y0 < 0 || x0 + 1 >= camera.width || y0 + 1 >= camera.height) continue;
+      const double footprint =
+          camera.model == CameraModel::kPinhole ? sv[i].z / camera.fx : 1.0 / camera.pixels_per_unit;
+      const double tan_view = std::sqrt(std::max(0.0, 1.0 - n_dot_e * n_dot_e)) / n_dot_e;
+      const double tol = options.depth_tolerance_px * footprint * (1.0 + tan_view);
+      bool seen = true;
+      for (int dy = 0; dy <= 1 && seen; ++dy)
+        for (int dx = 0; dx <= 1 && seen; ++dx) {
+          const float d = gb.DepthAt(x0 + dx, y0 + dy);
+          if (!(std::abs(d - sv[i].z) <= tol)) seen = false;
+        }
+      g.visible[i] = seen ? 1 : 0;
+    }
+  });
+  return g;
+}
+
+PhotoSamples SamplePhoto(const Mesh& mesh, const Camera& camera, const VertexGeometry& geom, const Photo& photo,
+                         const LightSpec& light, const SamplerOptions& options) {
+  options.Check();
+  GLINT_CHECK_INPUT(photo.width() == camera.width && photo.height() == camera.height,
+                    light.photo_path << ": photo is " << photo.width() << " x " << photo.height()
+                                     << " but the camera is " << camera.width << " x " << camera.height);
+  ValidateLightSpec(light, light.photo_path);
+  PhotoSamples ps;
+  ps.name = light.photo_path;
+  ps.light_dir_world = camera.LightDirWorldFromRti(ValidateLightDir(light.dir_rti, light.photo_path));
+  ps.light_rgb = light.Rgb();
+  const int n = mesh.NumVertices();
+  ps.rgb.assign(n, Eigen::Vector3f::Zero());
+  ps.flags.assign(n, 0);
+  std::optional<ShadowMap> shadow;
+  if (options.cast_shadows) shadow.emplace(mesh, ps.light_dir_world, options.shadow);
+  const double cos_light = CosDeg(options.grazing_light_deg);
+  const double cos_highlight = CosDeg(options.highlight_deg);
+  ParallelFor(n, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      uint8_t f = 0;
+      if (!geom.visible[i]) f |= kSampleHidden;
+      const Eigen::Vector3d& nrm = geom.normal_world[i];
+      const double nl = nrm.dot(ps.light_dir_world);
+      if (!(nl > 0)) f |= kSampleShadowed;
+      else if (nl < cos_light) f |= kSampleGrazing;
+      const double re = Reflect(ps.light_dir_world, nrm).dot(geom.view_dir_world[i]);
+      if (re > cos_highlight) f |= kSampleHighlight;
+      if (!(f & (kSampleHidden | kSampleShadowed)) && shadow &&
+          shadow->Occluded(mesh.positions[i].cast<double>(), nl))
+        f |= kSampleShadowed;
+      if (!(f & kSampleHidden)) {
+        Eigen::Vector3f rgb;
+        uint8_t pixel_flags = 0;
+        if (SampleBilinear(photo, geom.pixel[i], &rgb, &pixel_flags)) {
+          ps.rgb[i] = rgb;
+        } else if (pixel_flags != 0) {
+          if (pixel_flags & kPixelSaturated) f |= kSampleSaturated;
+          if (pixel_flags & kPixelNonFinite) f |= kSampleBadPixel;
+        } else {
+          f |= kSampleHidden;
+        }
+        if (!ps.rgb[i].allFinite()) {
+          ps.rgb[i].setZero();
+          f |= kSampleBadPixel;
+        }
+      }
+      ps.flags[i] = f;
+    }
+  });
+  return ps;
+}
+
+}  // namespace glint

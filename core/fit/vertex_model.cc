@@ -1,0 +1,135 @@
+#include "core/fit/vertex_model.h"
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+
+#include "core/fit/robust_fit.h"
+#include "core/util/error.h"
+
+namespace glint {
+
+void FitOptions::Check() const {
+  GLINT_CHECK_INPUT(max_cycles >= 0 && max_cycles <= 100000, "fit: cycles must be in 0..100000");
+  GLINT_CHECK_INPUT(tolerance >= 0 && tolerance < 1, "fit: tolerance must be in [0, 1)");
+  GLINT_CHECK_INPUT(loss_scale > 0 && std::isfinite(loss_scale), "fit: loss_scale must be positive");
+  GLINT_CHECK_INPUT(seed_initial_kd > 0, "fit: seed_initial_kd must be positive");
+  GLINT_CHECK_INPUT(seed_initial_shininess >= kMinShininess && seed_initial_shininess <= kMaxShininess,
+                    "fit: seed_initial_shininess must be in [1, 10000]");
+  GLINT_CHECK_INPUT(specular_cone_deg > 0 && specular_cone_deg < 90, "fit: specular_cone_deg must be in (0, 90)");
+  GLINT_CHECK_INPUT(min_diffuse_samples >= 1 && min_specular_samples >= 1, "fit: sample minimums must be >= 1");
+  GLINT_CHECK_INPUT(determined_rel_sigma > 0 && determined_floor > 0 && determined_log_sigma > 0,
+                    "fit: determination thresholds must be positive");
+  GLINT_CHECK_INPUT(ks_significance > 0 && noise_sigma_prior > 0, "fit: ks_significance and noise prior must be > 0");
+}
+
+bool IsUsable(const VertexSample& s) { return (s.flags & kSampleUnusable) == 0; }
+
+bool IsSpecular(const VertexSample& s, const FitOptions& options) {
+  return IsUsable(s) && s.r_dot_e > std::cos(options.specular_cone_deg * M_PI / 180.0);
+}
+
+Eigen::Vector3d PredictSample(const PhongParams& p, const VertexSample& s) {
+  const Eigen::Vector3d a = p.Albedo();
+  Eigen::Vector3d out;
+  for (int c = 0; c < 3; ++c) out[c] = PhongChannel(a[c], p.ks, p.shininess, s.n_dot_l, s.r_dot_e, s.light[c]);
+  return out;
+}
+
+VertexModel UndeterminedVertex() {
+  VertexModel m;
+  m.params.kd = 0;
+  m.params.color = Eigen::Vector3d::Ones();
+  m.params.ks = 0;
+  m.params.shininess = kMinShininess;
+  return m;
+}
+
+namespace {
+constexpr double kSigmaCap = 1e3;
+double Cap(double s) { return std::isfinite(s) ? std::min(s, kSigmaCap) : kSigmaCap; }
+}  // namespace
+
+namespace {
+double Rms(const std::vector<VertexSample>& samples, const PhongParams& p) {
+  double sse = 0;
+  int n = 0;
+  for (const auto& s : samples) {
+    if (!IsUsable(s)) continue;
+    ++n;
+    sse += (PredictSample(p, s) - s.rgb).squaredNorm();
+  }
+  return n > 0 ? std::sqrt(sse / (3.0 * n)) : 0.0;
+}
+}  // namespace
+
+void FinishVertexModel(const std::vector<VertexSample>& samples, const FitOptions& options,
+                       bool zero_insignificant_ks, VertexModel* m) {
+  m->num_usable = 0;
+  m->num_specular = 0;
+  for (const auto& s : samples) {
+    if (!IsUsable(s)) continue;
+    ++m->num_usable;
+    if (IsSpecular(s, options)) ++m->num_specular;
+  }
+
+  // Covariance of (a_r, a_g, a_b, ks, ln alpha) from the normal equations.
+  const Eigen::Matrix<double, 5, 1> theta = RobustParamsFromPhong(m->params);
+  Eigen::Matrix<double, 5, 5> h;
+  Eigen::Matrix<double, 5, 1> g;
+  double wsse = 0, cost = 0;
+  int nres = 0;
+  NormalEquations(samples, theta, options, &h, &g, &cost, &wsse, &nres);
+  const int dof = nres - 5;
+  double sigma2 = options.noise_sigma_prior * options.noise_sigma_prior;
+  if (dof >= 3) sigma2 = std::max(wsse / dof, 1e-12);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 5, 5>> es(h);
+  const auto& ev = es.eigenvalues();
+  const auto& vec = es.eigenvectors();
+  const double emax = std::max(ev.maxCoeff(), 1e-300);
+  Eigen::Matrix<double, 5, 1> var = Eigen::Matrix<double, 5, 1>::Zero();
+  for (int j = 0; j < 5; ++j) {
+    for (int k = 0; k < 5; ++k) {
+      const double c2 = vec(k, j) * vec(k, j);
+      if (ev[j] > 1e-10 * emax && ev[j] > 1e-300) var[k] += c2 / ev[j];
+      else if (c2 > 1e-8) var[k] = std::numeric_limits<double>::infinity();
+    }
+  }
+  var *= sigma2;
+  for (int c = 0; c < 3; ++c) m->albedo_sigma[c] = Cap(std::sqrt(var[c]));
+  int cmax = 0;
+  m->params.Albedo().maxCoeff(&cmax);
+  m->kd_sigma = m->albedo_sigma[cmax];
+  m->ks_sigma = Cap(std::sqrt(var[3]));
+  m->log_shininess_sigma = Cap(std::sqrt(var[4]));
+
+  bool ks_present = m->params.ks > options.ks_significance * m->ks_sigma;
+  if (!ks_present) {
+    if (zero_insignificant_ks && m->params.ks > 0) {
+      m->params = PhongParams::FromAlbedo(SolveDiffuseAlbedo(samples, options), 0.0, kMinShininess);
+    }
+    if (m->params.ks == 0 || zero_insignificant_ks) {
+      m->params.shininess = kMinShininess;
+      m->log_shininess_sigma = kSigmaCap;
+    }
+  }
+  m->rms = Rms(samples, m->params);
+
+  m->determined = 0;
+  const double rel = options.determined_rel_sigma, floor = options.determined_floor;
+  if (m->num_usable >= options.min_diffuse_samples &&
+      (m->albedo_sigma.array() < rel * m->params.Albedo().array().max(floor)).all())
+    m->determined |= kAlbedoDetermined;
+  if (m->num_specular >= 1 && m->ks_sigma < rel * std::max(m->params.ks, floor)) m->determined |= kKsDetermined;
+  if ((m->determined & kKsDetermined) && ks_present && m->num_specular >= options.min_specular_samples &&
+      m->log_shininess_sigma < options.determined_log_sigma)
+    m->determined |= kShininessDetermined;
+
+  if (!(m->determined & kAlbedoDetermined)) m->coverage = Coverage::kNone;
+  else if (m->num_specular == 0) m->coverage = Coverage::kDiffuse;
+  else if ((m->determined & kKsDetermined) &&
+           ((m->determined & kShininessDetermined) || (!ks_present && m->num_specular >= options.min_specular_samples)))
+    m->coverage = Coverage::kWellDetermined;
+  else m->coverage = Coverage::kSpecular;
+}
+
+}  // namespace glint

@@ -1,0 +1,92 @@
+#pragma once
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "core/fit/samples.h"
+#include "core/model/phong.h"
+
+namespace glint {
+
+enum class FitMethod {
+  kSeed,    // the seed system's step-by-step method, kept as it was
+  kRobust,  // joint damped Gauss-Newton (Levenberg-Marquardt) with a robust loss: the default
+};
+
+enum class RobustLoss {
+  kNone,    // plain least squares
+  kHuber,   // quadratic near zero, linear beyond loss_scale
+  kCauchy,  // log(1 + (r/s)^2): strong outlier rejection (default)
+};
+
+// Per-vertex coverage class, stored as a uchar in the result PLY.
+enum class Coverage : uint8_t {
+  kNone = 0,            // the albedo is not determined (too few usable samples)
+  kDiffuse = 1,         // albedo determined; no light near the mirror direction
+  kSpecular = 2,        // some specular samples, but ks or shininess not determined yet
+  kWellDetermined = 3,  // albedo, ks and (where ks is significant) shininess determined
+};
+
+// Bits of VertexModel::determined: set when the data determine that parameter.
+enum DeterminedBit : uint8_t {
+  kAlbedoDetermined = 1 << 0,     // kd and C
+  kKsDetermined = 1 << 1,
+  kShininessDetermined = 1 << 2,
+};
+
+struct FitOptions {
+  FitMethod method = FitMethod::kRobust;
+  int max_cycles = 40;              // robust: LM iterations; seed: optimisation cycles
+  double tolerance = 1e-9;          // converged when the cost falls by less than this fraction
+  RobustLoss loss = RobustLoss::kCauchy;
+  double loss_scale = 0.03;         // residual (linear radiance) where the robust loss bends
+  double seed_initial_kd = 0.5;     // seed step (1)
+  double seed_initial_shininess = 10.0;  // seed step (2)
+  double specular_cone_deg = 15.0;  // a usable sample with angle(R, E) below this is specular
+  int min_diffuse_samples = 3;      // fewer usable samples: albedo undetermined
+  int min_specular_samples = 2;     // fewer specular samples: shininess undetermined
+  double determined_rel_sigma = 0.25;    // kd, ks determined when sigma < this * max(value, floor)
+  double determined_floor = 0.02;        // the floor above (absolute, albedo units)
+  double determined_log_sigma = 0.35;    // shininess determined when sigma(ln alpha) < this
+  double ks_significance = 3.0;     // ks counts as present when ks > this * sigma(ks)
+  double noise_sigma_prior = 0.01;  // noise level when too few samples to estimate it
+  void Check() const;
+};
+
+// A fitted vertex, with what the data say about each parameter.
+struct VertexModel {
+  PhongParams params;                 // in the gauge max(C) = 1
+  Eigen::Vector3d albedo_sigma = Eigen::Vector3d::Constant(1e3);  // 1-sigma of kd*C per channel
+  double kd_sigma = 1e3;              // 1-sigma, capped at 1e3 (finite) when undetermined
+  double ks_sigma = 1e3;
+  double log_shininess_sigma = 1e3;   // 1-sigma of ln(alpha)
+  double rms = 0;                     // RMS residual over the usable samples (linear radiance)
+  double cost = 0;                    // final robust cost
+  int num_usable = 0;                 // samples passing every flag
+  int num_specular = 0;               // usable samples within specular_cone_deg of the mirror
+  uint8_t determined = 0;             // DeterminedBit mask
+  Coverage coverage = Coverage::kNone;
+  int iterations = 0;
+  bool converged = false;
+  bool fitted = false;                // false until a fit ran (or the vertex cannot be fitted)
+};
+
+// The model's prediction of one sample (the one Phong formula, via PhongChannel).
+Eigen::Vector3d PredictSample(const PhongParams& p, const VertexSample& s);
+
+// Fills rms, sigmas, determined and coverage of *m from its params and samples
+// (the same for every method, so their classes compare). With `zero_insignificant_ks`
+// a lobe weaker than ks_significance sigmas is removed (ks = 0, albedo re-solved):
+// the vertex is then pure diffuse and its shininess is not identifiable; it is
+// written as the lower bound with its determined bit clear.
+void FinishVertexModel(const std::vector<VertexSample>& samples, const FitOptions& options,
+                       bool zero_insignificant_ks, VertexModel* m);
+
+// A vertex that cannot be fitted (no samples, invalid): finite values, nothing determined.
+VertexModel UndeterminedVertex();
+
+// True when a sample passes every flag; and when it also lies in the specular cone.
+bool IsUsable(const VertexSample& s);
+bool IsSpecular(const VertexSample& s, const FitOptions& options);
+
+}  // namespace glint

@@ -1,0 +1,146 @@
+#include "core/photo/photo.h"
+
+#include <cmath>
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/util/color.h"
+#include "core/util/error.h"
+
+namespace glint {
+
+void PhotoOptions::Check() const {
+  GLINT_CHECK_INPUT(saturation_fraction > 0 && saturation_fraction <= 1,
+                    "photo options: saturation_fraction must be in (0, 1]");
+  GLINT_CHECK_INPUT(max_pixels > 0, "photo options: max_pixels must be positive");
+}
+
+Photo PhotoFromImage(const cv::Mat& image, const PhotoOptions& options, const std::string& what) {
+  options.Check();
+  GLINT_CHECK_INPUT(!image.empty(), what << ": empty image");
+  GLINT_CHECK_INPUT(static_cast<long long>(image.cols) * image.rows <= options.max_pixels,
+                    what << ": " << image.cols << " x " << image.rows << " pixels exceeds the limit of "
+                         << options.max_pixels);
+  const int depth = image.depth();
+  GLINT_CHECK_INPUT(depth == CV_8U || depth == CV_16U || depth == CV_32F,
+                    what << ": unsupported pixel depth (use 8-bit, 16-bit or float images)");
+  const int ch = image.channels();
+  GLINT_CHECK_INPUT(ch == 1 || ch == 3 || ch == 4, what << ": unsupported channel count " << ch);
+  cv::Mat rgb_in;
+  if (ch == 1) cv::cvtColor(image, rgb_in, cv::COLOR_GRAY2RGB);
+  else if (ch == 3) cv::cvtColor(image, rgb_in, cv::COLOR_BGR2RGB);
+  else cv::cvtColor(image, rgb_in, cv::COLOR_BGRA2RGB);
+
+  Photo photo;
+  photo.bit_depth = depth == CV_8U ? 8 : depth == CV_16U ? 16 : 32;
+  photo.encoding = options.encoding;
+  if (photo.encoding == PhotoEncoding::kAuto)
+    photo.encoding = photo.bit_depth == 8 ? PhotoEncoding::kSrgb : PhotoEncoding::kLinear;
+  const double max_code = depth == CV_8U ? 255.0 : depth == CV_16U ? 65535.0 : 1.0;
+  const double sat_code = options.saturation_fraction * max_code;
+
+  cv::Mat f;
+  rgb_in.convertTo(f, CV_32FC3, 1.0 / max_code);
+  photo.unusable = cv::Mat::zeros(f.rows, f.cols, CV_8U);
+  // Saturation is judged on the code values, before linearisation.
+  cv::Mat codes;
+  rgb_in.convertTo(codes, CV_32FC3);
+  float lut[256];
+  for (int i = 0; i < 256; ++i) lut[i] = static_cast<float>(SrgbToLinear(i / 255.0));
+  for (int y = 0; y < f.rows; ++y) {
+    auto* frow = f.ptr<cv::Vec3f>(y);
+    const auto* crow = codes.ptr<cv::Vec3f>(y);
+    auto* urow = photo.unusable.ptr<uint8_t>(y);
+    for (int x = 0; x < f.cols; ++x) {
+      uint8_t bad = 0;
+      for (int c = 0; c < 3; ++c) {
+        const float code = crow[x][c];
+        if (!std::isfinite(code)) {
+          bad |= kPixelNonFinite;
+          frow[x][c] = 0.f;
+          continue;
+        }
+        if (code >= sat_code) bad |= kPixelSaturated;
+        if (photo.encoding == PhotoEncoding::kSrgb) {
+          frow[x][c] = depth == CV_8U ? lut[static_cast<int>(code)]
+                                      : static_cast<float>(SrgbToLinear(std::clamp(frow[x][c], 0.f, 1.f)));
+        }
+      }
+      urow[x] = bad;
+    }
+  }
+  photo.rgb = f;
+  return photo;
+}
+
+Photo LoadPhoto(const std::string& path, const PhotoOptions& options) {
+  if (!std::filesystem::exists(path)) GLINT_THROW_INPUT(path << ": photo file does not exist");
+  cv::Mat img;
+  try {
+    img = cv::imread(path, cv::IMREAD_UNCHANGED | cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
+  } catch (const cv::Exception& e) {
+    GLINT_THROW_INPUT(path << ": photo could not be decoded (" << e.what() << ")");
+  }
+  if (img.empty()) GLINT_THROW_INPUT(path << ": photo could not be decoded (corrupt or unsupported format)");
+  return PhotoFromImage(img, options, path);
+}
+
+bool SampleBilinear(const Photo& photo, const Eigen::Vector2d& px, Eigen::Vector3f* rgb, uint8_t* pixel_flags) {
+  *pixel_flags = 0;
+  if (!px.allFinite()) return false;
+  const int x0 = static_cast<int>(std::floor(px.x()));
+  const int y0 = static_cast<int>(std::floor(px.y()));
+  const double fx = px.x() - x0, fy = px.y() - y0;
+  const int w = photo.width(), h = photo.height();
+  if (x0 < 0 || y0 < 0 || x0 + 1 >= w || y0 + 1 >= h) {
+    // On the last row/column accept an exact hit on the pixel centre.
+    if (x0 >= 0 && y0 >= 0 && x0 < w && y0 < h && fx == 0 && fy == 0) {
+      const auto& v = photo.rgb.at<cv::Vec3f>(y0, x0);
+      *pixel_flags = photo.unusable.at<uint8_t>(y0, x0);
+      *rgb = Eigen::Vector3f(v[0], v[1], v[2]);
+      return *pixel_flags == 0;
+    }
+    return false;
+  }
+  Eigen::Vector3f acc = Eigen::Vector3f::Zero();
+  const double wts[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
+  const int xs[4] = {x0, x0 + 1, x0, x0 + 1};
+  const int ys[4] = {y0, y0, y0 + 1, y0 + 1};
+  for (int k = 0; k < 4; ++k) {
+    if (wts[k] == 0) continue;
+    *pixel_flags |= photo.unusable.at<uint8_t>(ys[k], xs[k]);
+    const auto& v = photo.rgb.at<cv::Vec3f>(ys[k], xs[k]);
+    acc += static_cast<float>(wts[k]) * Eigen::Vector3f(v[0], v[1], v[2]);
+  }
+  *rgb = acc;
+  return *pixel_flags == 0;
+}
+
+void WriteLinearImage(const std::string& path, const cv::Mat& rgb_linear, bool srgb8) {
+  assert(rgb_linear.type() == CV_32FC3);
+  cv::Mat out(rgb_linear.rows, rgb_linear.cols, srgb8 ? CV_8UC3 : CV_16UC3);
+  for (int y = 0; y < rgb_linear.rows; ++y) {
+    const auto* in = rgb_linear.ptr<cv::Vec3f>(y);
+    for (int x = 0; x < rgb_linear.cols; ++x) {
+      for (int c = 0; c < 3; ++c) {
+        float v = in[x][2 - c];  // RGB -> BGR
+        if (!std::isfinite(v)) v = 0;
+        v = std::clamp(v, 0.f, 1.f);
+        if (srgb8) out.at<cv::Vec3b>(y, x)[c] = static_cast<uint8_t>(std::lround(255.0 * LinearToSrgb(v)));
+        else out.at<cv::Vec3w>(y, x)[c] = static_cast<uint16_t>(std::lround(65535.0 * v));
+      }
+    }
+  }
+  const std::string tmp = path + ".tmp" + std::filesystem::path(path).extension().string();
+  bool ok = false;
+  try {
+    ok = cv::imwrite(tmp, out);
+  } catch (const cv::Exception& e) {
+    GLINT_THROW_INPUT(path << ": could not write image (" << e.what() << ")");
+  }
+  GLINT_CHECK_INPUT(ok, path << ": could not write image");
+  std::filesystem::rename(tmp, path);
+}
+
+}  // namespace glint

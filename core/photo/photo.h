@@ -1,0 +1,57 @@
+#pragma once
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <string>
+
+namespace glint {
+
+enum class PhotoEncoding {
+  kAuto,    // 16-bit (and float) files are linear, 8-bit files are sRGB
+  kLinear,  // code values are proportional to radiance
+  kSrgb,    // code values carry the sRGB transfer curve
+};
+
+struct PhotoOptions {
+  PhotoEncoding encoding = PhotoEncoding::kAuto;
+  // A pixel is saturated when any channel's code value is at or above this fraction
+  // of the format's maximum (255 or 65535). Saturated pixels are never fitted.
+  double saturation_fraction = 0.995;
+  // Upper bound on width*height, so a corrupt or hostile header cannot exhaust memory.
+  long long max_pixels = 200'000'000;
+  void Check() const;
+};
+
+enum PixelFlag : uint8_t {
+  kPixelSaturated = 1,  // a channel at or above the saturation level
+  kPixelNonFinite = 2,  // NaN or Inf in the file
+};
+
+// A photo converted to linear RGB in [0, 1] (float), with a mask of pixels that
+// must not be fitted (saturated, NaN or Inf in the file).
+struct Photo {
+  cv::Mat rgb;       // CV_32FC3, RGB order, linear
+  cv::Mat unusable;  // CV_8U, bits: kPixelSaturated, kPixelNonFinite; 0 where usable
+  int bit_depth = 8; // 8, 16 or 32 (float) in the file
+  PhotoEncoding encoding = PhotoEncoding::kLinear;  // as resolved from kAuto
+
+  int width() const { return rgb.cols; }
+  int height() const { return rgb.rows; }
+};
+
+// Reads PNG/TIFF/JPEG (8/16 bit, grey or RGB, float TIFF) via OpenCV. Throws
+// InputError naming the file when it cannot be decoded.
+Photo LoadPhoto(const std::string& path, const PhotoOptions& options = {});
+
+// Converts an image already in memory (as cv::imread would return it: BGR order,
+// CV_8U/CV_16U/CV_32F, 1/3/4 channels). `what` names it in error messages.
+Photo PhotoFromImage(const cv::Mat& image, const PhotoOptions& options, const std::string& what);
+
+// Bilinear read at a pixel position (integer = pixel centre). Returns false when the
+// 2x2 footprint leaves the image or touches an unusable pixel; *pixel_flags gets the
+// PixelFlag bits of the footprint.
+bool SampleBilinear(const Photo& photo, const Eigen::Vector2d& px, Eigen::Vector3f* rgb, uint8_t* pixel_flags);
+
+// Writes linear RGB as 16-bit linear PNG (or 8-bit sRGB when `srgb8` is true).
+void WriteLinearImage(const std::string& path, const cv::Mat& rgb_linear, bool srgb8 = false);
+
+}  // namespace glint

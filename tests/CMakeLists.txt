@@ -1,0 +1,2 @@
+include(GoogleTest)
+add_library(glint_test_support INTERFACE)
