@@ -1,8 +1,9 @@
 # core: geometry, calibration, fitting, coverage, simulation.
 # No HTTP, JSON, camera-driver or GL headers here (GL lives under core/gpu only).
 glint_add_library(glint_util
-  SRCS util/parallel.cc
+  SRCS util/parallel.cc util/data_dir.cc
   PUBLIC_DEPS Threads::Threads)
+target_compile_definitions(glint_util PRIVATE GLINT_DEFAULT_DATA_DIR="${GLINT_SHARED_DATA_DIR}")
 
 glint_add_library(glint_mesh
   SRCS mesh/mesh.cc mesh/mesh_io.cc
@@ -31,6 +32,14 @@ glint_add_library(glint_render
   PUBLIC_DEPS glint_mesh glint_camera glint_model glint_photo glint_util)
 
 glint_add_library(glint_fit
-  SRCS fit/samples.cc fit/sampler.cc fit/seed_fit.cc fit/robust_fit.cc fit/vertex_model.cc fit/fitter.cc
+  SRCS fit/samples.cc fit/sampler.cc fit/seed_fit.cc fit/robust_fit.cc fit/vertex_model.cc fit/fitter.cc fit/model_io.cc
   PUBLIC_DEPS glint_mesh glint_camera glint_photo glint_lights glint_model glint_render glint_util)
 
+
+glint_add_library(glint_sim
+  SRCS sim/scene.cc sim/builtin_meshes.cc sim/materials.cc sim/simulator.cc sim/effects.cc
+  PUBLIC_DEPS glint_mesh glint_camera glint_lights glint_model glint_render glint_photo glint_fit glint_util)
+
+glint_add_library(glint_eval
+  SRCS eval/compare.cc
+  PUBLIC_DEPS glint_fit glint_mesh)

@@ -1,0 +1,8 @@
+# server: the daemon, camera drivers, HTTP and the command line.
+glint_add_library(glint_cli
+  SRCS cli/args.cc cli/commands.cc
+  PUBLIC_DEPS glint_util
+  PRIVATE_DEPS glint_fit glint_sim glint_eval glint_render glint_proto)
+
+add_executable(glint cli/glint_main.cc)
+target_link_libraries(glint PRIVATE glint_cli)

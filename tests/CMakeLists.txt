@@ -1,2 +1,6 @@
 include(GoogleTest)
 add_library(glint_test_support INTERFACE)
+add_subdirectory(core/mesh)
+add_subdirectory(core/camera)
+add_subdirectory(core/lights)
+add_subdirectory(integration)

@@ -9,7 +9,8 @@ namespace {
 const double kMaxLogShininess = std::log(kMaxShininess);
 
 RobustTheta Project(RobustTheta t) {
-  for (int k = 0; k < 4; ++k) t[k] = std::max(0.0, t[k]);
+  for (int k = 0; k < 3; ++k) t[k] = std::max(0.0, t[k]);
+  t[3] = std::clamp(t[3], 0.0, kMaxKs);
   t[4] = std::clamp(t[4], 0.0, kMaxLogShininess);
   return t;
 }
@@ -232,6 +233,19 @@ VertexModel FitVertexRobust(const std::vector<VertexSample>& samples, const FitO
   int usable = 0;
   for (const auto& s : samples) usable += IsUsable(s) && s.n_dot_l > 0;
   if (usable == 0) {
+    m.fitted = true;
+    m.converged = true;
+    FinishVertexModel(samples, options, false, &m);
+    return m;
+  }
+  int specular = 0;
+  for (const auto& s : samples) specular += IsSpecular(s, options);
+  if (specular == 0) {
+    // No light near the mirror direction: the lobe is seen only through its tails,
+    // where ks and alpha trade off without bound. Fit the diffuse part alone; ks
+    // stays undetermined (and 0) until a specular sample arrives.
+    m.params = PhongParams::FromAlbedo(SolveDiffuseAlbedo(samples, options), 0.0, kMinShininess);
+    m.cost = RobustCost(samples, RobustParamsFromPhong(m.params), options);
     m.fitted = true;
     m.converged = true;
     FinishVertexModel(samples, options, false, &m);

@@ -55,6 +55,15 @@ std::vector<LightSpec> ReadLpFile(const std::string& path) {
   }
   GLINT_CHECK_INPUT(static_cast<long long>(lights.size()) == n,
                     path << ": header says " << n << " photos but " << lights.size() << " were listed");
+  // Entries past the count would be silently dropped: report them instead.
+  while (std::getline(in, line)) {
+    ++line_no;
+    std::istringstream ls(line);
+    std::string photo;
+    if (ls >> photo)
+      GLINT_THROW_INPUT(path << ":" << line_no << ": photo " << photo << ": listed after the header's " << n
+                             << " photos (wrong count on the first line?)");
+  }
   return lights;
 }
 

@@ -5,7 +5,10 @@
 #include <OpenMesh/Core/IO/importer/BaseImporter.hh>
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 
+#include <algorithm>
+#include <algorithm>
 #include <cstring>
+#include <map>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -151,14 +154,94 @@ double ReadBinaryValue(std::istream& in, const std::string& t, bool swap) {
   return v;
 }
 
-// Appends the triangles of the file's tristrips element to mesh->faces. Returns
-// false when the file has no such element.
-bool ReadPlyTristrips(const std::string& path, Mesh* mesh) {
-  std::ifstream in(path, std::ios::binary);
-  std::string line;
-  if (!std::getline(in, line) || line.rfind("ply", 0) != 0) return false;
+// A PLY header. ParsePlyHeader leaves the stream at the start of the body.
+struct PlyHeader {
   std::string format;
   std::vector<PlyElement> elements;
+};
+
+// Parses a PLY header. Returns false when the file does not start with `ply`;
+// throws InputError (naming `path`) when the header is malformed, or when it
+// declares more data than the file holds (a corrupt count must not make the reader
+// allocate or loop without bound).
+bool ParsePlyHeader(std::istream& in, const std::string& path, PlyHeader* h) {
+  std::string line;
+  if (!std::getline(in, line) || line.rfind("ply", 0) != 0) return false;
+  bool end_found = false;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream ls(line);
+    std::string word;
+    ls >> word;
+    if (word == "format") {
+      ls >> h->format;
+    } else if (word == "element") {
+      PlyElement e;
+      GLINT_CHECK_INPUT(ls >> e.name >> e.count && e.count >= 0,
+                        path << ": bad PLY header line '" << line << "' (element count)");
+      h->elements.push_back(e);
+    } else if (word == "property") {
+      GLINT_CHECK_INPUT(!h->elements.empty(), path << ": PLY property before any element");
+      PlyProperty p;
+      std::string t;
+      ls >> t;
+      if (t == "list") {
+        ls >> p.count_type >> p.type >> p.name;
+        GLINT_CHECK_INPUT(TypeSize(p.count_type) > 0, path << ": bad PLY header line '" << line << "'");
+      } else {
+        p.type = t;
+        ls >> p.name;
+      }
+      GLINT_CHECK_INPUT(TypeSize(p.type) > 0 && !p.name.empty(), path << ": bad PLY header line '" << line << "'");
+      h->elements.back().props.push_back(p);
+    } else if (word == "end_header") {
+      end_found = true;
+      break;
+    }
+  }
+  GLINT_CHECK_INPUT(end_found, path << ": PLY header has no end_header (truncated or corrupt)");
+  GLINT_CHECK_INPUT(h->format == "ascii" || h->format == "binary_little_endian" || h->format == "binary_big_endian",
+                    path << ": unknown PLY format '" << h->format << "'");
+  // The smallest body the header allows: binary, each scalar's size and each list's
+  // count; ascii, one character and one separator per value.
+  const std::streampos body = in.tellg();
+  in.seekg(0, std::ios::end);
+  const double available = static_cast<double>(in.tellg() - body);
+  in.seekg(body);
+  double needed = 0;
+  for (const auto& e : h->elements) {
+    double per_item = 0;
+    for (const auto& p : e.props)
+      per_item += h->format == "ascii" ? 2 : TypeSize(p.count_type.empty() ? p.type : p.count_type);
+    needed += per_item * static_cast<double>(e.count);
+  }
+  if (h->format == "ascii" && needed > 0) needed -= 1;  // no separator after the last value
+  GLINT_CHECK_INPUT(needed <= available, path << ": PLY header declares at least " << needed
+                                              << " bytes of data but the file holds " << available
+                                              << " (truncated or corrupt)");
+  return true;
+}
+
+// The body of a PLY file, read generically: scalar properties of the `vertex`
+// element as columns, `face` lists and `tristrips` lists as index lists. Used for
+// what OpenMesh's reader does not do: tristrips, and property names it reinterprets
+// (it maps `diffuse_red/green/blue` onto vertex colours).
+struct PlyBody {
+  long long num_vertices = 0;
+  std::map<std::string, std::vector<double>> vertex_columns;
+  std::vector<std::vector<int>> faces;
+  std::vector<std::vector<int>> strips;
+  bool has_strips = false;
+};
+
+PlyBody ReadPlyBody(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  GLINT_CHECK_INPUT(in, path << ": cannot open");
+  std::string line;
+  GLINT_CHECK_INPUT(std::getline(in, line) && line.rfind("ply", 0) == 0, path << ": not a PLY file");
+  std::string format;
+  std::vector<PlyElement> elements;
+  bool ended = false;
   while (std::getline(in, line)) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     std::istringstream ls(line);
@@ -169,6 +252,7 @@ bool ReadPlyTristrips(const std::string& path, Mesh* mesh) {
     } else if (word == "element") {
       PlyElement e;
       ls >> e.name >> e.count;
+      GLINT_CHECK_INPUT(e.count >= 0 && e.count < (1LL << 31), path << ": bad element count for " << e.name);
       elements.push_back(e);
     } else if (word == "property" && !elements.empty()) {
       PlyProperty p;
@@ -180,69 +264,82 @@ bool ReadPlyTristrips(const std::string& path, Mesh* mesh) {
         p.type = t;
         ls >> p.name;
       }
+      GLINT_CHECK_INPUT(TypeSize(p.type) > 0 && (p.count_type.empty() || TypeSize(p.count_type) > 0),
+                        path << ": unknown PLY property type in '" << line << "'");
       elements.back().props.push_back(p);
     } else if (word == "end_header") {
+      ended = true;
       break;
     }
   }
-  bool has_strips = false;
-  for (const auto& e : elements) has_strips |= (e.name == "tristrips");
-  if (!has_strips) return false;
+  GLINT_CHECK_INPUT(ended, path << ": PLY header has no end_header");
+  GLINT_CHECK_INPUT(format == "ascii" || format == "binary_little_endian" || format == "binary_big_endian",
+                    path << ": unknown PLY format '" << format << "'");
   const bool ascii = format == "ascii";
-  const bool big_endian = format == "binary_big_endian";
-  const bool swap = big_endian;  // this code runs on little-endian hosts only
-  const int nv = mesh->NumVertices();
+  const bool swap = format == "binary_big_endian";  // this code runs on little-endian hosts only
+  PlyBody body;
+  auto read_value = [&](const std::string& type) {
+    double v = 0;
+    if (ascii) in >> v; else v = ReadBinaryValue(in, type, swap);
+    return v;
+  };
   for (const auto& e : elements) {
-    const bool strips = e.name == "tristrips";
+    const bool is_vertex = e.name == "vertex";
+    if (is_vertex) {
+      body.num_vertices = e.count;
+      for (const auto& p : e.props)
+        if (p.count_type.empty()) body.vertex_columns[p.name].reserve(e.count);
+    }
+    if (e.name == "tristrips") body.has_strips = true;
     for (long long i = 0; i < e.count; ++i) {
       for (const auto& p : e.props) {
         if (p.count_type.empty()) {
-          if (ascii) {
-            double v;
-            in >> v;
-          } else {
-            in.ignore(TypeSize(p.type));
-          }
+          const double v = read_value(p.type);
+          if (is_vertex) body.vertex_columns[p.name].push_back(v);
           continue;
         }
-        double count_d = 0;
-        if (ascii) in >> count_d; else count_d = ReadBinaryValue(in, p.count_type, swap);
-        if (!in) GLINT_THROW_INPUT(path << ": truncated PLY body in element " << e.name);
-        const long long count = static_cast<long long>(count_d);
-        if (count < 0) GLINT_THROW_INPUT(path << ": negative list length in element " << e.name);
+        const long long count = static_cast<long long>(read_value(p.count_type));
+        GLINT_CHECK_INPUT(in && count >= 0 && count < (1LL << 31),
+                          path << ": truncated or corrupt PLY body in element " << e.name);
+        const bool keep = p.name == "vertex_indices" || p.name == "vertex_index";
         std::vector<int> idx;
-        if (strips && p.name == "vertex_indices") idx.reserve(count);
+        if (keep) idx.reserve(count);
         for (long long k = 0; k < count; ++k) {
-          double v;
-          if (ascii) in >> v; else v = ReadBinaryValue(in, p.type, swap);
-          if (strips && p.name == "vertex_indices") idx.push_back(static_cast<int>(v));
+          const double v = read_value(p.type);
+          if (keep) idx.push_back(static_cast<int>(v));
         }
-        if (!in) GLINT_THROW_INPUT(path << ": truncated PLY body in element " << e.name);
-        if (!(strips && p.name == "vertex_indices")) continue;
-        // Decode: -1 restarts a strip; odd triangles flip to keep the winding.
-        int a = -1, b = -1, parity = 0;
-        for (int v : idx) {
-          if (v < 0) {
-            a = b = -1;
-            parity = 0;
-            continue;
-          }
-          if (a < 0) { a = v; continue; }
-          if (b < 0) { b = v; continue; }
-          const int c = v;
-          if (a != b && b != c && a != c) {
-            if (parity == 0) mesh->faces.emplace_back(a, b, c);
-            else mesh->faces.emplace_back(b, a, c);
-          }
-          (void)nv;
-          a = b;
-          b = c;
-          parity ^= 1;
-        }
+        if (!keep) continue;
+        if (e.name == "face") body.faces.push_back(std::move(idx));
+        else if (e.name == "tristrips") body.strips.push_back(std::move(idx));
       }
+      GLINT_CHECK_INPUT(in, path << ": truncated PLY body in element " << e.name);
     }
   }
-  return true;
+  return body;
+}
+
+// Decodes strips (-1 restarts a strip; odd triangles flip to keep the winding).
+void AppendStripTriangles(const std::vector<std::vector<int>>& strips, Mesh* mesh) {
+  for (const auto& idx : strips) {
+    int a = -1, b = -1, parity = 0;
+    for (int v : idx) {
+      if (v < 0) {
+        a = b = -1;
+        parity = 0;
+        continue;
+      }
+      if (a < 0) { a = v; continue; }
+      if (b < 0) { b = v; continue; }
+      const int c = v;
+      if (a != b && b != c && a != c) {
+        if (parity == 0) mesh->faces.emplace_back(a, b, c);
+        else mesh->faces.emplace_back(b, a, c);
+      }
+      a = b;
+      b = c;
+      parity ^= 1;
+    }
+  }
 }
 
 }  // namespace
@@ -256,6 +353,11 @@ Mesh ReadMesh(const std::string& path, MeshReport* report) {
   for (auto& c : ext) c = static_cast<char>(std::tolower(c));
   if (ext != ".ply" && ext != ".obj" && ext != ".off" && ext != ".stl")
     GLINT_THROW_INPUT(path << ": unsupported mesh format '" << ext << "' (use PLY or OBJ)");
+  if (ext == ".ply") {
+    std::ifstream in(path, std::ios::binary);
+    PlyHeader header;
+    if (!ParsePlyHeader(in, path, &header)) GLINT_THROW_INPUT(path << ": not a PLY file (no 'ply' first line)");
+  }
   Mesh mesh;
   int polygons = 0;
   SoupImporter importer(&mesh, &polygons);
@@ -265,7 +367,10 @@ Mesh ReadMesh(const std::string& path, MeshReport* report) {
   if (mesh.positions.empty()) GLINT_THROW_INPUT(path << ": mesh has no vertices");
   const bool has_normals = opt.check(OpenMesh::IO::Options::VertexNormal) && importer.TakeNormals();
   if (!has_normals) mesh.normals.clear();
-  if (ext == ".ply" && mesh.faces.empty()) ReadPlyTristrips(path, &mesh);
+  if (ext == ".ply" && mesh.faces.empty()) {
+    const PlyBody body = ReadPlyBody(path);
+    if (body.has_strips) AppendStripTriangles(body.strips, &mesh);
+  }
   r.non_triangle_faces = polygons;
   CleanMesh(&mesh, &r);
   return mesh;
@@ -306,13 +411,23 @@ int WritePly(const std::string& path, const Mesh& mesh, const PlyVertexPropertie
     for (int i = 0; i < mesh.NumVertices(); ++i)
       om.property(fh[k], om.vertex_handle(i)) = props.floats[k].second[i];
   }
+  // OpenMesh writes and reads 8-bit custom properties of an ascii PLY as raw
+  // characters, so ascii files store them as int (ReadPlyProperties accepts both).
   std::vector<OpenMesh::VPropHandleT<unsigned char>> uh(props.uchars.size());
+  std::vector<OpenMesh::VPropHandleT<int>> ih(props.uchars.size());
   for (std::size_t k = 0; k < props.uchars.size(); ++k) {
     assert(static_cast<int>(props.uchars[k].second.size()) == mesh.NumVertices());
-    om.add_property(uh[k], props.uchars[k].first);
-    om.property(uh[k]).set_persistent(true);
-    for (int i = 0; i < mesh.NumVertices(); ++i)
-      om.property(uh[k], om.vertex_handle(i)) = props.uchars[k].second[i];
+    if (binary) {
+      om.add_property(uh[k], props.uchars[k].first);
+      om.property(uh[k]).set_persistent(true);
+    } else {
+      om.add_property(ih[k], props.uchars[k].first);
+      om.property(ih[k]).set_persistent(true);
+    }
+    for (int i = 0; i < mesh.NumVertices(); ++i) {
+      if (binary) om.property(uh[k], om.vertex_handle(i)) = props.uchars[k].second[i];
+      else om.property(ih[k], om.vertex_handle(i)) = props.uchars[k].second[i];
+    }
   }
   OpenMesh::IO::Options opt = OpenMesh::IO::Options::VertexNormal | OpenMesh::IO::Options::Custom;
   if (binary) opt += OpenMesh::IO::Options::Binary;
@@ -329,35 +444,32 @@ int WritePly(const std::string& path, const Mesh& mesh, const PlyVertexPropertie
 PlyContents ReadPlyProperties(const std::string& path, const std::vector<std::string>& float_names,
                               const std::vector<std::string>& uchar_names) {
   if (!std::filesystem::exists(path)) GLINT_THROW_INPUT(path << ": PLY file does not exist");
-  OmMesh om;
-  om.request_vertex_normals();
-  OpenMesh::IO::Options opt = OpenMesh::IO::Options::Custom | OpenMesh::IO::Options::VertexNormal;
-  if (!OpenMesh::IO::read_mesh(om, path, opt)) GLINT_THROW_INPUT(path << ": could not read PLY");
+  PlyBody body = ReadPlyBody(path);
   PlyContents out;
-  for (auto vh : om.vertices()) {
-    const auto p = om.point(vh);
-    out.mesh.positions.emplace_back(p[0], p[1], p[2]);
-    const auto n = om.normal(vh);
-    out.mesh.normals.emplace_back(n[0], n[1], n[2]);
+  const std::size_t n = static_cast<std::size_t>(body.num_vertices);
+  auto col = [&](const char* name) -> const std::vector<double>* {
+    auto it = body.vertex_columns.find(name);
+    return it == body.vertex_columns.end() ? nullptr : &it->second;
+  };
+  const auto *x = col("x"), *y = col("y"), *z = col("z");
+  GLINT_CHECK_INPUT(x && y && z, path << ": PLY vertices have no x, y, z");
+  const auto *nx = col("nx"), *ny = col("ny"), *nz = col("nz");
+  for (std::size_t i = 0; i < n; ++i) {
+    out.mesh.positions.emplace_back((*x)[i], (*y)[i], (*z)[i]);
+    if (nx && ny && nz) out.mesh.normals.emplace_back((*nx)[i], (*ny)[i], (*nz)[i]);
   }
-  for (auto fh : om.faces()) {
-    Eigen::Vector3i f;
-    int k = 0;
-    for (auto vh : om.fv_range(fh)) f[k++] = vh.idx();
-    out.mesh.faces.push_back(f);
-  }
-  out.mesh.valid.assign(out.mesh.positions.size(), 1);
+  for (const auto& f : body.faces)
+    for (std::size_t k = 1; k + 1 < f.size(); ++k) out.mesh.faces.emplace_back(f[0], f[k], f[k + 1]);
+  AppendStripTriangles(body.strips, &out.mesh);
+  out.mesh.valid.assign(n, 1);
   for (const auto& name : float_names) {
-    OpenMesh::VPropHandleT<float> h;
-    if (!om.get_property_handle(h, name)) continue;
-    auto& v = out.floats[name];
-    for (auto vh : om.vertices()) v.push_back(om.property(h, vh));
+    if (const auto* c = col(name.c_str())) out.floats[name] = std::vector<float>(c->begin(), c->end());
   }
   for (const auto& name : uchar_names) {
-    OpenMesh::VPropHandleT<unsigned char> h;
-    if (!om.get_property_handle(h, name)) continue;
-    auto& v = out.uchars[name];
-    for (auto vh : om.vertices()) v.push_back(om.property(h, vh));
+    if (const auto* c = col(name.c_str())) {
+      auto& v = out.uchars[name];
+      for (double d : *c) v.push_back(static_cast<uint8_t>(std::clamp(d, 0.0, 255.0)));
+    }
   }
   return out;
 }

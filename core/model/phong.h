@@ -18,6 +18,9 @@ namespace glint {
 
 constexpr double kMinShininess = 1.0;
 constexpr double kMaxShininess = 10000.0;
+// Upper bound on ks in the fit: a lobe peak of 4x the light's radiance is already
+// far beyond a physical Phong lobe; it only stops runaway ks/alpha trade-offs.
+constexpr double kMaxKs = 4.0;
 
 struct PhongParams {
   double kd = 0.0;                                // diffuse strength, >= 0

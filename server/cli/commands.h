@@ -1,0 +1,20 @@
+#pragma once
+// The `glint` subcommands. Each takes its arguments (without the subcommand name),
+// writes results to `out` and progress to `err`, returns the exit code, and throws
+// InputError for bad input (main prints it and exits 2).
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace glint::cli {
+
+int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int RunFit(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int RunRelight(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int RunCompare(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int RunDemo(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+
+// The built-in demo scene (JSON text), also used by glintd's simulated camera.
+const char* DemoSceneJson();
+
+}  // namespace glint::cli

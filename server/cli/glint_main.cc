@@ -1,0 +1,56 @@
+// glint: the offline command line. It only dispatches; the work is in libraries.
+#include <iostream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/util/error.h"
+#include "server/cli/commands.h"
+
+namespace {
+
+const char* kUsage = R"(usage: glint COMMAND [options]
+
+  simulate SCENE.json --out DIR
+      render a synthetic capture: photos/, lights.lp, lights.json, camera.json,
+      mesh.ply, truth.ply, scene_truth.json
+  fit --mesh M --camera C.json --lights L.lp|L.json --out R.ply [--json R.json]
+      [--method seed|robust] [--cycles N] [--encoding auto|linear|srgb]
+      [--loss cauchy|huber|none] [--loss-scale S] [--incremental]
+      [--skip-bad-photos] [--no-shadows]
+  relight --fit R.ply --camera C.json --light x,y,z --out IMG.png
+      [--intensity I] [--no-shadows] [--linear16]
+  compare --truth T.ply --fit R.ply
+  demo [--out DIR]
+      simulate the built-in demo scene, fit it with both methods, print the tables
+)";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using Command = int (*)(const std::vector<std::string>&, std::ostream&, std::ostream&);
+  const std::map<std::string, Command> commands = {
+      {"simulate", &glint::cli::RunSimulate}, {"fit", &glint::cli::RunFit},
+      {"relight", &glint::cli::RunRelight},   {"compare", &glint::cli::RunCompare},
+      {"demo", &glint::cli::RunDemo}};
+  if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
+    std::cout << kUsage;
+    return argc < 2 ? 2 : 0;
+  }
+  const std::string name = argv[1];
+  auto it = commands.find(name);
+  if (it == commands.end()) {
+    std::cerr << "glint: unknown command '" << name << "'\n" << kUsage;
+    return 2;
+  }
+  std::vector<std::string> args(argv + 2, argv + argc);
+  try {
+    return it->second(args, std::cout, std::cerr);
+  } catch (const glint::InputError& e) {
+    std::cerr << "glint " << name << ": error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "glint " << name << ": internal error: " << e.what() << "\n";
+    return 1;
+  }
+}

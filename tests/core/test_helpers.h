@@ -1,0 +1,138 @@
+#pragma once
+// Small helpers shared by the core unit tests (header only): the shared real-data
+// folder, fresh temporary folders, text files, and an icosphere mesh.
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <atomic>
+#include <cctype>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+#include <unistd.h>
+#include <utility>
+#include <vector>
+
+#include "core/mesh/mesh.h"
+
+namespace glint::testing {
+
+// The shared real-data folder (GLINT_SHARED_DATA_DIR), or "" when it is not set or absent.
+inline std::string SharedDataDir() {
+  const char* env = std::getenv("GLINT_SHARED_DATA_DIR");
+  if (env == nullptr || *env == '\0') return "";
+  std::error_code ec;
+  if (!std::filesystem::is_directory(env, ec)) return "";
+  return env;
+}
+
+// A path inside the shared data folder, or "" when the folder or the file is absent.
+inline std::string SharedDataFile(const std::string& relative) {
+  const std::string dir = SharedDataDir();
+  if (dir.empty()) return "";
+  const std::filesystem::path p = std::filesystem::path(dir) / relative;
+  std::error_code ec;
+  return std::filesystem::exists(p, ec) ? p.string() : "";
+}
+
+// Sets `var` to the shared file's path, or skips the test saying why.
+#define GLINT_SHARED_FILE_OR_SKIP(var, relative)                                                     \
+  const std::string var = ::glint::testing::SharedDataFile(relative);                                \
+  if (var.empty()) {                                                                                 \
+    GTEST_SKIP() << "shared data file " << (relative)                                                \
+                 << " not found (set GLINT_SHARED_DATA_DIR to the shared/data folder)";              \
+  }
+
+// A fresh, empty directory under ::testing::TempDir(), removed when the object dies.
+class TempDir {
+ public:
+  TempDir() {
+    static std::atomic<int> counter{0};
+    const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    std::string name = "glint_";
+    if (info) name += std::string(info->test_suite_name()) + "_" + info->name();
+    for (char& c : name)
+      if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_') c = '_';
+    name += "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++);
+    path_ = std::filesystem::path(::testing::TempDir()) / name;
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+
+  const std::filesystem::path& path() const { return path_; }
+  std::string File(const std::string& name) const { return (path_ / name).string(); }
+
+ private:
+  std::filesystem::path path_;
+};
+
+inline void WriteTextFile(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  ASSERT_TRUE(out.good()) << "could not write " << path;
+}
+
+inline void WriteBinaryFile(const std::string& path, const std::vector<unsigned char>& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  ASSERT_TRUE(out.good()) << "could not write " << path;
+}
+
+// A closed icosphere: counter-clockwise faces seen from outside, unit outward normals,
+// every vertex valid. subdivisions 0 -> 12 vertices, 2 -> 162, 3 -> 642, 4 -> 2562.
+inline Mesh MakeIcosphere(int subdivisions, double radius = 1.0,
+                          const Eigen::Vector3d& center = Eigen::Vector3d::Zero()) {
+  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
+  std::vector<Eigen::Vector3d> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0},
+                                    {0, -1, t}, {0, 1, t}, {0, -1, -t}, {0, 1, -t},
+                                    {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  for (auto& p : v) p.normalize();
+  std::vector<Eigen::Vector3i> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                                    {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                                    {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                                    {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
+  for (int s = 0; s < subdivisions; ++s) {
+    std::map<std::pair<int, int>, int> mid;
+    auto midpoint = [&](int a, int b) {
+      const std::pair<int, int> key(std::min(a, b), std::max(a, b));
+      auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      v.push_back((v[a] + v[b]).normalized());
+      const int idx = static_cast<int>(v.size()) - 1;
+      mid.emplace(key, idx);
+      return idx;
+    };
+    std::vector<Eigen::Vector3i> next;
+    next.reserve(f.size() * 4);
+    for (const auto& tri : f) {
+      const int a = midpoint(tri[0], tri[1]);
+      const int b = midpoint(tri[1], tri[2]);
+      const int c = midpoint(tri[2], tri[0]);
+      next.emplace_back(tri[0], a, c);
+      next.emplace_back(tri[1], b, a);
+      next.emplace_back(tri[2], c, b);
+      next.emplace_back(a, b, c);
+    }
+    f.swap(next);
+  }
+  Mesh mesh;
+  for (const auto& p : v) {
+    mesh.positions.push_back((center + radius * p).cast<float>());
+    mesh.normals.push_back(p.cast<float>());
+  }
+  mesh.faces = f;
+  mesh.valid.assign(v.size(), 1);
+  return mesh;
+}
+
+}  // namespace glint::testing

@@ -1,0 +1,1 @@
+glint_add_test(recovery_test SRCS recovery_test.cc DEPS glint_fit glint_sim glint_eval)
