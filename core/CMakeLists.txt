@@ -37,9 +37,30 @@ glint_add_library(glint_fit
 
 
 glint_add_library(glint_sim
-  SRCS sim/scene.cc sim/builtin_meshes.cc sim/materials.cc sim/simulator.cc sim/effects.cc
+  SRCS sim/scene.cc sim/builtin_meshes.cc sim/materials.cc sim/simulator.cc sim/effects.cc sim/synthetic_samples.cc
   PUBLIC_DEPS glint_mesh glint_camera glint_lights glint_model glint_render glint_photo glint_fit glint_util)
 
+
+glint_add_library(glint_plan
+  SRCS plan/coverage.cc plan/next_light.cc
+  PUBLIC_DEPS glint_fit glint_mesh glint_camera glint_render glint_util)
+
 glint_add_library(glint_eval
-  SRCS eval/compare.cc
-  PUBLIC_DEPS glint_fit glint_mesh)
+  SRCS eval/compare.cc eval/plan_eval.cc
+  PUBLIC_DEPS glint_fit glint_mesh glint_plan glint_sim)
+
+# core/gpu: headless OpenGL 4.5 through EGL (libepoxy). The only place GL appears.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
+file(GLOB GLINT_SHADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/gpu/shaders/*)
+set(GLINT_SHADERS_CC ${CMAKE_CURRENT_BINARY_DIR}/gpu/shaders_embedded.cc)
+string(REPLACE ";" "|" GLINT_SHADERS_ARG "${GLINT_SHADERS}")
+add_custom_command(OUTPUT ${GLINT_SHADERS_CC}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${GLINT_SHADERS_CC} -DSHADERS=${GLINT_SHADERS_ARG}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/gpu/embed_shaders.cmake
+  DEPENDS ${GLINT_SHADERS} ${CMAKE_CURRENT_SOURCE_DIR}/gpu/embed_shaders.cmake
+  COMMENT "Embedding core/gpu/shaders" VERBATIM)
+glint_add_library(glint_gpu
+  SRCS gpu/gl_context.cc gpu/gl_fitter.cc gpu/gl_backend.cc ${GLINT_SHADERS_CC}
+  PUBLIC_DEPS glint_fit glint_util
+  PRIVATE_DEPS PkgConfig::EPOXY)

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "core/util/error.h"
@@ -12,7 +13,7 @@ namespace glint::proto {
 Json ParseJson(const std::string& text, const std::string& what) {
   try {
     return Json::parse(text);
-  } catch (const Json::parse_error& e) {
+  } catch (const Json::exception& e) {  // parse_error, and out_of_range for numbers like 1e999
     GLINT_THROW_INPUT(what << ": malformed JSON: " << e.what());
   }
 }
@@ -74,6 +75,12 @@ double ObjectReader::Number(const std::string& key, double fallback) { return Ha
 int ObjectReader::Int(const std::string& key) {
   const Json& v = Raw(key);
   GLINT_CHECK_INPUT(v.is_number_integer(), Path(key) << ": expected an integer");
+  // get<int>() would wrap silently (4294967297 -> 1).
+  const bool in_range = v.is_number_unsigned()
+                            ? v.get<uint64_t>() <= static_cast<uint64_t>(std::numeric_limits<int>::max())
+                            : v.get<int64_t>() >= std::numeric_limits<int>::min() &&
+                                  v.get<int64_t>() <= std::numeric_limits<int>::max();
+  GLINT_CHECK_INPUT(in_range, Path(key) << ": integer out of range");
   return v.get<int>();
 }
 int ObjectReader::Int(const std::string& key, int fallback) { return Has(key) ? Int(key) : fallback; }

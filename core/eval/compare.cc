@@ -86,14 +86,14 @@ std::string FormatCompareTable(const CompareReport& rep) {
   char buf[512];
   std::snprintf(buf, sizeof buf, "fitted vertices: %d of %d\n", rep.fitted_vertices, rep.total_vertices);
   out << buf;
-  std::snprintf(buf, sizeof buf, "| %-16s | %8s | %11s | %8s | %8s | %8s | %8s | %6s | %9s | %9s | %10s | %10s |\n",
+  std::snprintf(buf, sizeof buf, "| %-16s | %8s | %11s | %8s | %8s | %8s | %8s | %6s | %10s | %11s | %10s | %10s |\n",
                 "group", "vertices", "albedo RMSE", "kd RMSE", "kd bias", "ks RMSE", "ks bias", "n spec",
                 "ks rel.err", "ks rel.bias", "shin |rel|", "shin rel");
   out << buf;
   out << "|" << std::string(18, '-') << "|" << std::string(10, '-') << "|" << std::string(13, '-') << "|"
       << std::string(10, '-') << "|" << std::string(10, '-') << "|" << std::string(10, '-') << "|"
-      << std::string(10, '-') << "|" << std::string(8, '-') << "|" << std::string(11, '-') << "|"
-      << std::string(11, '-') << "|" << std::string(12, '-') << "|" << std::string(12, '-') << "|\n";
+      << std::string(10, '-') << "|" << std::string(8, '-') << "|" << std::string(12, '-') << "|"
+      << std::string(13, '-') << "|" << std::string(12, '-') << "|" << std::string(12, '-') << "|\n";
   for (const auto& r : rep.rows) {
     std::snprintf(buf, sizeof buf,
                   "| %-16s | %8d | %11.4f | %8.4f | %+8.4f | %8.4f | %+8.4f | %6d | %10.3f | %+11.3f | %10.3f | %+10.3f |\n",

@@ -30,8 +30,17 @@ PhotoSamples Fitter::SamplePhotoOnly(const Photo& photo, const LightSpec& light)
   return SamplePhoto(mesh_, camera_, geometry_, photo, light, options_.sampler);
 }
 
+void Fitter::SetBackend(FitBackend* backend) {
+  backend_ = backend;
+  backend_photos_ = 0;
+  if (!backend_) return;
+  for (auto& p : photos_) backend_->PrepareSamples(&p);
+  backend_->SetGeometry(geometry_);
+}
+
 int Fitter::AddSamples(PhotoSamples samples) {
   assert(static_cast<int>(samples.rgb.size()) == mesh_.NumVertices());
+  if (backend_) backend_->PrepareSamples(&samples);
   photos_.push_back(std::move(samples));
   return static_cast<int>(photos_.size()) - 1;
 }
@@ -48,6 +57,21 @@ void Fitter::FitAll() { Update(false, options_.fit.max_cycles, "fit"); }
 
 void Fitter::Update(bool warm, int max_steps, const char* stage) {
   const int n = mesh_.NumVertices();
+  if (backend_ && options_.fit.method == FitMethod::kRobust) {
+    if (backend_photos_ < photos_.size()) backend_->AddPhotos(photos_, backend_photos_);
+    backend_photos_ = photos_.size();
+    std::vector<VertexModel> fitted = backend_->Fit(geometry_, photos_, options_.fit, warm, max_steps);
+    for (int v = 0; v < n; ++v) {
+      if (!mesh_.valid[v] || !geometry_.visible[v]) {
+        fitted[v] = UndeterminedVertex();
+        fitted[v].fitted = true;
+      }
+    }
+    model_ = std::move(fitted);
+    if (progress_) progress_(stage, n, n);
+    ++version_;
+    return;
+  }
   std::atomic<int> done{0};
   FitOptions seed_options = options_.fit;
   seed_options.max_cycles = max_steps;

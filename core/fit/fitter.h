@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "core/camera/camera.h"
+#include "core/fit/fit_backend.h"
 #include "core/fit/sampler.h"
 #include "core/fit/vertex_model.h"
 #include "core/lights/lights.h"
@@ -54,6 +55,12 @@ class Fitter {
 
   void SetProgress(Progress progress) { progress_ = std::move(progress); }
 
+  // Runs the robust method on `backend` (not owned; it must outlive the Fitter and
+  // be used from this thread only). nullptr: the CPU reference. The seed method
+  // always runs on the CPU.
+  void SetBackend(FitBackend* backend);
+  std::string BackendName() const { return backend_ ? backend_->Name() : "cpu"; }
+
  private:
   void Update(bool warm, int max_steps, const char* stage);
 
@@ -65,6 +72,8 @@ class Fitter {
   std::vector<VertexModel> model_;
   uint64_t version_ = 0;
   Progress progress_;
+  FitBackend* backend_ = nullptr;
+  std::size_t backend_photos_ = 0;  // photos already handed to the backend
 };
 
 }  // namespace glint

@@ -57,6 +57,20 @@ double LossWeight(RobustLoss loss, double r, double s) {
   return 1.0;
 }
 
+double LossCurvature(RobustLoss loss, double r, double s) {
+  switch (loss) {
+    case RobustLoss::kNone:
+      return 1.0;
+    case RobustLoss::kHuber:
+      return std::abs(r) <= s ? 1.0 : 0.0;
+    case RobustLoss::kCauchy: {
+      const double z2 = (r / s) * (r / s);
+      return (1.0 - z2) / ((1.0 + z2) * (1.0 + z2));
+    }
+  }
+  return 1.0;
+}
+
 double RobustCost(const std::vector<VertexSample>& samples, const RobustTheta& t, const FitOptions& o) {
   const double alpha = std::exp(t[4]);
   double cost = 0;
@@ -226,6 +240,33 @@ RobustTheta RunLm(const std::vector<VertexSample>& samples, const FitOptions& o,
 }
 
 }  // namespace
+
+RobustTheta RunFixedCycles(const std::vector<VertexSample>& samples, const FitOptions& o, RobustTheta theta,
+                           int cycles, double* cost_out) {
+  double lambda = 1e-3;
+  double cost = RobustCost(samples, theta, o);
+  for (int it = 0; it < cycles; ++it) {
+    Eigen::Matrix<double, 5, 5> h;
+    Eigen::Matrix<double, 5, 1> g;
+    double c0, wsse;
+    int nres;
+    NormalEquations(samples, theta, o, &h, &g, &c0, &wsse, &nres);
+    Eigen::Matrix<double, 5, 5> a = h;
+    const double eps = 1e-12 * std::max(h.trace(), 1e-30);
+    for (int k = 0; k < 5; ++k) a(k, k) += lambda * h(k, k) + eps;
+    const RobustTheta cand = Project(theta + a.ldlt().solve(g));
+    const double cost_new = RobustCost(samples, cand, o);
+    if (cost_new < cost) {
+      theta = cand;
+      cost = cost_new;
+      lambda = std::max(lambda * 0.3, 1e-9);
+    } else {
+      lambda = std::min(lambda * 10, 1e10);
+    }
+  }
+  if (cost_out) *cost_out = cost;
+  return theta;
+}
 
 VertexModel FitVertexRobust(const std::vector<VertexSample>& samples, const FitOptions& options,
                             const VertexModel* warm, int max_iterations) {

@@ -18,6 +18,8 @@ PhongParams PhongFromRobustParams(const RobustTheta& theta);
 // Loss value and IRLS weight of a residual r at scale s.
 double LossValue(RobustLoss loss, double r, double s);
 double LossWeight(RobustLoss loss, double r, double s);
+// Second derivative of the loss, psi'(r) (negative beyond the Cauchy bend).
+double LossCurvature(RobustLoss loss, double r, double s);
 
 // Robust cost of theta over the usable samples.
 double RobustCost(const std::vector<VertexSample>& samples, const RobustTheta& theta, const FitOptions& options);
@@ -35,6 +37,12 @@ Eigen::Vector3d SolveDiffuseAlbedo(const std::vector<VertexSample>& samples, con
 // Starting point: the linear least-squares (a, ks) at a ladder of fixed alphas,
 // keeping the one of lowest robust cost.
 RobustTheta LinearInitialisation(const std::vector<VertexSample>& samples, const FitOptions& options);
+
+// Benchmark kernel: exactly `cycles` LM cycles from theta, each one pass for the
+// normal equations and one for the candidate's cost (no early exit), as the GL
+// shader's fixed-cycle mode. Returns the final theta; *cost its robust cost.
+RobustTheta RunFixedCycles(const std::vector<VertexSample>& samples, const FitOptions& options, RobustTheta theta,
+                           int cycles, double* cost);
 
 // Fits one vertex. With a fitted `warm` model the iterations start from it (and
 // from the linear initialisation too when `warm` had no lobe, keeping the better);

@@ -43,6 +43,7 @@ VertexGeometry ComputeVertexGeometry(const Mesh& mesh, const Camera& camera, con
       g.pixel[i] = px;
       const double n_dot_e = g.normal_world[i].dot(g.view_dir_world[i]);
       if (!(n_dot_e > cos_view)) continue;
+      if (!camera.InImage(px)) continue;  // also keeps huge coordinates out of the int casts
       const int x0 = static_cast<int>(std::floor(px.x())), y0 = static_cast<int>(std::floor(px.y()));
       if (x0 < 0 || y0 < 0 || x0 + 1 >= camera.width || y0 + 1 >= camera.height) continue;
       const double footprint =

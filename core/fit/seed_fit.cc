@@ -33,19 +33,23 @@ VertexModel FitVertexSeed(const std::vector<VertexSample>& samples, const FitOpt
   SeedState st{o.seed_initial_kd, Eigen::Vector3d::Zero(), 0.0, o.seed_initial_shininess};
 
   // (1) Diffuse colour.
+  // Per channel: a light without some colour (S_c = 0) says nothing about C_c.
   Eigen::Vector3d sum_p = Eigen::Vector3d::Zero();
-  double sum_nl = 0;
+  Eigen::Vector3d sum_nl = Eigen::Vector3d::Zero();
   for (const auto& s : samples) {
     if (!IsUsable(s) || (s.flags & kSampleHighlight) || !(s.n_dot_l > 0)) continue;
-    sum_p += s.rgb.cwiseQuotient(s.light);
-    sum_nl += s.n_dot_l;
+    for (int c = 0; c < 3; ++c) {
+      if (!(s.light[c] > 0)) continue;
+      sum_p[c] += s.rgb[c] / s.light[c];
+      sum_nl[c] += s.n_dot_l;
+    }
   }
-  if (sum_nl <= 0) {
+  if (!(sum_nl.maxCoeff() > 0)) {
     m.converged = true;
     FinishVertexModel(samples, o, false, &m);
     return m;
   }
-  st.c = sum_p / (st.kd * sum_nl);
+  for (int c = 0; c < 3; ++c) st.c[c] = sum_nl[c] > 0 ? sum_p[c] / (st.kd * sum_nl[c]) : 0.0;
 
   // (2) ks from the specular residuals.
   double ks_sum = 0;

@@ -1,6 +1,7 @@
 #include "core/fit/vertex_model.h"
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 
 #include "core/fit/robust_fit.h"
@@ -72,7 +73,11 @@ void FinishVertexModel(const std::vector<VertexSample>& samples, const FitOption
     if (IsSpecular(s, options)) ++m->num_specular;
   }
 
-  // Covariance of (a_r, a_g, a_b, ks, ln alpha) from the normal equations.
+  // Covariance of (a_r, a_g, a_b, ks, ln alpha) from the normal equations. With
+  // enough residuals, Huber's M-estimator covariance:
+  //   sigma^2 (J^T J)^-1,  sigma^2 = (sum psi(r)^2 / dof) / mean(psi'(r))^2.
+  // (sum w r^2 / dof with J^T W J, as for least squares, understates the variance
+  // several times over once the noise exceeds loss_scale.)
   const Eigen::Matrix<double, 5, 1> theta = RobustParamsFromPhong(m->params);
   Eigen::Matrix<double, 5, 5> h;
   Eigen::Matrix<double, 5, 1> g;
@@ -81,7 +86,32 @@ void FinishVertexModel(const std::vector<VertexSample>& samples, const FitOption
   NormalEquations(samples, theta, options, &h, &g, &cost, &wsse, &nres);
   const int dof = nres - 5;
   double sigma2 = options.noise_sigma_prior * options.noise_sigma_prior;
-  if (dof >= 3) sigma2 = std::max(wsse / dof, 1e-12);
+  if (dof >= 3) {
+    double sum_psi2 = 0, sum_dpsi = 0;
+    std::vector<double> abs_r;
+    for (const auto& s : samples) {
+      if (!IsUsable(s)) continue;
+      const Eigen::Vector3d r = s.rgb - PredictSample(m->params, s);
+      for (int c = 0; c < 3; ++c) {
+        const double psi = LossWeight(options.loss, r[c], options.loss_scale) * r[c];
+        sum_psi2 += psi * psi;
+        sum_dpsi += LossCurvature(options.loss, r[c], options.loss_scale);
+        abs_r.push_back(std::abs(r[c]));
+      }
+    }
+    const double mean_dpsi = sum_dpsi / nres;
+    // No net curvature: the noise swamps the loss's bend and nothing is determined.
+    sigma2 = mean_dpsi > 1e-6 ? std::max(sum_psi2 / dof / (mean_dpsi * mean_dpsi), 1e-12)
+                              : std::numeric_limits<double>::infinity();
+    // Never below least squares at the median noise scale: when the noise is many
+    // loss scales wide the asymptotic formula above is itself unreliable.
+    std::nth_element(abs_r.begin(), abs_r.begin() + abs_r.size() / 2, abs_r.end());
+    const double mad_sigma = 1.4826 * abs_r[abs_r.size() / 2];
+    sigma2 = std::max(sigma2, mad_sigma * mad_sigma);
+    FitOptions least_squares = options;
+    least_squares.loss = RobustLoss::kNone;
+    NormalEquations(samples, theta, least_squares, &h, &g, &cost, &wsse, &nres);  // h = J^T J
+  }
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 5, 5>> es(h);
   const auto& ev = es.eigenvalues();
   const auto& vec = es.eigenvectors();

@@ -6,11 +6,12 @@
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 
 #include <algorithm>
-#include <algorithm>
+#include <cstdlib>
 #include <cstring>
 #include <map>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "core/util/error.h"
@@ -235,6 +236,12 @@ struct PlyBody {
 };
 
 PlyBody ReadPlyBody(const std::string& path) {
+  {
+    // Refuses counts the file cannot hold before anything is reserved for them.
+    std::ifstream check(path, std::ios::binary);
+    PlyHeader header;
+    GLINT_CHECK_INPUT(ParsePlyHeader(check, path, &header), path << ": not a PLY file");
+  }
   std::ifstream in(path, std::ios::binary);
   GLINT_CHECK_INPUT(in, path << ": cannot open");
   std::string line;
@@ -280,8 +287,23 @@ PlyBody ReadPlyBody(const std::string& path) {
   PlyBody body;
   auto read_value = [&](const std::string& type) {
     double v = 0;
-    if (ascii) in >> v; else v = ReadBinaryValue(in, type, swap);
+    if (ascii) {
+      // strtod, unlike operator>>, reads "nan" and "inf" (kept, marked invalid later).
+      std::string token;
+      if (in >> token) {
+        char* end = nullptr;
+        v = std::strtod(token.c_str(), &end);
+        if (end == token.c_str() || *end != '\0') in.setstate(std::ios::failbit);
+      }
+    } else {
+      v = ReadBinaryValue(in, type, swap);
+    }
     return v;
+  };
+  // A list entry as an index; anything that is not a plausible int becomes INT_MIN
+  // (out of range for a face, a restart for a strip).
+  auto as_index = [](double v) {
+    return v >= -2147483647.0 && v <= 2147483647.0 ? static_cast<int>(v) : std::numeric_limits<int>::min();
   };
   for (const auto& e : elements) {
     const bool is_vertex = e.name == "vertex";
@@ -298,15 +320,16 @@ PlyBody ReadPlyBody(const std::string& path) {
           if (is_vertex) body.vertex_columns[p.name].push_back(v);
           continue;
         }
-        const long long count = static_cast<long long>(read_value(p.count_type));
-        GLINT_CHECK_INPUT(in && count >= 0 && count < (1LL << 31),
+        const double count_value = read_value(p.count_type);
+        GLINT_CHECK_INPUT(in && count_value >= 0 && count_value < static_cast<double>(1LL << 31),
                           path << ": truncated or corrupt PLY body in element " << e.name);
+        const long long count = static_cast<long long>(count_value);
         const bool keep = p.name == "vertex_indices" || p.name == "vertex_index";
         std::vector<int> idx;
         if (keep) idx.reserve(count);
         for (long long k = 0; k < count; ++k) {
           const double v = read_value(p.type);
-          if (keep) idx.push_back(static_cast<int>(v));
+          if (keep) idx.push_back(as_index(v));
         }
         if (!keep) continue;
         if (e.name == "face") body.faces.push_back(std::move(idx));
@@ -342,6 +365,103 @@ void AppendStripTriangles(const std::vector<std::vector<int>>& strips, Mesh* mes
   }
 }
 
+// A PLY mesh through ReadPlyBody: OpenMesh's reader stops at a "nan" in a text
+// PLY and returns what it read so far.
+void ReadPlyMesh(const std::string& path, Mesh* mesh, int* polygons) {
+  const PlyBody body = ReadPlyBody(path);
+  auto col = [&](const char* name) -> const std::vector<double>* {
+    auto it = body.vertex_columns.find(name);
+    return it == body.vertex_columns.end() ? nullptr : &it->second;
+  };
+  const auto *x = col("x"), *y = col("y"), *z = col("z");
+  GLINT_CHECK_INPUT(x && y && z, path << ": PLY vertices have no x, y, z");
+  const auto *nx = col("nx"), *ny = col("ny"), *nz = col("nz");
+  const std::size_t n = static_cast<std::size_t>(body.num_vertices);
+  for (std::size_t i = 0; i < n; ++i) {
+    mesh->positions.emplace_back((*x)[i], (*y)[i], (*z)[i]);
+    if (nx && ny && nz) mesh->normals.emplace_back((*nx)[i], (*ny)[i], (*nz)[i]);
+  }
+  for (const auto& f : body.faces) {
+    if (f.empty()) continue;
+    if (f.size() < 3) {
+      mesh->faces.emplace_back(f[0], f.back(), f.back());  // degenerate: counted by CleanMesh
+      continue;
+    }
+    if (f.size() > 3) ++*polygons;
+    for (std::size_t k = 1; k + 1 < f.size(); ++k) mesh->faces.emplace_back(f[0], f[k], f[k + 1]);
+  }
+  AppendStripTriangles(body.strips, mesh);
+}
+
+// An OBJ mesh: `v`, `vn` and `f` lines (`f v`, `v/vt`, `v//vn`, `v/vt/vn`; 1-based,
+// negative counts back), the rest ignored. OpenMesh's reader skips a `v` line it
+// cannot parse ("nan" included), which would shift every later vertex index.
+void ReadObjMesh(const std::string& path, Mesh* mesh, int* polygons) {
+  std::ifstream in(path);
+  GLINT_CHECK_INPUT(in, path << ": cannot open");
+  auto number = [](const std::string& t, double* v) {
+    char* end = nullptr;
+    *v = std::strtod(t.c_str(), &end);
+    return end != t.c_str() && *end == '\0';
+  };
+  // OBJ index (1-based, negative relative to `count`) to 0-based; INT_MIN when invalid.
+  auto index = [](const std::string& t, std::size_t count, bool* ok) {
+    char* end = nullptr;
+    const long long k = std::strtoll(t.c_str(), &end, 10);
+    *ok = end != t.c_str() && *end == '\0';
+    if (!*ok || k == 0 || k > (1LL << 31) || k < -(1LL << 31)) return std::numeric_limits<int>::min();
+    return static_cast<int>(k > 0 ? k - 1 : static_cast<long long>(count) + k);
+  };
+  std::vector<Eigen::Vector3f> file_normals;
+  std::vector<std::pair<int, int>> corner_normals;  // (vertex, normal) per face corner
+  std::string line;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream ls(line);
+    std::string kw;
+    if (!(ls >> kw)) continue;
+    if (kw == "v" || kw == "vn") {
+      std::string t[3];
+      double c[3];
+      GLINT_CHECK_INPUT(ls >> t[0] >> t[1] >> t[2] && number(t[0], &c[0]) && number(t[1], &c[1]) &&
+                            number(t[2], &c[2]),
+                        path << ":" << line_no << ": `" << kw << "` is not followed by three numbers");
+      (kw == "v" ? mesh->positions : file_normals).emplace_back(c[0], c[1], c[2]);
+    } else if (kw == "f") {
+      std::vector<int> vi;
+      std::string corner;
+      while (ls >> corner) {
+        const std::size_t s1 = corner.find('/');
+        const std::size_t s2 = s1 == std::string::npos ? std::string::npos : corner.find('/', s1 + 1);
+        bool ok = true;
+        vi.push_back(index(corner.substr(0, s1), mesh->positions.size(), &ok));
+        GLINT_CHECK_INPUT(ok, path << ":" << line_no << ": bad face corner '" << corner << "'");
+        if (s2 != std::string::npos && s2 + 1 < corner.size()) {
+          const int ni = index(corner.substr(s2 + 1), file_normals.size(), &ok);
+          GLINT_CHECK_INPUT(ok, path << ":" << line_no << ": bad face corner '" << corner << "'");
+          corner_normals.emplace_back(vi.back(), ni);
+        }
+      }
+      if (vi.empty()) continue;
+      if (vi.size() < 3) {
+        mesh->faces.emplace_back(vi[0], vi.back(), vi.back());  // degenerate: counted by CleanMesh
+        continue;
+      }
+      if (vi.size() > 3) ++*polygons;
+      for (std::size_t k = 1; k + 1 < vi.size(); ++k) mesh->faces.emplace_back(vi[0], vi[k], vi[k + 1]);
+    }
+  }
+  if (!corner_normals.empty()) {
+    const int nv = static_cast<int>(mesh->positions.size());
+    const int nn = static_cast<int>(file_normals.size());
+    mesh->normals.assign(nv, Eigen::Vector3f::Zero());  // vertices without one are not fitted
+    for (const auto& [v, ni] : corner_normals)
+      if (v >= 0 && v < nv && ni >= 0 && ni < nn) mesh->normals[v] = file_normals[ni];
+  }
+}
+
 }  // namespace
 
 Mesh ReadMesh(const std::string& path, MeshReport* report) {
@@ -353,24 +473,21 @@ Mesh ReadMesh(const std::string& path, MeshReport* report) {
   for (auto& c : ext) c = static_cast<char>(std::tolower(c));
   if (ext != ".ply" && ext != ".obj" && ext != ".off" && ext != ".stl")
     GLINT_THROW_INPUT(path << ": unsupported mesh format '" << ext << "' (use PLY or OBJ)");
-  if (ext == ".ply") {
-    std::ifstream in(path, std::ios::binary);
-    PlyHeader header;
-    if (!ParsePlyHeader(in, path, &header)) GLINT_THROW_INPUT(path << ": not a PLY file (no 'ply' first line)");
-  }
   Mesh mesh;
   int polygons = 0;
-  SoupImporter importer(&mesh, &polygons);
-  OpenMesh::IO::Options opt = OpenMesh::IO::Options::VertexNormal;
-  if (!OpenMesh::IO::IOManager().read(path, importer, opt))
-    GLINT_THROW_INPUT(path << ": OpenMesh could not read the mesh (corrupt or unsupported file)");
-  if (mesh.positions.empty()) GLINT_THROW_INPUT(path << ": mesh has no vertices");
-  const bool has_normals = opt.check(OpenMesh::IO::Options::VertexNormal) && importer.TakeNormals();
-  if (!has_normals) mesh.normals.clear();
-  if (ext == ".ply" && mesh.faces.empty()) {
-    const PlyBody body = ReadPlyBody(path);
-    if (body.has_strips) AppendStripTriangles(body.strips, &mesh);
+  if (ext == ".ply") {
+    ReadPlyMesh(path, &mesh, &polygons);
+  } else if (ext == ".obj") {
+    ReadObjMesh(path, &mesh, &polygons);
+  } else {
+    SoupImporter importer(&mesh, &polygons);
+    OpenMesh::IO::Options opt = OpenMesh::IO::Options::VertexNormal;
+    if (!OpenMesh::IO::IOManager().read(path, importer, opt))
+      GLINT_THROW_INPUT(path << ": OpenMesh could not read the mesh (corrupt or unsupported file)");
+    const bool has_normals = opt.check(OpenMesh::IO::Options::VertexNormal) && importer.TakeNormals();
+    if (!has_normals) mesh.normals.clear();
   }
+  if (mesh.positions.empty()) GLINT_THROW_INPUT(path << ": mesh has no vertices");
   r.non_triangle_faces = polygons;
   CleanMesh(&mesh, &r);
   return mesh;

@@ -88,7 +88,9 @@ Photo LoadPhoto(const std::string& path, const PhotoOptions& options) {
 
 bool SampleBilinear(const Photo& photo, const Eigen::Vector2d& px, Eigen::Vector3f* rgb, uint8_t* pixel_flags) {
   *pixel_flags = 0;
-  if (!px.allFinite()) return false;
+  // Range check before the int casts: a huge coordinate must not overflow them.
+  if (!px.allFinite() || px.x() < -1 || px.y() < -1 || px.x() > photo.width() || px.y() > photo.height())
+    return false;
   const int x0 = static_cast<int>(std::floor(px.x()));
   const int y0 = static_cast<int>(std::floor(px.y()));
   const double fx = px.x() - x0, fy = px.y() - y0;

@@ -29,12 +29,14 @@ GBuffer Rasterize(const std::vector<ScreenVertex>& verts, const std::vector<Eige
       const ScreenVertex& c = verts[f[2]];
       if (!a.ok || !b.ok || !c.ok) continue;
       const double miny = std::min({a.y, b.y, c.y}), maxy = std::max({a.y, b.y, c.y});
-      const int y0 = std::max(row_lo, static_cast<int>(std::ceil(miny)));
-      const int y1 = std::min(row_hi, static_cast<int>(std::floor(maxy)));
+      // Bounds clamped to the image before the cast: a huge coordinate (a vertex just
+      // in front of the camera plane) must not overflow int.
+      const int y0 = std::max(row_lo, static_cast<int>(std::ceil(std::max(miny, -1.0))));
+      const int y1 = std::min(row_hi, static_cast<int>(std::floor(std::min(maxy, static_cast<double>(height)))));
       if (y0 > y1) continue;
       const double minx = std::min({a.x, b.x, c.x}), maxx = std::max({a.x, b.x, c.x});
-      const int x0 = std::max(0, static_cast<int>(std::ceil(minx)));
-      const int x1 = std::min(width - 1, static_cast<int>(std::floor(maxx)));
+      const int x0 = std::max(0, static_cast<int>(std::ceil(std::max(minx, -1.0))));
+      const int x1 = std::min(width - 1, static_cast<int>(std::floor(std::min(maxx, static_cast<double>(width)))));
       if (x0 > x1) continue;
       const double area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
       if (!(std::abs(area) > 1e-12)) continue;

@@ -38,7 +38,14 @@ cv::Mat RenderPhong(const Mesh& mesh, const std::vector<PhongParams>& params, co
   GBuffer g = RenderCameraGBuffer(mesh, camera);
   const Eigen::Vector3d light_dir_world = camera.LightDirWorldFromRti(light.dir_rti);
   std::optional<ShadowMap> shadow;
-  if (options.cast_shadows && !options.light_position_world) shadow.emplace(mesh, light_dir_world, options.shadow);
+  // A near light's shadows are approximated by a distant light along the direction
+  // from the falloff reference (the object's centre) to the lamp.
+  if (options.cast_shadows) {
+    const Eigen::Vector3d dir = options.light_position_world
+                                    ? Eigen::Vector3d((*options.light_position_world - options.falloff_reference).normalized())
+                                    : light_dir_world;
+    shadow.emplace(mesh, dir, options.shadow);
+  }
   const Eigen::Vector3d s = light.Rgb();
   cv::Mat out = cv::Mat::zeros(camera.height, camera.width, CV_32FC3);
   const Eigen::Matrix3d world_from_cam_r = camera.RotationCamFromWorld().transpose();

@@ -81,7 +81,9 @@ void DrawChromeSphere(const ChromeSphereEffect& fx, const ChromeSphereTruth& s, 
 
 void DrawColorChecker(const ColorCheckerTruth& chart, const Camera& cam, const Eigen::Vector3d& l,
                       const Eigen::Vector3d& light_rgb, const GBuffer& g, cv::Mat* image) {
-  const Eigen::Vector3d n = chart.right_world.cross(chart.down_world).normalized();  // faces the camera
+  // right x down points away from the camera (camera x right, y down, z forward): the
+  // chart's front normal is down x right.
+  const Eigen::Vector3d n = chart.down_world.cross(chart.right_world).normalized();  // faces the camera
   const double nl = std::max(0.0, n.dot(l));
   for (int y = 0; y < cam.height; ++y) {
     for (int x = 0; x < cam.width; ++x) {

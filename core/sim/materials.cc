@@ -1,6 +1,7 @@
 #include "core/sim/materials.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -27,17 +28,33 @@ std::vector<MerlMaterial> ReadMerlTable(const std::string& path) {
     std::string cell;
     while (std::getline(ls, cell, ',')) cells.push_back(cell);
     GLINT_CHECK_INPUT(cells.size() == 11, path << ":" << line_no << ": expected 11 columns");
-    try {
-      MerlMaterial m;
-      m.index = std::stoi(cells[0]);
-      m.name = cells[1];
-      const Eigen::Vector3d kd(std::stod(cells[2]), std::stod(cells[3]), std::stod(cells[4]));
-      const Eigen::Vector3d ks(std::stod(cells[5]), std::stod(cells[6]), std::stod(cells[7]));
-      m.params = PhongParams::FromAlbedo(kd, ks.mean(), std::stod(cells[10]));
-      out.push_back(m);
-    } catch (const std::exception&) {
-      GLINT_THROW_INPUT(path << ":" << line_no << ": not a number");
-    }
+    // Whole cells only: "0.3x" or "1.5" as an index is a bad row, not 0.3 or 1.
+    auto number = [&](int k) {
+      std::size_t used = 0;
+      double v = 0;
+      try {
+        v = std::stod(cells[k], &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      GLINT_CHECK_INPUT(used > 0 && used == cells[k].size() && std::isfinite(v),
+                        path << ":" << line_no << ": column " << (k + 1) << " is not a finite number ('" << cells[k]
+                             << "')");
+      return v;
+    };
+    MerlMaterial m;
+    const double index = number(0);
+    GLINT_CHECK_INPUT(index == std::floor(index) && std::abs(index) < 1e9,
+                      path << ":" << line_no << ": index must be an integer");
+    m.index = static_cast<int>(index);
+    m.name = cells[1];
+    const Eigen::Vector3d kd(number(2), number(3), number(4));
+    const Eigen::Vector3d ks(number(5), number(6), number(7));
+    const double n = number(10);
+    GLINT_CHECK_INPUT((kd.array() >= 0).all() && (ks.array() >= 0).all() && n > 0,
+                      path << ":" << line_no << ": kd and ks must be >= 0 and n > 0");
+    m.params = PhongParams::FromAlbedo(kd, ks.mean(), n);
+    out.push_back(m);
   }
   return out;
 }

@@ -107,24 +107,24 @@ Camera FrameMesh(const Mesh& mesh, const CameraSpec& spec) {
                       spec.hfov_deg);
 }
 
-SimulatedCapture Simulate(const Scene& scene, const std::function<void(int, int)>& progress) {
-  scene.Check();
-  SimulatedCapture cap;
-  cap.mesh = BuildSceneMesh(scene.mesh);
+CaptureRenderer::CaptureRenderer(const Scene& scene) : scene_(scene) {
+  scene_.Check();
+  SimulatedCapture& cap = base_;
+  cap.mesh = BuildSceneMesh(scene_.mesh);
   GLINT_CHECK_INPUT(cap.mesh.NumFaces() > 0, "scene.mesh: the mesh has no faces to render");
-  cap.truth = AssignMaterials(cap.mesh, scene.material, scene.mesh.data_dir);
-  const Effects& fx = scene.effects;
+  cap.truth = AssignMaterials(cap.mesh, scene_.material, scene_.mesh.data_dir);
+  const Effects& fx = scene_.effects;
   if (!fx.specular)
     for (auto& p : cap.truth) {
       p.ks = 0;
       p.shininess = kMinShininess;
     }
-  cap.camera = FrameMesh(cap.mesh, scene.camera);
+  cap.camera = FrameMesh(cap.mesh, scene_.camera);
   cap.camera.Check();
 
-  Eigen::Vector3d center;
-  double radius;
-  BoundingSphere(cap.mesh, &center, &radius);
+  BoundingSphere(cap.mesh, &center_, &radius_);
+  const Eigen::Vector3d center = center_;
+  const double radius = radius_;
   const Eigen::Matrix3d r_wc = cap.camera.RotationCamFromWorld().transpose();
   const Eigen::Vector3d cam_right = r_wc.col(0), cam_down = r_wc.col(1), to_cam = -r_wc.col(2);
   if (fx.chrome_sphere) {
@@ -161,35 +161,44 @@ SimulatedCapture Simulate(const Scene& scene, const std::function<void(int, int)
     c.patch_linear_rgb = ColorCheckerLinearSrgb();
     cap.color_checker = c;
   }
+}
 
-  const std::vector<Eigen::Vector3d> dirs = SceneLightDirections(scene.lights, scene.seed);
+SimulatedPhoto CaptureRenderer::Render(const Eigen::Vector3d& light_dir_rti, int index) const {
+  const SimulatedCapture& cap = base_;
+  const Effects& fx = scene_.effects;
   const double exposure = fx.saturation ? fx.saturation->exposure : 1.0;
-  RenderOptions ro;
-  ro.cast_shadows = fx.cast_shadows.has_value();
-  ro.specular = fx.specular.has_value();
-  if (fx.ambient) ro.ambient = fx.ambient->rgb;
+  RenderOptions o;
+  o.cast_shadows = fx.cast_shadows.has_value();
+  o.specular = fx.specular.has_value();
+  if (fx.ambient) o.ambient = fx.ambient->rgb;
+  std::mt19937_64 rng(scene_.seed * 1000003ULL + static_cast<uint64_t>(index));
+  LightSpec light;
+  std::ostringstream name;
+  name << "photos/" << std::setw(4) << std::setfill('0') << index << ".png";
+  light.photo_path = name.str();
+  light.dir_rti = ValidateLightDir(light_dir_rti, light.photo_path);
+  light.intensity = scene_.lights.intensity * exposure;
+  light.color = scene_.lights.color;
+  const Camera render_cam = fx.misalignment ? Jitter(cap.camera, *fx.misalignment, radius_, &rng) : cap.camera;
+  const Eigen::Vector3d l_world = render_cam.LightDirWorldFromRti(light.dir_rti);
+  if (fx.light_falloff) {
+    o.light_position_world = center_ + l_world * fx.light_falloff->distance * radius_;
+    o.falloff_reference = center_;
+  }
+  GBuffer g;
+  cv::Mat img = RenderPhong(cap.mesh, cap.truth, render_cam, light, o, &g);
+  if (cap.chrome_sphere) DrawChromeSphere(*fx.chrome_sphere, *cap.chrome_sphere, render_cam, l_world, light.Rgb(), g, &img);
+  if (cap.color_checker) DrawColorChecker(*cap.color_checker, render_cam, l_world, light.Rgb(), g, &img);
+  ApplySensorEffects(fx, render_cam, &rng, &img);
+  return {EncodeImage(fx, img), light};
+}
+
+SimulatedCapture Simulate(const Scene& scene, const std::function<void(int, int)>& progress) {
+  const CaptureRenderer renderer(scene);
+  SimulatedCapture cap = renderer.Capture();
+  const std::vector<Eigen::Vector3d> dirs = SceneLightDirections(scene.lights, scene.seed);
   for (std::size_t i = 0; i < dirs.size(); ++i) {
-    std::mt19937_64 rng(scene.seed * 1000003ULL + i);
-    LightSpec light;
-    std::ostringstream name;
-    name << "photos/" << std::setw(4) << std::setfill('0') << i << ".png";
-    light.photo_path = name.str();
-    light.dir_rti = dirs[i];
-    light.intensity = scene.lights.intensity * exposure;
-    light.color = scene.lights.color;
-    const Camera render_cam = fx.misalignment ? Jitter(cap.camera, *fx.misalignment, radius, &rng) : cap.camera;
-    RenderOptions o = ro;
-    const Eigen::Vector3d l_world = render_cam.LightDirWorldFromRti(light.dir_rti);
-    if (fx.light_falloff) {
-      o.light_position_world = center + l_world * fx.light_falloff->distance * radius;
-      o.falloff_reference = center;
-    }
-    GBuffer g;
-    cv::Mat img = RenderPhong(cap.mesh, cap.truth, render_cam, light, o, &g);
-    if (cap.chrome_sphere) DrawChromeSphere(*fx.chrome_sphere, *cap.chrome_sphere, render_cam, l_world, light.Rgb(), g, &img);
-    if (cap.color_checker) DrawColorChecker(*cap.color_checker, render_cam, l_world, light.Rgb(), g, &img);
-    ApplySensorEffects(fx, render_cam, &rng, &img);
-    cap.photos.push_back({EncodeImage(fx, img), light});
+    cap.photos.push_back(renderer.Render(dirs[i], static_cast<int>(i)));
     if (progress) progress(static_cast<int>(i) + 1, static_cast<int>(dirs.size()));
   }
   return cap;

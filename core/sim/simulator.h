@@ -33,6 +33,24 @@ std::vector<Eigen::Vector3d> SceneLightDirections(const LightsSpec& spec, uint64
 // The automatic camera for a mesh (looking down -z of the world, +y up).
 Camera FrameMesh(const Mesh& mesh, const CameraSpec& spec);
 
+// Renders photos of a scene one light at a time: the simulated camera of a capture
+// loop (the planner's evaluation, the daemon's simulated camera).
+class CaptureRenderer {
+ public:
+  explicit CaptureRenderer(const Scene& scene);
+  // The photo under a light (RTI frame); `index` names it photos/NNNN.png and seeds
+  // its noise and jitter.
+  SimulatedPhoto Render(const Eigen::Vector3d& light_dir_rti, int index) const;
+  // Everything but the photos.
+  const SimulatedCapture& Capture() const { return base_; }
+
+ private:
+  Scene scene_;
+  SimulatedCapture base_;
+  Eigen::Vector3d center_;
+  double radius_ = 1;
+};
+
 // Renders every photo of the scene. `progress(done, total)` is called per photo.
 SimulatedCapture Simulate(const Scene& scene, const std::function<void(int, int)>& progress = {});
 

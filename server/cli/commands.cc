@@ -2,12 +2,20 @@
 
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <iomanip>
+#include <memory>
+#include <opencv2/imgcodecs.hpp>
 #include <mutex>
 #include <sstream>
 
 #include "core/eval/compare.h"
+#include "core/eval/plan_eval.h"
+#include "core/lights/lp_file.h"
+#include "core/plan/coverage.h"
+#include "core/plan/next_light.h"
 #include "core/fit/fitter.h"
+#include "core/gpu/gl_backend.h"
 #include "core/fit/model_io.h"
 #include "core/mesh/mesh_io.h"
 #include "core/photo/photo.h"
@@ -19,6 +27,7 @@
 #include "proto/model_json.h"
 #include "proto/scene_json.h"
 #include "server/cli/args.h"
+#include "server/cli/svg_plot.h"
 
 namespace glint::cli {
 
@@ -88,16 +97,25 @@ class Stopwatch {
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
+Backend ParseBackend(const std::string& s) {
+  if (s == "cpu") return Backend::kCpu;
+  if (s == "gl") return Backend::kGl;
+  if (s == "auto") return Backend::kAuto;
+  GLINT_THROW_INPUT("--backend must be cpu, gl or auto (got '" << s << "')");
+}
+
 struct FitRun {
-  std::vector<VertexModel> model;
-  Mesh mesh;
+  std::unique_ptr<FitBackend> backend;  // outlives the fitter (declared first)
+  std::unique_ptr<Fitter> fitter;
   int photos = 0;
   int skipped = 0;
+  const std::vector<VertexModel>& model() const { return fitter->Model(); }
+  const Mesh& mesh() const { return fitter->GetMesh(); }
 };
 
 FitRun FitFromFiles(const std::string& mesh_path, const std::string& camera_path, const std::string& lights_path,
                     const FitterOptions& options, const PhotoOptions& photo_options, bool incremental,
-                    bool skip_bad_photos, std::ostream& err) {
+                    bool skip_bad_photos, std::ostream& err, Backend backend = Backend::kCpu) {
   MeshReport report;
   Mesh mesh = ReadMesh(mesh_path, &report);
   err << "mesh: " << mesh_path << ": " << mesh.NumVertices() << " vertices, " << mesh.NumFaces() << " faces\n";
@@ -105,13 +123,21 @@ FitRun FitFromFiles(const std::string& mesh_path, const std::string& camera_path
   const Camera camera = proto::ReadCameraFile(camera_path);
   const std::vector<LightSpec> lights = proto::ReadLightsFile(lights_path);
   GLINT_CHECK_INPUT(!lights.empty(), lights_path << ": no photos listed");
-  Fitter fitter(mesh, camera, options);
+  FitRun run;
+  std::string note;
+  run.backend = gpu::CreateBackend(backend, &note);
+  if (!note.empty()) err << "backend: " << note << "\n";
+  run.fitter = std::make_unique<Fitter>(mesh, camera, options);
+  Fitter& fitter = *run.fitter;
+  if (run.backend) {
+    fitter.SetBackend(run.backend.get());
+    err << "backend: " << fitter.BackendName() << "\n";
+  }
   std::mutex err_mutex;
   fitter.SetProgress([&](const char* stage, int done, int total) {
     std::lock_guard<std::mutex> lock(err_mutex);
     err << "\r" << stage << ": " << done << "/" << total << " vertices" << (done == total ? "\n" : "") << std::flush;
   });
-  FitRun run;
   for (std::size_t i = 0; i < lights.size(); ++i) {
     try {
       const Photo photo = LoadPhoto(lights[i].photo_path, photo_options);
@@ -128,8 +154,6 @@ FitRun FitFromFiles(const std::string& mesh_path, const std::string& camera_path
   GLINT_CHECK_INPUT(run.photos > 0, "no usable photo");
   if (incremental) fitter.Converge();
   else fitter.FitAll();
-  run.model = fitter.Model();
-  run.mesh = fitter.GetMesh();
   return run;
 }
 
@@ -140,7 +164,200 @@ void PrintCoverage(const std::vector<VertexModel>& model, std::ostream& out) {
       << ", well_determined " << counts[3] << " (of " << model.size() << " vertices)\n";
 }
 
+RigLimits ParseRigLimits(const Args& args) {
+  RigLimits limits;
+  limits.min_elevation_deg = args.GetDouble("min-elevation", limits.min_elevation_deg);
+  limits.max_elevation_deg = args.GetDouble("max-elevation", limits.max_elevation_deg);
+  if (args.Has("block")) {
+    std::stringstream ss(args.Get("block"));
+    std::string cone;
+    while (std::getline(ss, cone, ';')) {
+      const Eigen::Vector3d v = ParseVec3(cone, "--block (azimuth,elevation,half_angle)");
+      limits.blocked.push_back({RtiFromAzEl(v.x(), v.y()), v.z()});
+    }
+  }
+  if (args.Has("reachable")) {
+    for (const auto& l : ReadLpFile(args.Get("reachable"))) limits.reachable.push_back(l.dir_rti);
+  }
+  limits.Check();
+  return limits;
+}
+
+void PrintSummary(const CoverageSummary& s, std::ostream& out) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "coverage (area of the visible surface): none %.1f%%, diffuse %.1f%%, specular %.1f%%, "
+                "well_determined %.1f%%; mean uncertainty %.3f\n",
+                100 * s.area_fraction[0], 100 * s.area_fraction[1], 100 * s.area_fraction[2], 100 * s.area_fraction[3],
+                s.mean_uncertainty);
+  out << buf;
+}
+
+void PrintPlan(const PlanResult& plan, std::ostream& out) {
+  char buf[256];
+  out << "| rank | direction (RTI x, y, z) | azimuth deg | elevation deg | expected gain (area fraction) |\n"
+         "|------|-------------------------|-------------|---------------|-------------------------------|\n";
+  for (std::size_t i = 0; i < plan.suggestions.size(); ++i) {
+    const auto& s = plan.suggestions[i];
+    std::snprintf(buf, sizeof buf, "| %4zu | %7.4f %7.4f %7.4f | %11.1f | %13.1f | %29.4f |\n", i + 1, s.dir_rti.x(),
+                  s.dir_rti.y(), s.dir_rti.z(), s.azel.azimuth_deg, s.azel.elevation_deg, s.gain_fraction);
+    out << buf;
+  }
+  if (plan.stop) out << "stop: " << plan.reason << "\n";
+}
+
 }  // namespace
+
+int RunSuggest(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
+  Args args(argv,
+            {"mesh", "camera", "lights", "k", "planner", "min-elevation", "max-elevation", "block", "reachable",
+             "coverage-map", "uncertainty-map", "view", "encoding"},
+            {});
+  PlannerOptions po;
+  const std::string planner = args.Get("planner", "uncertainty");
+  if (planner == "uncertainty") po.method = PlannerMethod::kUncertainty;
+  else if (planner == "seed-bins") po.method = PlannerMethod::kSeedBins;
+  else GLINT_THROW_INPUT("--planner must be uncertainty or seed-bins (got '" << planner << "')");
+  po.top_k = args.GetInt("k", 3);
+  po.limits = ParseRigLimits(args);
+  po.Check();
+  FitterOptions options;
+  PhotoOptions photo_options;
+  photo_options.encoding = ParseEncoding(args.Get("encoding", "auto"));
+  const FitRun run = FitFromFiles(args.Get("mesh"), args.Get("camera"), args.Get("lights"), options, photo_options,
+                                  true, false, err);
+  const Fitter& f = *run.fitter;
+  PrintSummary(SummarizeCoverage(f.GetMesh(), f.Geometry(), f.Model(), options.fit), out);
+  const PlanResult plan =
+      SuggestLights(f.GetMesh(), f.GetCamera(), f.Geometry(), f.Photos(), f.Model(), options.fit, options.sampler, po);
+  PrintPlan(plan, out);
+  const Camera view = args.Has("view") ? proto::ReadCameraFile(args.Get("view")) : f.GetCamera();
+  if (args.Has("coverage-map")) {
+    GLINT_CHECK_INPUT(cv::imwrite(args.Get("coverage-map"),
+                                  RenderCoverageMap(f.GetMesh(), f.Model(), view, CoverageMapKind::kClass, options.fit)),
+                      args.Get("coverage-map") << ": could not write");
+  }
+  if (args.Has("uncertainty-map")) {
+    GLINT_CHECK_INPUT(cv::imwrite(args.Get("uncertainty-map"), RenderCoverageMap(f.GetMesh(), f.Model(), view,
+                                                                                 CoverageMapKind::kUncertainty, options.fit)),
+                      args.Get("uncertainty-map") << ": could not write");
+  }
+  return 0;
+}
+
+Scene PlanEvalScene(const std::string& name) {
+  std::string json;
+  if (name == "sphere") {
+    json = R"({"version": 1, "seed": 21, "mesh": {"builtin": "sphere", "subdivisions": 4},
+      "material": {"type": "patches", "axis": "x", "bands": 3, "materials": [
+        {"kd": 0.7, "color": [1.0, 0.55, 0.35], "ks": 0.35, "shininess": 40},
+        {"kd": 0.5, "color": [0.4, 0.7, 1.0], "ks": 0.25, "shininess": 15},
+        {"kd": 0.6, "color": [0.9, 0.9, 0.85], "ks": 0.4, "shininess": 80}]},
+      "camera": {"width": 320, "height": 320},
+      "effects": {"cast_shadows": {}, "specular": {}, "sensor_noise": {"read_sigma": 0.01}}})";
+  } else if (name == "bunny") {
+    json = R"({"version": 1, "seed": 22, "mesh": {"builtin": "bunny"},
+      "material": {"type": "merl", "rows": [25, 27, 44, 47], "axis": "y", "bands": 4},
+      "camera": {"width": 480, "height": 480},
+      "effects": {"cast_shadows": {}, "specular": {}, "sensor_noise": {"read_sigma": 0.01}}})";
+  } else if (name == "concave") {
+    json = R"({"version": 1, "seed": 23, "mesh": {"builtin": "concave", "subdivisions": 4},
+      "material": {"type": "uniform", "params": {"kd": 0.6, "color": [0.9, 0.8, 0.7], "ks": 0.3, "shininess": 30}},
+      "camera": {"width": 320, "height": 320, "hfov_deg": 25},
+      "effects": {"cast_shadows": {}, "specular": {}, "sensor_noise": {"read_sigma": 0.01}}})";
+  } else {
+    GLINT_THROW_INPUT("--scenes: unknown scene '" << name << "' (sphere, bunny, concave)");
+  }
+  return proto::SceneFromJson(proto::ParseJson(json, "plan-eval scene " + name), "", "plan-eval scene " + name);
+}
+
+int RunPlanEval(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
+  Args args(argv, {"scenes", "strategies", "max-photos", "out", "min-elevation", "max-elevation", "block"}, {});
+  std::vector<std::string> scenes, strategies;
+  for (auto* list : {&scenes, &strategies}) {
+    std::stringstream ss(args.Get(list == &scenes ? "scenes" : "strategies",
+                                  list == &scenes ? "sphere,bunny,concave" : "seed-bins,uncertainty,spiral,random"));
+    std::string item;
+    while (std::getline(ss, item, ',')) list->push_back(item);
+  }
+  CaptureLoopOptions lo;
+  lo.max_photos = args.GetInt("max-photos", 64);
+  lo.checkpoints.clear();
+  for (int c : {16, 32, 64})
+    if (c <= lo.max_photos) lo.checkpoints.push_back(c);
+  lo.planner.limits = ParseRigLimits(args);
+  if (!args.Has("block")) lo.planner.limits.blocked.push_back({Eigen::Vector3d::UnitZ(), 5.0});  // the camera
+  std::vector<LightStrategy> strats;
+  for (const auto& s : strategies) {
+    if (s == "seed-bins") strats.push_back(LightStrategy::kSeedBins);
+    else if (s == "uncertainty") strats.push_back(LightStrategy::kUncertainty);
+    else if (s == "spiral") strats.push_back(LightStrategy::kSpiral);
+    else if (s == "random") strats.push_back(LightStrategy::kRandom);
+    else GLINT_THROW_INPUT("--strategies: unknown strategy '" << s << "'");
+  }
+  std::vector<PlotPanel> panels;
+  char buf[512];
+  out << "| scene | strategy | coverable | photos to 50% / 75% / 95% | well_determined at 16 / 32 / 64 | albedo RMSE at 16 / 32 / 64 "
+         "| ks rel.err at 16 / 32 / 64 | shininess rel.err at 16 / 32 / 64 |\n"
+         "|---|---|---|---|---|---|---|---|\n";
+  for (const auto& name : scenes) {
+    const Scene scene = PlanEvalScene(name);
+    PlotPanel panel;
+    panel.title = name;
+    panel.x_label = "photos";
+    panel.y_label = "well_determined fraction of coverable area";
+    for (LightStrategy st : strats) {
+      const CaptureLoopResult r = RunCaptureLoop(scene, st, lo, [&](int n) {
+        err << "\r" << name << " " << LightStrategyName(st) << ": " << n << "/" << lo.max_photos << std::flush;
+      });
+      err << "\n";
+      PlotSeries series;
+      series.label = LightStrategyName(st);
+      for (std::size_t i = 0; i < r.well_determined_fraction.size(); ++i) {
+        series.x.push_back(static_cast<double>(i + 1));
+        series.y.push_back(r.well_determined_fraction[i]);
+      }
+      panel.series.push_back(series);
+      auto at = [&](int n) { return n <= static_cast<int>(r.well_determined_fraction.size()) ? r.well_determined_fraction[n - 1] : 0.0; };
+      std::string wd, alb, ks, sh;
+      for (int c : {16, 32, 64}) {
+        std::snprintf(buf, sizeof buf, "%s%.3f", wd.empty() ? "" : " / ", at(c));
+        wd += buf;
+        const LoopCheckpoint* cp = nullptr;
+        for (const auto& k : r.checkpoints) if (k.photos == c) cp = &k;
+        std::snprintf(buf, sizeof buf, "%s%.4f", alb.empty() ? "" : " / ", cp ? cp->albedo_rmse : 0.0);
+        alb += buf;
+        std::snprintf(buf, sizeof buf, "%s%.3f", ks.empty() ? "" : " / ", cp ? cp->ks_rel_error : 0.0);
+        ks += buf;
+        std::snprintf(buf, sizeof buf, "%s%.3f", sh.empty() ? "" : " / ", cp ? cp->shininess_rel_error : 0.0);
+        sh += buf;
+      }
+      std::string to_target;
+      for (double level : {0.5, 0.75, 0.95}) {
+        int n = -1;
+        for (std::size_t i = 0; i < r.well_determined_fraction.size() && n < 0; ++i)
+          if (r.well_determined_fraction[i] >= level) n = static_cast<int>(i) + 1;
+        to_target += (to_target.empty() ? "" : " / ") + (n > 0 ? std::to_string(n) : "> " + std::to_string(lo.max_photos));
+      }
+      std::snprintf(buf, sizeof buf, "| %s | %s | %.0f%% | %s | %s | %s | %s | %s |\n", name.c_str(),
+                    LightStrategyName(st), 100 * r.coverable_area_fraction, to_target.c_str(), wd.c_str(), alb.c_str(),
+                    ks.c_str(), sh.c_str());
+      out << buf << std::flush;
+    }
+    panels.push_back(panel);
+  }
+  if (args.Has("out")) {
+    fs::create_directories(args.Get("out"));
+    const std::string path = (fs::path(args.Get("out")) / "plan_eval.svg").string();
+    std::ofstream svg(path);
+    std::string cmd = "glint plan-eval";
+    for (const auto& a : argv) cmd += " " + a;
+    svg << RenderSvgPlot(panels, cmd);
+    GLINT_CHECK_INPUT(svg.good(), path << ": could not write");
+    out << "plot: " << path << "\n";
+  }
+  return 0;
+}
 
 int RunSimulate(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   Args args(argv, {"out"}, {}, 1);
@@ -167,7 +384,8 @@ int RunSimulate(const std::vector<std::string>& argv, std::ostream& out, std::os
 }
 
 int RunFit(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
-  Args args(argv, {"mesh", "camera", "lights", "out", "json", "method", "cycles", "encoding", "loss", "loss-scale"},
+  Args args(argv,
+            {"mesh", "camera", "lights", "out", "json", "method", "cycles", "encoding", "loss", "loss-scale", "backend"},
             {"incremental", "skip-bad-photos", "no-shadows"});
   FitterOptions options;
   options.fit.method = ParseMethod(args.Get("method", "robust"));
@@ -179,14 +397,15 @@ int RunFit(const std::vector<std::string>& argv, std::ostream& out, std::ostream
   photo_options.encoding = ParseEncoding(args.Get("encoding", "auto"));
   Stopwatch sw;
   const FitRun run = FitFromFiles(args.Get("mesh"), args.Get("camera"), args.Get("lights"), options, photo_options,
-                                  args.Has("incremental"), args.Has("skip-bad-photos"), err);
+                                  args.Has("incremental"), args.Has("skip-bad-photos"), err,
+                                  ParseBackend(args.Get("backend", "cpu")));
   const std::string out_path = args.Get("out");
-  WriteModelPly(out_path, run.mesh, run.model);
-  if (args.Has("json")) proto::WriteJsonFile(args.Get("json"), proto::ModelToJson(run.model));
-  out << "fitted " << run.mesh.NumVertices() << " vertices from " << run.photos << " photos"
+  WriteModelPly(out_path, run.mesh(), run.model());
+  if (args.Has("json")) proto::WriteJsonFile(args.Get("json"), proto::ModelToJson(run.model()));
+  out << "fitted " << run.mesh().NumVertices() << " vertices from " << run.photos << " photos"
       << (run.skipped ? " (" + std::to_string(run.skipped) + " skipped)" : std::string()) << " in " << std::fixed
       << std::setprecision(2) << sw.Seconds() << " s -> " << out_path << "\n";
-  PrintCoverage(run.model, out);
+  PrintCoverage(run.model(), out);
   return 0;
 }
 
@@ -241,12 +460,12 @@ int RunDemo(const std::vector<std::string>& argv, std::ostream& out, std::ostrea
                                     (fs::path(dir) / "lights.lp").string(), options, PhotoOptions{}, false, false, err);
     const char* name = method == FitMethod::kRobust ? "robust" : "seed";
     const std::string fit_path = (fs::path(dir) / (std::string("fit_") + name + ".ply")).string();
-    WriteModelPly(fit_path, run.mesh, run.model);
+    WriteModelPly(fit_path, run.mesh(), run.model());
     const ModelFile truth = ReadModelPly((fs::path(dir) / "truth.ply").string());
     out << "\n--method " << name << " (" << std::setprecision(2) << fsw.Seconds() << " s): glint compare --truth "
         << (fs::path(dir) / "truth.ply").string() << " --fit " << fit_path << "\n";
-    PrintCoverage(run.model, out);
-    out << FormatCompareTable(CompareModels(truth.model, run.model));
+    PrintCoverage(run.model(), out);
+    out << FormatCompareTable(CompareModels(truth.model, run.model()));
   }
   return 0;
 }

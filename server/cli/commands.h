@@ -12,6 +12,9 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
 int RunFit(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunRelight(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunCompare(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int RunSuggest(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int RunPlanEval(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int RunBench(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunDemo(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 
 // The built-in demo scene (JSON text), also used by glintd's simulated camera.

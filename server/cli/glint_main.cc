@@ -16,11 +16,20 @@ const char* kUsage = R"(usage: glint COMMAND [options]
       mesh.ply, truth.ply, scene_truth.json
   fit --mesh M --camera C.json --lights L.lp|L.json --out R.ply [--json R.json]
       [--method seed|robust] [--cycles N] [--encoding auto|linear|srgb]
-      [--loss cauchy|huber|none] [--loss-scale S] [--incremental]
+      [--loss cauchy|huber|none] [--loss-scale S] [--incremental] [--backend cpu|gl|auto]
       [--skip-bad-photos] [--no-shadows]
   relight --fit R.ply --camera C.json --light x,y,z --out IMG.png
       [--intensity I] [--no-shadows] [--linear16]
   compare --truth T.ply --fit R.ply
+  suggest --mesh M --camera C.json --lights L.lp [--k 3] [--planner uncertainty|seed-bins]
+      [--min-elevation DEG] [--max-elevation DEG] [--block "az,el,half;..."] [--reachable DOME.lp]
+      [--coverage-map PNG] [--uncertainty-map PNG] [--view CAMERA.json]
+      fit incrementally, print the coverage summary and the next lights (azimuth/elevation)
+  plan-eval [--scenes sphere,bunny,concave] [--strategies seed-bins,uncertainty,spiral,random]
+      [--max-photos 64] [--out DIR] [rig limits as for suggest]
+      simulated capture loops: photos to 95% well_determined, errors at 16/32/64, plot
+  bench [--vertices 10000,100000,1000000] [--photos 16,64,256] [--backends cpu,gl] [--cycles 4]
+      fit throughput per optimisation cycle, CPU and GL, beside the memory bandwidth
   demo [--out DIR]
       simulate the built-in demo scene, fit it with both methods, print the tables
 )";
@@ -32,7 +41,8 @@ int main(int argc, char** argv) {
   const std::map<std::string, Command> commands = {
       {"simulate", &glint::cli::RunSimulate}, {"fit", &glint::cli::RunFit},
       {"relight", &glint::cli::RunRelight},   {"compare", &glint::cli::RunCompare},
-      {"demo", &glint::cli::RunDemo}};
+      {"suggest", &glint::cli::RunSuggest},   {"plan-eval", &glint::cli::RunPlanEval},
+      {"bench", &glint::cli::RunBench},       {"demo", &glint::cli::RunDemo}};
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
     std::cout << kUsage;
     return argc < 2 ? 2 : 0;

@@ -135,4 +135,33 @@ inline Mesh MakeIcosphere(int subdivisions, double radius = 1.0,
   return mesh;
 }
 
+// A flat square grid in the plane z = `z` over [lo, hi]^2 (x and y), `cells` x `cells`
+// quads, counter-clockwise seen from +z, normals +z.
+inline Mesh MakeGridPlane(double lo, double hi, double z, int cells) {
+  Mesh mesh;
+  for (int j = 0; j <= cells; ++j)
+    for (int i = 0; i <= cells; ++i) {
+      const double x = lo + (hi - lo) * i / cells, y = lo + (hi - lo) * j / cells;
+      mesh.positions.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
+      mesh.normals.push_back(Eigen::Vector3f::UnitZ());
+    }
+  auto idx = [cells](int i, int j) { return j * (cells + 1) + i; };
+  for (int j = 0; j < cells; ++j)
+    for (int i = 0; i < cells; ++i) {
+      mesh.faces.emplace_back(idx(i, j), idx(i + 1, j), idx(i + 1, j + 1));
+      mesh.faces.emplace_back(idx(i, j), idx(i + 1, j + 1), idx(i, j + 1));
+    }
+  mesh.valid.assign(mesh.positions.size(), 1);
+  return mesh;
+}
+
+// Appends `b` to `a` (indices of b shifted).
+inline void AppendMesh(Mesh* a, const Mesh& b) {
+  const int offset = a->NumVertices();
+  a->positions.insert(a->positions.end(), b.positions.begin(), b.positions.end());
+  a->normals.insert(a->normals.end(), b.normals.begin(), b.normals.end());
+  a->valid.insert(a->valid.end(), b.valid.begin(), b.valid.end());
+  for (const auto& f : b.faces) a->faces.push_back(f + Eigen::Vector3i::Constant(offset));
+}
+
 }  // namespace glint::testing

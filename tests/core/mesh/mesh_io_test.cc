@@ -207,6 +207,47 @@ TEST(ReadMesh, BinaryPlyNanVertexMarkedInvalid) {
   ExpectUnitOrZeroNormals(m);
 }
 
+TEST(ReadMesh, AsciiNanCoordinatesKeepEveryIndexInPlace) {
+  // "nan" / "inf" in a text file: the vertex is kept (invalid), its faces removed,
+  // and no later index moves.
+  TempDir dir;
+  const std::string ply = dir.File("nan_ascii.ply");
+  WriteTextFile(ply,
+                "ply\nformat ascii 1.0\nelement vertex 6\nproperty float x\nproperty float y\nproperty float z\n"
+                "element face 3\nproperty list uchar int vertex_indices\nend_header\n"
+                "0 0 0\n1 0 0\n0 1 0\nnan 0 0\n1 1 0\n2 -inf 0\n"
+                "3 0 1 2\n3 1 3 2\n3 1 4 2\n");
+  const std::string obj = dir.File("nan.obj");
+  WriteTextFile(obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nv nan 0 0\nv 1 1 0\nv 2 -inf 0\nf 1 2 3\nf 2 4 3\nf 2 5 3\n");
+  for (const std::string& path : {ply, obj}) {
+    SCOPED_TRACE(path);
+    MeshReport r;
+    const Mesh m = ReadMesh(path, &r);
+    ASSERT_EQ(m.NumVertices(), 6);
+    EXPECT_EQ(m.positions[4], Eigen::Vector3f(1, 1, 0)) << "vertices after the NaN one keep their index";
+    EXPECT_EQ(r.nonfinite_vertices, 2);
+    EXPECT_EQ(m.valid[3], 0);
+    EXPECT_EQ(m.valid[5], 0);
+    EXPECT_EQ(r.faces_on_invalid_vertices, 1);
+    ASSERT_EQ(m.NumFaces(), 2);
+    EXPECT_EQ(m.faces[1], Eigen::Vector3i(1, 4, 2));
+    EXPECT_EQ(r.out_of_range_faces, 0);
+    ExpectUnitOrZeroNormals(m);
+  }
+}
+
+TEST(ReadMesh, ObjVertexThatIsNotANumberIsNamed) {
+  TempDir dir;
+  const std::string path = dir.File("bad_vertex.obj");
+  WriteTextFile(path, "v 0 0 0\nv 1 0 0\nv 0 one 0\nf 1 2 3\n");
+  try {
+    ReadMesh(path);
+    ADD_FAILURE() << "no exception";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ":3"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ReadMesh, ObjQuadsAndPolygonsTriangulated) {
   TempDir dir;
   const std::string path = dir.File("quad.obj");
@@ -270,8 +311,9 @@ TEST(ReadMesh, ObjWithFileNormalsKeepsThem) {
   const std::string path = dir.File("normals.obj");
   WriteTextFile(path,
                 "v 0 0 0\nv 1 0 0\nv 0 1 0\n"
+                "vt 0 0\nvt 1 0\nvt 0 1\n"
                 "vn 0 0 2\nvn 0 0 2\nvn 0 0.6 0.8\n"
-                "f 1//1 2//2 3//3\n");
+                "f 1/1/1 2/2/2 -1/3/-1\n");
   MeshReport r;
   const Mesh m = ReadMesh(path, &r);
   ASSERT_EQ(m.NumVertices(), 3);
@@ -315,13 +357,15 @@ TEST(ReadMeshErrors, CorruptPlyHeader) {
 TEST(ReadMeshErrors, HugeElementCountIsRefusedWithoutAllocating) {
   TempDir dir;
   for (const char* format : {"ascii", "binary_little_endian"}) {
-    SCOPED_TRACE(format);
-    const std::string path = dir.File(std::string("huge_") + format + ".ply");
-    WriteTextFile(path, std::string("ply\nformat ") + format +
-                            " 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\n"
-                            "property float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n");
-    ExpectReadMeshInputError(path);
-    EXPECT_THROW(ReadPlyProperties(path, {}, {}), InputError);
+    for (const char* count : {"2000000000", "4000000000"}) {
+      SCOPED_TRACE(std::string(format) + " " + count);
+      const std::string path = dir.File(std::string("huge_") + format + count + ".ply");
+      WriteTextFile(path, std::string("ply\nformat ") + format + " 1.0\nelement vertex " + count +
+                              "\nproperty float x\nproperty float y\n"
+                              "property float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n");
+      ExpectReadMeshInputError(path);
+      EXPECT_THROW(ReadPlyProperties(path, {}, {}), InputError);
+    }
   }
 }
 
@@ -477,15 +521,21 @@ TEST(WritePly, UnwritableDirectoryIsInputError) {
   EXPECT_THROW(WritePly(path, glint::testing::MakeIcosphere(0), {}), InputError);
 }
 
-TEST(ReadPlyProperties, AsciiEightBitCustomPropertyIsRefusedNotMisread) {
-  // OpenMesh reads such values as characters ("65" -> '6'), shifting every later value.
+TEST(ReadPlyProperties, AsciiEightBitCustomPropertyIsReadAsNumbers) {
+  // OpenMesh alone reads such values as characters ("65" -> '6'), shifting every later value.
   TempDir dir;
   const std::string path = dir.File("ascii_uchar.ply");
   WriteTextFile(path,
                 "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
-                "property uchar quality\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
-                "0 0 0 65\n1 0 0 3\n0 1 0 7\n3 0 1 2\n");
-  EXPECT_THROW(ReadPlyProperties(path, {}, {"quality"}), InputError);
+                "property uchar quality\nproperty float kd\nelement face 1\nproperty list uchar int vertex_indices\n"
+                "end_header\n0 0 0 65 0.5\n1 0 0 3 0.25\n0 1 0 7 1\n3 0 1 2\n");
+  const PlyContents c = ReadPlyProperties(path, {"kd"}, {"quality"});
+  ASSERT_EQ(c.mesh.NumVertices(), 3);
+  EXPECT_EQ(c.mesh.positions[2], Eigen::Vector3f(0, 1, 0));
+  ASSERT_EQ(c.mesh.NumFaces(), 1);
+  EXPECT_EQ(c.mesh.faces[0], Eigen::Vector3i(0, 1, 2));
+  EXPECT_EQ(c.uchars.at("quality"), (std::vector<uint8_t>{65, 3, 7}));
+  EXPECT_EQ(c.floats.at("kd"), (std::vector<float>{0.5f, 0.25f, 1.f}));
   // ReadMesh does not read custom properties and is unaffected.
   const Mesh m = ReadMesh(path);
   ASSERT_EQ(m.NumVertices(), 3);

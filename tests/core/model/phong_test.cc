@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -54,7 +55,9 @@ TEST(Phong, NonNegativeAndBoundedForUnitLight) {
     ASSERT_TRUE(f.allFinite());
     ASSERT_GE(f.minCoeff(), 0.0);
     ASSERT_LE(f.maxCoeff(), albedo.maxCoeff() + ks + 1e-12);
-    if (n.dot(l) <= 0) ASSERT_EQ(f, Eigen::Vector3d::Zero()) << "light behind the surface";
+    if (n.dot(l) <= 0) {
+      ASSERT_EQ(f, Eigen::Vector3d::Zero()) << "light behind the surface";
+    }
   }
 }
 

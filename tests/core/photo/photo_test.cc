@@ -138,7 +138,8 @@ TEST(LoadPhoto, FloatTiffWithNonFinitePixels) {
   img.at<cv::Vec3f>(2, 3)[2] = std::numeric_limits<float>::infinity();
   img.at<cv::Vec3f>(0, 0) = cv::Vec3f(0.1f, 0.2f, 1.0f);  // at the float maximum (1.0)
   const std::string path = dir.File("float.tif");
-  ASSERT_TRUE(cv::imwrite(path, img));
+  // Uncompressed: OpenCV's default for float RGB TIFF is the lossy SGILOG encoding.
+  ASSERT_TRUE(cv::imwrite(path, img, {cv::IMWRITE_TIFF_COMPRESSION, 1}));
   const Photo p = LoadPhoto(path);
   EXPECT_EQ(p.bit_depth, 32);
   EXPECT_EQ(p.encoding, PhotoEncoding::kLinear);

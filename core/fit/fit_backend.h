@@ -1,0 +1,35 @@
+#pragma once
+// Where the per-vertex robust fit runs. The CPU reference (core/fit) is always
+// built; core/gpu adds a GL backend (its own target) behind this interface, created
+// by the caller (the CLI, the daemon's GPU owner thread) and handed to the Fitter.
+#include <string>
+#include <vector>
+
+#include "core/fit/samples.h"
+#include "core/fit/vertex_model.h"
+
+namespace glint {
+
+enum class Backend {
+  kCpu,   // the double-precision reference
+  kGl,    // compute shaders through EGL (error when no context can be made)
+  kAuto,  // GL when a context can be made, else CPU (saying why)
+};
+
+class FitBackend {
+ public:
+  virtual ~FitBackend() = default;
+  virtual std::string Name() const = 0;
+  // Rounds a photo's samples to what the backend stores (e.g. half floats), so the
+  // CPU-side finishing works on exactly the backend's inputs.
+  virtual void PrepareSamples(PhotoSamples* samples) const = 0;
+  virtual void SetGeometry(const VertexGeometry& geom) = 0;
+  // photos[first..] are new since the last call.
+  virtual void AddPhotos(const std::vector<PhotoSamples>& photos, std::size_t first) = 0;
+  // The robust fit of every vertex (warm-started from the backend's own last state
+  // when `warm`), at most max_steps LM steps each.
+  virtual std::vector<VertexModel> Fit(const VertexGeometry& geom, const std::vector<PhotoSamples>& photos,
+                                       const FitOptions& options, bool warm, int max_steps) = 0;
+};
+
+}  // namespace glint

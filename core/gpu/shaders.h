@@ -1,0 +1,7 @@
+#pragma once
+// Shader sources from core/gpu/shaders/, embedded at build time.
+namespace glint::gpu::shaders {
+extern const char* const kShader_phong_glsl;
+extern const char* const kShader_phong_eval_comp;
+extern const char* const kShader_robust_fit_comp;
+}  // namespace glint::gpu::shaders

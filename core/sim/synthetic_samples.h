@@ -1,0 +1,20 @@
+#pragma once
+// Vertex-photo samples drawn straight from the Phong model (no mesh, no rendering):
+// large, cheap inputs for benchmarks and backend parity at scale.
+#include <cstdint>
+#include <vector>
+
+#include "core/fit/samples.h"
+#include "core/model/phong.h"
+
+namespace glint {
+
+struct SyntheticSamples {
+  VertexGeometry geometry;            // normals on the camera-facing hemisphere, E = +z
+  std::vector<PhotoSamples> photos;   // spiral lights, 1% noise, unusable where N.L <= 0
+  std::vector<PhongParams> truth;
+};
+
+SyntheticSamples MakeSyntheticSamples(int num_vertices, int num_photos, uint64_t seed);
+
+}  // namespace glint

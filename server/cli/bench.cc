@@ -1,0 +1,161 @@
+// glint bench: throughput of the per-vertex fit per optimisation cycle, CPU and GL,
+// with the machine's measured memory bandwidth beside it. Inputs are synthetic
+// samples drawn from the Phong model (core/sim/synthetic_samples.h).
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "core/fit/robust_fit.h"
+#include "core/gpu/gl_fitter.h"
+#include "core/sim/synthetic_samples.h"
+#include "core/util/error.h"
+#include "core/util/parallel.h"
+#include "server/cli/args.h"
+#include "server/cli/commands.h"
+
+namespace glint::cli {
+namespace {
+
+double Now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// Best of three parallel sums over 1 GiB: the streaming read bandwidth, GB/s.
+double MeasureBandwidth() {
+  const std::size_t n = (1ull << 30) / sizeof(float);
+  std::vector<float> a(n, 1.0f);
+  double best = 0;
+  for (int rep = 0; rep < 3; ++rep) {
+    std::vector<double> partial(NumThreads() * 8, 0.0);
+    const double t0 = Now();
+    ParallelFor(n, [&](std::size_t b, std::size_t e) {
+      double s0 = 0, s1 = 0, s2 = 0, s3 = 0;  // double: a float sum stops at 2^24
+      std::size_t i = b;
+      for (; i + 4 <= e; i += 4) {
+        s0 += a[i];
+        s1 += a[i + 1];
+        s2 += a[i + 2];
+        s3 += a[i + 3];
+      }
+      for (; i < e; ++i) s0 += a[i];
+      partial[(b * NumThreads()) / n] += s0 + s1 + s2 + s3;
+    }, 1 << 20);
+    const double dt = Now() - t0;
+    double total = 0;
+    for (double p : partial) total += p;
+    if (total != static_cast<double>(n)) std::fprintf(stderr, "bandwidth check sum off: %f\n", total);
+    best = std::max(best, n * sizeof(float) / dt / 1e9);
+  }
+  return best;
+}
+
+double PeakRssGb() {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0 / 1024.0;
+  return 0;
+}
+
+std::vector<int> ParseList(const std::string& s, const char* what) {
+  std::vector<int> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    try {
+      out.push_back(std::stoi(item));
+    } catch (const std::exception&) {
+      GLINT_THROW_INPUT(what << ": expected comma-separated integers, got '" << s << "'");
+    }
+    GLINT_CHECK_INPUT(out.back() > 0, what << ": values must be positive");
+  }
+  return out;
+}
+
+// CPU seconds for `cycles` fixed LM cycles over every vertex (samples gathered per
+// vertex inside the loop, as the Fitter does).
+double CpuCycles(const SyntheticSamples& s, const std::vector<VertexModel>& warm, const FitOptions& o, int cycles) {
+  const double t0 = Now();
+  ParallelFor(s.geometry.NumVertices(), [&](std::size_t b, std::size_t e) {
+    std::vector<VertexSample> vs;
+    for (std::size_t v = b; v < e; ++v) {
+      GatherVertexSamples(s.geometry, s.photos, static_cast<int>(v), &vs);
+      double cost;
+      RunFixedCycles(vs, o, RobustParamsFromPhong(warm[v].params), cycles, &cost);
+    }
+  }, 256);
+  return Now() - t0;
+}
+
+}  // namespace
+
+int RunBench(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
+  Args args(argv, {"vertices", "photos", "backends", "cycles"}, {});
+  const std::vector<int> verts = ParseList(args.Get("vertices", "10000,100000,1000000"), "--vertices");
+  const std::vector<int> photos = ParseList(args.Get("photos", "16,64,256"), "--photos");
+  const int cycles = args.GetInt("cycles", 4);
+  GLINT_CHECK_INPUT(cycles >= 2, "--cycles must be >= 2 (the per-cycle time is a difference)");
+  std::string backends = args.Get("backends", "cpu,gl");
+  const bool want_cpu = backends.find("cpu") != std::string::npos, want_gl = backends.find("gl") != std::string::npos;
+  std::unique_ptr<gpu::GlFitter> gl;
+  std::string why;
+  if (want_gl) {
+    gl = gpu::GlFitter::Create(&why);
+    if (!gl) err << "bench: GL skipped: " << why << "\n";
+  }
+  const double bw = MeasureBandwidth();
+  char buf[512];
+  std::snprintf(buf, sizeof buf, "machine: %u hardware threads; streaming read bandwidth %.1f GB/s (1 GiB, best of 3)\n",
+                std::thread::hardware_concurrency(), bw);
+  out << buf;
+  if (gl) out << "GL: " << gl->Description() << "\n";
+  out << "one cycle = one LM step per vertex: a pass for the normal equations and a pass for the trial cost\n\n"
+      << "| backend | vertices | photos | samples | s / cycle | G samples/s/cycle | bytes/sample | GB/s moved | of bandwidth |\n"
+      << "|---|---|---|---|---|---|---|---|---|\n";
+  FitOptions o;
+  for (int n : verts) {
+    for (int p : photos) {
+      err << "bench: " << n << " vertices x " << p << " photos: generating\n";
+      const SyntheticSamples s = MakeSyntheticSamples(n, p, 1);
+      std::vector<VertexModel> warm(n);
+      for (int v = 0; v < n; ++v) {
+        warm[v].params = s.truth[v];
+        warm[v].params.ks *= 0.8;  // a nearby start, as after an earlier photo
+        warm[v].params.shininess *= 1.2;
+      }
+      const double samples = static_cast<double>(n) * p;
+      auto row = [&](const char* name, double per_cycle, int bytes) {
+        const double rate = samples / per_cycle;
+        // Two passes per cycle, each reading every sample once.
+        const double moved = 2.0 * rate * bytes / 1e9;
+        std::snprintf(buf, sizeof buf, "| %s | %d | %d | %.3g | %.4f | %.3f | %d | %.1f | %.0f%% |\n", name, n, p, samples,
+                      per_cycle, rate / 1e9, bytes, moved, 100.0 * moved / bw);
+        out << buf << std::flush;
+      };
+      if (want_cpu) {
+        const double t1 = CpuCycles(s, warm, o, 1);
+        const double tk = CpuCycles(s, warm, o, cycles + 1);
+        row("cpu (double)", std::max(1e-9, (tk - t1) / cycles), 13);
+      }
+      if (gl) {
+        gl->SetGeometry(s.geometry);
+        gl->AddPhotos(s.photos, 0);
+        gl->SetStates(warm);
+        const double t1 = gl->RunFixedCycles(o, 1);
+        gl->SetStates(warm);
+        const double tk = gl->RunFixedCycles(o, cycles + 1);
+        row("gl (float, half samples)", std::max(1e-9, (tk - t1) / cycles), gpu::kBytesPerSample);
+      }
+      std::snprintf(buf, sizeof buf, "peak resident memory so far: %.2f GB\n", PeakRssGb());
+      err << buf;
+    }
+  }
+  std::snprintf(buf, sizeof buf, "\npeak resident memory: %.2f GB (CPU store 13 bytes/sample: float RGB + flags; GL store %d)\n",
+                PeakRssGb(), gpu::kBytesPerSample);
+  out << buf;
+  return 0;
+}
+
+}  // namespace glint::cli

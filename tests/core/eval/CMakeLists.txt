@@ -1,0 +1,3 @@
+# Tests of core/eval.
+glint_add_test(compare_test SRCS compare_test.cc DEPS glint_eval)
+glint_add_test(plan_eval_test SRCS plan_eval_test.cc DEPS glint_eval)

@@ -1,0 +1,6 @@
+glint_add_test(robust_fit_test SRCS robust_fit_test.cc DEPS glint_fit)
+glint_add_test(seed_fit_test SRCS seed_fit_test.cc DEPS glint_fit)
+glint_add_test(vertex_model_test SRCS vertex_model_test.cc DEPS glint_fit)
+glint_add_test(samples_test SRCS samples_test.cc DEPS glint_fit)
+glint_add_test(sampler_test SRCS sampler_test.cc DEPS glint_fit)
+glint_add_test(fitter_test SRCS fitter_test.cc DEPS glint_fit)

@@ -1,0 +1,209 @@
+// Tests of core/fit/fitter.h: photos rendered from a sphere with known parameters,
+// added one at a time, against a batch fit; versioning; rejected photos.
+#include "core/fit/fitter.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+#include <string>
+
+#include <opencv2/imgproc.hpp>
+
+#include "core/render/renderer.h"
+#include "core/util/error.h"
+#include "tests/core/fit/synthetic_samples.h"
+#include "tests/core/test_helpers.h"
+
+namespace glint {
+namespace {
+
+using glint::testing::ExpectSane;
+using glint::testing::MakeIcosphere;
+
+const PhongParams kTruth = PhongParams::FromAlbedo({0.6, 0.4, 0.2}, 0.4, 40.0);
+
+struct Capture {
+  Mesh mesh;
+  Camera camera;
+  std::vector<Photo> photos;
+  std::vector<LightSpec> lights;
+};
+
+Photo PhotoOf(const cv::Mat& rgb) {
+  Photo p;
+  p.rgb = rgb;
+  p.unusable = cv::Mat::zeros(rgb.rows, rgb.cols, CV_8U);
+  p.bit_depth = 32;
+  p.encoding = PhotoEncoding::kLinear;
+  return p;
+}
+
+// Small shadow maps keep the test fast (a convex sphere casts no shadow anyway).
+FitterOptions Options() {
+  FitterOptions o;
+  o.sampler.shadow.resolution = 256;
+  return o;
+}
+
+// A sphere under 36 lights spread over a 65 degree cone around the view axis
+// (dense enough that front vertices see the highlight in several photos).
+const Capture& SphereCapture() {
+  static const Capture capture = [] {
+    Capture c;
+    c.mesh = MakeIcosphere(3);
+    c.camera = LookAtCamera({0, 0, 4}, {0, 0, 0}, {0, 1, 0}, 64, 64, 40);
+    const std::vector<PhongParams> params(c.mesh.NumVertices(), kTruth);
+    RenderOptions ro;
+    ro.cast_shadows = false;
+    const int n = 36;
+    for (int i = 0; i < n; ++i) {
+      LightSpec l;
+      l.photo_path = "sphere_" + std::to_string(i) + ".png";
+      l.dir_rti = glint::testing::AroundAxis(Eigen::Vector3d::UnitZ(), 65.0 * std::sqrt((i + 0.5) / n), 137.508 * i);
+      c.lights.push_back(l);
+      c.photos.push_back(PhotoOf(RenderPhong(c.mesh, params, c.camera, l, ro)));
+    }
+    return c;
+  }();
+  return capture;
+}
+
+TEST(Fitter, IncrementalThenConvergeEqualsFitAll) {
+  const Capture& c = SphereCapture();
+  Fitter inc(c.mesh, c.camera, Options());
+  EXPECT_EQ(inc.Version(), 0u);
+  uint64_t version = inc.Version();
+  for (std::size_t i = 0; i < c.photos.size(); ++i) {
+    EXPECT_EQ(inc.AddPhoto(c.photos[i], c.lights[i]), static_cast<int>(i));
+    EXPECT_GT(inc.Version(), version) << "every AddPhoto updates the model";
+    version = inc.Version();
+    EXPECT_EQ(inc.Photos().size(), i + 1);
+  }
+  inc.Converge();
+  EXPECT_GT(inc.Version(), version);
+
+  Fitter batch(c.mesh, c.camera, Options());
+  for (std::size_t i = 0; i < c.photos.size(); ++i) batch.AddSamples(batch.SamplePhotoOnly(c.photos[i], c.lights[i]));
+  EXPECT_EQ(batch.Version(), 0u) << "AddSamples does not refine";
+  batch.FitAll();
+  EXPECT_EQ(batch.Version(), 1u);
+
+  const auto& a = inc.Model();
+  const auto& b = batch.Model();
+  ASSERT_EQ(a.size(), c.mesh.positions.size());
+  ASSERT_EQ(b.size(), a.size());
+  int compared = 0, well = 0;
+  for (std::size_t v = 0; v < a.size(); ++v) {
+    ExpectSane(a[v]);
+    ExpectSane(b[v]);
+    EXPECT_EQ(a[v].coverage, b[v].coverage) << "vertex " << v;
+    EXPECT_EQ(a[v].determined, b[v].determined) << "vertex " << v;
+    if (b[v].coverage == Coverage::kNone) continue;
+    ++compared;
+    EXPECT_NEAR(a[v].params.kd, b[v].params.kd, 1e-4) << v;
+    EXPECT_LT((a[v].params.color - b[v].params.color).norm(), 1e-4) << v;
+    EXPECT_NEAR(a[v].params.ks, b[v].params.ks, 1e-3) << v;
+    EXPECT_NEAR(std::log(a[v].params.shininess), std::log(b[v].params.shininess), 1e-3) << v;
+    if (b[v].coverage != Coverage::kWellDetermined) continue;
+    ++well;
+    // Rendered with the same model: the fit recovers it (normals interpolated across
+    // faces make the data not exactly the vertex's own, hence the tolerances).
+    EXPECT_NEAR(b[v].params.kd, kTruth.kd, 0.02 * kTruth.kd) << v;
+    EXPECT_LT((b[v].params.color - kTruth.color).norm(), 0.02) << v;
+  }
+  EXPECT_GT(compared, 150);
+  EXPECT_GT(well, 20);
+}
+
+TEST(Fitter, WrongPhotoSizeIsRejectedAndNothingIsAdded) {
+  const Capture& c = SphereCapture();
+  Fitter f(c.mesh, c.camera, Options());
+  f.AddPhoto(c.photos[0], c.lights[0]);
+  const uint64_t version = f.Version();
+  const std::vector<VertexModel> before = f.Model();
+  cv::Mat small;
+  cv::resize(c.photos[1].rgb, small, cv::Size(63, 64));
+  LightSpec l = c.lights[1];
+  l.photo_path = "too_small.png";
+  try {
+    f.AddPhoto(PhotoOf(small), l);
+    ADD_FAILURE() << "no exception";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("too_small.png"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(f.Photos().size(), 1u);
+  EXPECT_EQ(f.Version(), version);
+  for (std::size_t v = 0; v < before.size(); ++v) EXPECT_EQ(f.Model()[v].params.kd, before[v].params.kd);
+  // A bad light is refused the same way.
+  LightSpec below = c.lights[1];
+  below.dir_rti = Eigen::Vector3d(0, 0.6, -0.8);
+  EXPECT_THROW(f.AddPhoto(c.photos[1], below), InputError);
+  EXPECT_EQ(f.Photos().size(), 1u);
+  EXPECT_EQ(f.Version(), version);
+  // And the fitter still works afterwards.
+  EXPECT_EQ(f.AddPhoto(c.photos[1], c.lights[1]), 1);
+}
+
+TEST(Fitter, HiddenAndInvalidVerticesAreUndetermined) {
+  const Capture& c = SphereCapture();
+  Mesh mesh = c.mesh;
+  mesh.valid[7] = 0;
+  Fitter f(mesh, c.camera, Options());
+  for (std::size_t i = 0; i < 4; ++i) f.AddPhoto(c.photos[i], c.lights[i]);
+  for (int v = 0; v < mesh.NumVertices(); ++v) {
+    const VertexModel& m = f.Model()[v];
+    ExpectSane(m);
+    if (!f.Geometry().visible[v] || v == 7) {
+      EXPECT_EQ(m.coverage, Coverage::kNone) << v;
+      EXPECT_EQ(m.determined, 0) << v;
+    }
+  }
+  EXPECT_FALSE(f.Geometry().visible[7]);
+}
+
+TEST(Fitter, SeedMethodAndProgress) {
+  const Capture& c = SphereCapture();
+  FitterOptions o = Options();
+  o.fit.method = FitMethod::kSeed;
+  Fitter f(c.mesh, c.camera, o);
+  std::set<std::string> stages;
+  int last_done = -1, last_total = -1;
+  f.SetProgress([&](const char* stage, int done, int total) {
+    stages.insert(stage);
+    last_done = done;
+    last_total = total;
+  });
+  for (std::size_t i = 0; i < 12; ++i) f.AddPhoto(c.photos[i], c.lights[i]);
+  f.FitAll();
+  EXPECT_TRUE(stages.count("refine"));
+  EXPECT_TRUE(stages.count("fit"));
+  EXPECT_EQ(last_done, c.mesh.NumVertices());
+  EXPECT_EQ(last_total, c.mesh.NumVertices());
+  int fitted = 0;
+  for (const auto& m : f.Model()) {
+    ExpectSane(m, /*ks_capped=*/false);  // the seed method has no upper bound on ks
+    fitted += m.coverage != Coverage::kNone;
+  }
+  EXPECT_GT(fitted, 100);
+}
+
+TEST(Fitter, RejectsBadConstruction) {
+  const Capture& c = SphereCapture();
+  Mesh no_normals = c.mesh;
+  no_normals.normals.clear();
+  EXPECT_THROW(Fitter(no_normals, c.camera, Options()), InputError);
+  EXPECT_THROW(Fitter(Mesh(), c.camera, Options()), InputError);
+  Camera bad = c.camera;
+  bad.fx = -1;
+  EXPECT_THROW(Fitter(c.mesh, bad, Options()), InputError);
+  FitterOptions o = Options();
+  o.incremental_steps = -1;
+  EXPECT_THROW(Fitter(c.mesh, c.camera, o), InputError);
+  o = Options();
+  o.fit.loss_scale = 0;
+  EXPECT_THROW(Fitter(c.mesh, c.camera, o), InputError);
+}
+
+}  // namespace
+}  // namespace glint

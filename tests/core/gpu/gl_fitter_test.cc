@@ -1,0 +1,188 @@
+// CPU and GL backends on identical inputs. Runs wherever an EGL context can be made
+// (Mesa llvmpipe on CPU-only machines); elsewhere every test reports a skip with the
+// reason, never a pass.
+#include "core/gpu/gl_fitter.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "core/fit/robust_fit.h"
+#include "core/fit/sampler.h"
+#include "core/photo/photo.h"
+#include "core/sim/simulator.h"
+
+namespace glint::gpu {
+namespace {
+
+GlFitter* Gl() {
+  static std::string why;
+  static std::unique_ptr<GlFitter> f = GlFitter::Create(&why);
+  if (!f) std::cerr << "no GL context: " << why << "\n";
+  return f.get();
+}
+
+#define REQUIRE_GL()                                                       \
+  do {                                                                     \
+    if (!Gl()) {                                                           \
+      std::string why;                                                     \
+      GlFitter::Create(&why);                                              \
+      GTEST_SKIP() << "no OpenGL 4.5 context through EGL: " << why;        \
+    }                                                                      \
+  } while (false)
+
+TEST(GlPhong, GlslFormulaEqualsTheCppOne) {
+  REQUIRE_GL();
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<float> u(0, 1);
+  std::vector<float> in;
+  const float edge_re[] = {-1.f, 0.f, 1e-30f, 0.5f, 1.f, 1.0000001f};
+  const float edge_alpha[] = {0.f, 1.f, 10.f, 1e4f, 1e6f};
+  for (float re : edge_re)
+    for (float a : edge_alpha) in.insert(in.end(), {0.5f, 0.3f, a, 0.7f, re, 1.2f});
+  for (int i = 0; i < 2000; ++i)
+    in.insert(in.end(), {u(rng), u(rng), 1 + 999 * u(rng) * u(rng), 2 * u(rng) - 0.5f, 2 * u(rng) - 1, 2 * u(rng)});
+  const std::vector<float> gl = Gl()->EvalPhong(in);
+  ASSERT_EQ(gl.size(), in.size() / 6);
+  for (std::size_t i = 0; i < gl.size(); ++i) {
+    const float* c = &in[6 * i];
+    const float cpu = PhongChannel<float>(c[0], c[1], c[2], c[3], c[4], c[5]);
+    ASSERT_TRUE(std::isfinite(gl[i])) << "case " << i;
+    EXPECT_NEAR(gl[i], cpu, 2e-5f * std::max(1.f, std::abs(cpu))) << "case " << i << " re " << c[4] << " alpha " << c[2];
+  }
+}
+
+struct Case {
+  const char* name;
+  Scene scene;
+};
+
+Scene Base() {
+  Scene s;
+  s.seed = 3;
+  s.mesh.builtin = BuiltinMesh::kSphere;
+  s.mesh.subdivisions = 4;
+  s.material.kind = MaterialKind::kPatches;
+  s.material.axis = 0;
+  s.material.bands = 3;
+  s.material.patches = {PhongParams::FromAlbedo({0.6, 0.35, 0.2}, 0.35, 50),
+                        PhongParams::FromAlbedo({0.2, 0.35, 0.5}, 0.2, 12),
+                        PhongParams::FromAlbedo({0.5, 0.5, 0.5}, 0.0, 1)};
+  s.camera.width = s.camera.height = 200;
+  s.lights.count = 24;
+  s.effects.cast_shadows = CastShadowsEffect{};
+  s.effects.specular = SpecularEffect{};
+  s.effects.sensor_noise = SensorNoiseEffect{0.01, 0.0};
+  return s;
+}
+
+std::vector<Case> Cases() {
+  std::vector<Case> out;
+  out.push_back({"sphere", Base()});
+  Scene bumpy = Base();
+  bumpy.mesh.builtin = BuiltinMesh::kBumpySphere;  // cast shadows, varied normals
+  out.push_back({"bumpy_shadowed", bumpy});
+  Scene sat = Base();
+  sat.effects.saturation = SaturationEffect{2.5};  // saturated highlights
+  out.push_back({"saturated", sat});
+  Scene noisy = Base();
+  noisy.effects.sensor_noise = SensorNoiseEffect{0.08, 0.0};  // heavy noise
+  out.push_back({"heavy_noise", noisy});
+  Scene few = Base();
+  few.lights.count = 2;  // two photos
+  out.push_back({"two_photos", few});
+  Scene black = Base();
+  black.material.kind = MaterialKind::kUniform;
+  black.material.uniform = PhongParams::FromAlbedo({0, 0, 0}, 0.5, 200);  // black albedo, pure lobe
+  out.push_back({"black_mirrorish", black});
+  return out;
+}
+
+// Stated tolerance (README "GPU path"): discrete decisions (coverage class, lobe kept
+// or removed as insignificant) agree on >= 98% of visible vertices (float rounding can
+// move a vertex across a threshold); where they agree, per parameter:
+// |albedo| <= 2e-3 + 1% where the albedo is determined, |ks| <= max(5e-3 + 2%,
+// 1.5 sigma) where both say ks is determined, |ln shininess| <= max(0.05, 1.5 sigma)
+// where both say the shininess is (in a flat valley of the cost, float and double
+// stop at different points within the parameter's own uncertainty).
+TEST(GlFit, ParityWithTheCpuReference) {
+  REQUIRE_GL();
+  for (const Case& c : Cases()) {
+    SCOPED_TRACE(c.name);
+    const SimulatedCapture cap = Simulate(c.scene);
+    const SamplerOptions so;
+    Mesh mesh = cap.mesh;
+    const VertexGeometry geom = ComputeVertexGeometry(mesh, cap.camera, so);
+    std::vector<PhotoSamples> photos;
+    for (const auto& p : cap.photos) {
+      PhotoSamples ps = SamplePhoto(mesh, cap.camera, geom, PhotoFromImage(p.image, {}, p.light.photo_path), p.light, so);
+      QuantizeToHalf(&ps);
+      photos.push_back(std::move(ps));
+    }
+    const FitOptions fo;
+    Gl()->SetGeometry(geom);
+    Gl()->AddPhotos(photos, 0);
+    const std::vector<VertexModel> gl = Gl()->Fit(geom, photos, fo, false, fo.max_cycles);
+    int compared = 0, class_mismatch = 0;
+    std::vector<VertexSample> vs;
+    for (int v = 0; v < mesh.NumVertices(); ++v) {
+      if (!geom.visible[v]) continue;
+      GatherVertexSamples(geom, photos, v, &vs);
+      const VertexModel cpu = FitVertexRobust(vs, fo, nullptr, fo.max_cycles);
+      const VertexModel& g = gl[v];
+      ++compared;
+      ASSERT_TRUE(g.params.Albedo().allFinite() && std::isfinite(g.params.ks) && std::isfinite(g.params.shininess));
+      const bool same_decisions = cpu.coverage == g.coverage && (cpu.params.ks > 0) == (g.params.ks > 0);
+      class_mismatch += !same_decisions;
+      if (!same_decisions || !(cpu.determined & kAlbedoDetermined)) continue;
+      EXPECT_LT((cpu.params.Albedo() - g.params.Albedo()).cwiseAbs().maxCoeff(), 2e-3 + 0.01 * cpu.params.kd)
+          << "vertex " << v;
+      if (cpu.determined & g.determined & kKsDetermined)
+        EXPECT_LT(std::abs(cpu.params.ks - g.params.ks), std::max(5e-3 + 0.02 * cpu.params.ks, 1.5 * cpu.ks_sigma))
+            << "vertex " << v << " cpu ks " << cpu.params.ks << " +- " << cpu.ks_sigma << " alpha " << cpu.params.shininess
+            << " cost " << cpu.cost << " it " << cpu.iterations << " | gl ks " << g.params.ks << " +- " << g.ks_sigma
+            << " alpha " << g.params.shininess << " cost " << g.cost << " it " << g.iterations;
+      if ((cpu.determined & kShininessDetermined) && (g.determined & kShininessDetermined))
+        EXPECT_LT(std::abs(std::log(cpu.params.shininess / g.params.shininess)),
+                  std::max(0.05, 1.5 * cpu.log_shininess_sigma))
+            << "vertex " << v;
+    }
+    ASSERT_GT(compared, 300);
+    EXPECT_LE(class_mismatch, compared / 50) << class_mismatch << " of " << compared << " decisions differ";
+    std::cout << c.name << ": " << compared << " vertices, " << class_mismatch << " differing decisions\n";
+  }
+}
+
+TEST(GlFit, IncrementalWarmStartMatchesAFullFit) {
+  REQUIRE_GL();
+  const SimulatedCapture cap = Simulate(Base());
+  const SamplerOptions so;
+  const VertexGeometry geom = ComputeVertexGeometry(cap.mesh, cap.camera, so);
+  std::vector<PhotoSamples> photos;
+  const FitOptions fo;
+  Gl()->SetGeometry(geom);
+  std::vector<VertexModel> inc;
+  for (const auto& p : cap.photos) {
+    PhotoSamples ps = SamplePhoto(cap.mesh, cap.camera, geom, PhotoFromImage(p.image, {}, p.light.photo_path), p.light, so);
+    QuantizeToHalf(&ps);
+    photos.push_back(std::move(ps));
+    Gl()->AddPhotos(photos, photos.size() - 1);
+    inc = Gl()->Fit(geom, photos, fo, /*warm=*/true, 4);  // bounded steps per photo
+  }
+  EXPECT_EQ(Gl()->NumPhotos(), static_cast<int>(cap.photos.size()));
+  inc = Gl()->Fit(geom, photos, fo, true, fo.max_cycles);  // converge
+  const std::vector<VertexModel> full = Gl()->Fit(geom, photos, fo, false, fo.max_cycles);
+  int compared = 0, differ = 0;
+  for (int v = 0; v < cap.mesh.NumVertices(); ++v) {
+    if (!(full[v].determined & kAlbedoDetermined)) continue;
+    ++compared;
+    differ += (inc[v].params.Albedo() - full[v].params.Albedo()).norm() > 3e-3 ||
+              std::abs(inc[v].params.ks - full[v].params.ks) > 5e-3;
+  }
+  ASSERT_GT(compared, 300);
+  EXPECT_LE(differ, compared / 50);
+}
+
+}  // namespace
+}  // namespace glint::gpu

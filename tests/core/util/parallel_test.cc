@@ -1,0 +1,56 @@
+// Tests of core/util/parallel.h: ParallelFor covers [0, n) exactly once, in
+// disjoint chunks, and rethrows a worker's exception.
+#include "core/util/parallel.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+#include <utility>
+#include <vector>
+
+namespace glint {
+namespace {
+
+TEST(ParallelFor, CoversEveryIndexExactlyOnce) {
+  EXPECT_GE(NumThreads(), 1);
+  for (std::size_t n : {0, 1, 2, 7, 255, 256, 257, 1000, 100003}) {
+    for (std::size_t min_chunk : {0, 1, 16, 256, 1000000}) {
+      std::vector<std::atomic<int>> hits(n);
+      std::mutex mutex;
+      std::vector<std::pair<std::size_t, std::size_t>> chunks;
+      ParallelFor(n, [&](std::size_t b, std::size_t e) {
+        ASSERT_LE(b, e);
+        ASSERT_LE(e, n);
+        for (std::size_t i = b; i < e; ++i) ++hits[i];
+        std::lock_guard<std::mutex> lock(mutex);
+        chunks.emplace_back(b, e);
+      }, min_chunk);
+      for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(hits[i].load(), 1) << "n " << n << " index " << i;
+      if (n == 0) {
+        EXPECT_TRUE(chunks.empty());
+      }
+      EXPECT_LE(chunks.size(), static_cast<std::size_t>(std::max(1, NumThreads())));
+    }
+  }
+}
+
+TEST(ParallelFor, SmallRangesRunOnTheCallingThread) {
+  const auto caller = std::this_thread::get_id();
+  bool same = false;
+  ParallelFor(10, [&](std::size_t, std::size_t) { same = std::this_thread::get_id() == caller; }, 256);
+  EXPECT_TRUE(same) << "10 items with min_chunk 256 need no worker thread";
+}
+
+TEST(ParallelFor, RethrowsAWorkersException) {
+  for (std::size_t n : {5, 100000}) {
+    EXPECT_THROW(ParallelFor(n, [&](std::size_t b, std::size_t e) {
+      if (b <= n / 2 && n / 2 < e) throw std::runtime_error("boom");
+    }, 1), std::runtime_error) << n;
+  }
+}
+
+}  // namespace
+}  // namespace glint
