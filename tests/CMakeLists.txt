@@ -1,5 +1,7 @@
 include(GoogleTest)
 add_library(glint_test_support INTERFACE)
+# tests/core/test_helpers.h builds its meshes with core/sim's builtins.
+target_link_libraries(glint_test_support INTERFACE glint_sim)
 add_subdirectory(core/mesh)
 add_subdirectory(core/camera)
 add_subdirectory(core/lights)

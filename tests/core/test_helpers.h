@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "core/mesh/mesh.h"
+#include "core/sim/builtin_meshes.h"
 
 namespace glint::testing {
 
@@ -92,46 +93,9 @@ inline void WriteBinaryFile(const std::string& path, const std::vector<unsigned 
 // every vertex valid. subdivisions 0 -> 12 vertices, 2 -> 162, 3 -> 642, 4 -> 2562.
 inline Mesh MakeIcosphere(int subdivisions, double radius = 1.0,
                           const Eigen::Vector3d& center = Eigen::Vector3d::Zero()) {
-  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Eigen::Vector3d> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0},
-                                    {0, -1, t}, {0, 1, t}, {0, -1, -t}, {0, 1, -t},
-                                    {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  for (auto& p : v) p.normalize();
-  std::vector<Eigen::Vector3i> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
-                                    {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                                    {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
-                                    {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
-  for (int s = 0; s < subdivisions; ++s) {
-    std::map<std::pair<int, int>, int> mid;
-    auto midpoint = [&](int a, int b) {
-      const std::pair<int, int> key(std::min(a, b), std::max(a, b));
-      auto it = mid.find(key);
-      if (it != mid.end()) return it->second;
-      v.push_back((v[a] + v[b]).normalized());
-      const int idx = static_cast<int>(v.size()) - 1;
-      mid.emplace(key, idx);
-      return idx;
-    };
-    std::vector<Eigen::Vector3i> next;
-    next.reserve(f.size() * 4);
-    for (const auto& tri : f) {
-      const int a = midpoint(tri[0], tri[1]);
-      const int b = midpoint(tri[1], tri[2]);
-      const int c = midpoint(tri[2], tri[0]);
-      next.emplace_back(tri[0], a, c);
-      next.emplace_back(tri[1], b, a);
-      next.emplace_back(tri[2], c, b);
-      next.emplace_back(a, b, c);
-    }
-    f.swap(next);
-  }
-  Mesh mesh;
-  for (const auto& p : v) {
-    mesh.positions.push_back((center + radius * p).cast<float>());
-    mesh.normals.push_back(p.cast<float>());
-  }
-  mesh.faces = f;
-  mesh.valid.assign(v.size(), 1);
+  Mesh mesh = ::glint::MakeIcosphere(subdivisions, radius);  // core/sim's builtin
+  for (auto& p : mesh.positions) p += center.cast<float>();
+  mesh.valid.assign(mesh.positions.size(), 1);
   return mesh;
 }
 
