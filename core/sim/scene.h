@@ -66,7 +66,8 @@ struct CameraSpec {
   std::optional<Camera> camera;   // explicit; else framed automatically:
   int width = 400, height = 400;  // auto: image size
   double hfov_deg = 30.0;         // auto: horizontal field of view
-  double margin = 1.15;           // auto: bounding sphere * margin fills the shorter side
+  double margin = 1.15;           // auto: bounding sphere * margin fills the shorter side (x1.6 with
+                                  // a default-placed chrome sphere or chart, to leave them room)
   bool orthographic = false;      // auto: orthographic camera along -z
 };
 
@@ -101,15 +102,15 @@ struct MisalignmentEffect {
   double translation = 0.003; // per-photo random translation, in object radii
 };
 struct ChromeSphereEffect {
-  double radius = 0.0;                    // world units; 0: a quarter of the object's radius
-  std::optional<Eigen::Vector3d> center;  // world; default: left of the object, towards the camera
+  double radius = 0.0;                    // world units; 0: 9% of the shorter image side
+  std::optional<Eigen::Vector3d> center;  // world; default: the image's lower-left corner, in front
   double light_angular_radius_deg = 1.5;  // the lamp's apparent size in the mirror
   double environment = 0.02;              // radiance reflected from the dark room
   double highlight = 4.0;                 // lamp radiance seen in the mirror (saturates)
 };
 struct ColorCheckerEffect {
-  double width = 0.0;                     // world units; 0: 0.8 of the object's radius
-  std::optional<Eigen::Vector3d> center;  // world; default: right of the object
+  double width = 0.0;                     // world units; 0: 30% of the image width
+  std::optional<Eigen::Vector3d> center;  // world; default: the image's lower-right corner, in front
 };
 
 struct Effects {

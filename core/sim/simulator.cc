@@ -77,6 +77,19 @@ Camera Jitter(const Camera& cam, const MisalignmentEffect& fx, double object_rad
   return out;
 }
 
+// World size of one pixel at view depth z.
+double WorldPerPixel(const Camera& cam, double z) {
+  return cam.model == CameraModel::kPinhole ? z / cam.fx : 1.0 / cam.pixels_per_unit;
+}
+
+// The world point seen at pixel (u, v) at view depth z.
+Eigen::Vector3d WorldAtPixel(const Camera& cam, double u, double v, double z) {
+  const Eigen::Vector3d p_cam = cam.model == CameraModel::kPinhole
+                                    ? Eigen::Vector3d((u - cam.cx) / cam.fx * z, (v - cam.cy) / cam.fy * z, z)
+                                    : Eigen::Vector3d((u - cam.cx) / cam.pixels_per_unit, (v - cam.cy) / cam.pixels_per_unit, z);
+  return cam.RotationCamFromWorld().transpose() * (p_cam - cam.cam_from_world.topRightCorner<3, 1>());
+}
+
 }  // namespace
 
 Camera FrameMesh(const Mesh& mesh, const CameraSpec& spec) {
@@ -119,37 +132,48 @@ CaptureRenderer::CaptureRenderer(const Scene& scene) : scene_(scene) {
       p.ks = 0;
       p.shininess = kMinShininess;
     }
-  cap.camera = FrameMesh(cap.mesh, scene_.camera);
+  // Calibration objects need room: frame the object smaller so they fit in the corners.
+  CameraSpec framing = scene_.camera;
+  if ((fx.chrome_sphere && !fx.chrome_sphere->center) || (fx.color_checker && !fx.color_checker->center))
+    framing.margin *= 1.6;
+  cap.camera = FrameMesh(cap.mesh, framing);
   cap.camera.Check();
 
   BoundingSphere(cap.mesh, &center_, &radius_);
   const Eigen::Vector3d center = center_;
   const double radius = radius_;
   const Eigen::Matrix3d r_wc = cap.camera.RotationCamFromWorld().transpose();
-  const Eigen::Vector3d cam_right = r_wc.col(0), cam_down = r_wc.col(1), to_cam = -r_wc.col(2);
+  const Eigen::Vector3d cam_right = r_wc.col(0), cam_down = r_wc.col(1);
+  const double shorter = std::min(cap.camera.width, cap.camera.height);
   if (fx.chrome_sphere) {
     ChromeSphereTruth s;
-    s.radius = fx.chrome_sphere->radius > 0 ? fx.chrome_sphere->radius : 0.25 * radius;
+    // Default: in the lower-left corner of the image, in front of the whole object.
+    const double z = cap.camera.CamFromWorld(center).z() - 1.05 * radius;
+    s.radius = fx.chrome_sphere->radius > 0 ? fx.chrome_sphere->radius : WorldPerPixel(cap.camera, z) * 0.09 * shorter;
     s.center_world = fx.chrome_sphere->center ? *fx.chrome_sphere->center
-                                              : center - 0.78 * radius * cam_right + 0.62 * radius * cam_down +
-                                                    0.8 * radius * to_cam;
+                                              : WorldAtPixel(cap.camera, 0.14 * cap.camera.width,
+                                                             cap.camera.height - 0.14 * shorter, z);
     const auto px = cap.camera.ImgFromCam(cap.camera.CamFromWorld(s.center_world));
     GLINT_CHECK_INPUT(px.has_value(), "effects.chrome_sphere: the sphere is behind the camera");
     s.center_px = *px;
-    const double z = cap.camera.CamFromWorld(s.center_world).z();
-    s.radius_px = cap.camera.model == CameraModel::kPinhole ? cap.camera.fx * s.radius / std::sqrt(z * z - s.radius * s.radius)
+    const double zc = cap.camera.CamFromWorld(s.center_world).z();
+    s.radius_px = cap.camera.model == CameraModel::kPinhole ? cap.camera.fx * s.radius / std::sqrt(zc * zc - s.radius * s.radius)
                                                             : cap.camera.pixels_per_unit * s.radius;
     cap.chrome_sphere = s;
   }
   if (fx.color_checker) {
     ColorCheckerTruth c;
-    c.width = fx.color_checker->width > 0 ? fx.color_checker->width : 0.8 * radius;
+    // Default: in the lower-right corner of the image, facing the camera, in front of
+    // the whole object; 30% of the image width wide.
+    const double z = cap.camera.CamFromWorld(center).z() - 1.05 * radius;
+    c.width = fx.color_checker->width > 0 ? fx.color_checker->width : WorldPerPixel(cap.camera, z) * 0.3 * cap.camera.width;
     c.height = c.width * 4.0 / 6.0;
     c.right_world = cam_right;
     c.down_world = cam_down;
-    c.center_world = fx.color_checker->center ? *fx.color_checker->center
-                                              : center + 0.55 * radius * cam_right + 0.7 * radius * cam_down +
-                                                    1.0 * radius * to_cam;
+    c.center_world = fx.color_checker->center
+                         ? *fx.color_checker->center
+                         : WorldAtPixel(cap.camera, 0.80 * cap.camera.width,
+                                        cap.camera.height - 0.04 * cap.camera.height - 0.1 * cap.camera.width, z);
     const Eigen::Vector3d hw = 0.5 * c.width * c.right_world, hh = 0.5 * c.height * c.down_world;
     const Eigen::Vector3d corners[4] = {c.center_world - hw - hh, c.center_world + hw - hh, c.center_world + hw + hh,
                                         c.center_world - hw + hh};

@@ -540,8 +540,22 @@ TEST(Simulate, CalibrationObjectsOnlyWhenListed) {
   const SimulatedCapture both = Simulate(s);
   ASSERT_TRUE(both.chrome_sphere.has_value());
   ASSERT_TRUE(both.color_checker.has_value());
-  EXPECT_NEAR(both.chrome_sphere->radius, 0.25, 1e-6);  // a quarter of the object's radius
-  EXPECT_NEAR(both.color_checker->width, 0.8, 1e-6);
+  // Default placement: both inside the image, in its lower corners, clear of each other.
+  const ChromeSphereTruth& cs = *both.chrome_sphere;
+  const int w = both.camera.width, h = both.camera.height;
+  EXPECT_NEAR(cs.radius_px, 0.09 * std::min(w, h), 0.02 * std::min(w, h));
+  EXPECT_GT(cs.center_px.x() - cs.radius_px, 0);
+  EXPECT_LT(cs.center_px.y() + cs.radius_px, h);
+  EXPECT_GT(cs.center_px.y(), 0.5 * h);
+  for (const auto& c : both.color_checker->corners_px) {
+    EXPECT_GT(c.x(), cs.center_px.x() + cs.radius_px);
+    EXPECT_LT(c.x(), w);
+    EXPECT_GT(c.y(), 0.5 * h);
+    EXPECT_LT(c.y(), h);
+  }
+  // In front of the whole object, so the mesh never hides them.
+  for (const auto& p : both.mesh.positions)
+    EXPECT_LT(both.camera.CamFromWorld(cs.center_world).z(), both.camera.CamFromWorld(p.cast<double>()).z());
   EXPECT_GT(cv::norm(Linear(plain.photos[0]), Linear(both.photos[0]), cv::NORM_L1), 1.0);
 }
 
