@@ -24,6 +24,7 @@ find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(OpenMesh REQUIRED)
 find_package(nlohmann_json REQUIRED)
+find_package(Ceres REQUIRED)  # only the bench-ceres comparison links it
 
 include(cmake/glint.cmake)
 

@@ -184,11 +184,8 @@ RobustTheta LinearInitialisation(const std::vector<VertexSample>& samples, const
   return best;
 }
 
-namespace {
-
-// Levenberg-Marquardt from theta; returns the final theta and fills iterations/converged.
-RobustTheta RunLm(const std::vector<VertexSample>& samples, const FitOptions& o, RobustTheta theta,
-                  int max_iterations, VertexModel* m) {
+RobustTheta MinimizeRobust(const std::vector<VertexSample>& samples, const FitOptions& o, RobustTheta theta,
+                           int max_iterations, VertexModel* m) {
   double lambda = 1e-3;
   double cost = RobustCost(samples, theta, o);
   m->converged = false;
@@ -238,8 +235,6 @@ RobustTheta RunLm(const std::vector<VertexSample>& samples, const FitOptions& o,
   m->cost = cost;
   return theta;
 }
-
-}  // namespace
 
 RobustTheta RunFixedCycles(const std::vector<VertexSample>& samples, const FitOptions& o, RobustTheta theta,
                            int cycles, double* cost_out) {
@@ -302,7 +297,7 @@ VertexModel FitVertexRobust(const std::vector<VertexSample>& samples, const FitO
   } else {
     start = LinearInitialisation(samples, options);
   }
-  const RobustTheta theta = RunLm(samples, options, start, max_iterations, &m);
+  const RobustTheta theta = MinimizeRobust(samples, options, start, max_iterations, &m);
   m.params = PhongFromRobustParams(theta);
   m.fitted = true;
   FinishVertexModel(samples, options, true, &m);

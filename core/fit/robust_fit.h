@@ -44,6 +44,11 @@ RobustTheta LinearInitialisation(const std::vector<VertexSample>& samples, const
 RobustTheta RunFixedCycles(const std::vector<VertexSample>& samples, const FitOptions& options, RobustTheta theta,
                            int cycles, double* cost);
 
+// Projected Levenberg-Marquardt from theta: the minimiser FitVertexRobust runs after
+// its start (no finishing). Fills m->iterations, m->converged, m->cost.
+RobustTheta MinimizeRobust(const std::vector<VertexSample>& samples, const FitOptions& options, RobustTheta theta,
+                           int max_iterations, VertexModel* m);
+
 // Fits one vertex. With a fitted `warm` model the iterations start from it (and
 // from the linear initialisation too when `warm` had no lobe, keeping the better);
 // at most `max_iterations` LM steps are taken.

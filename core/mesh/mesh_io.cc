@@ -473,19 +473,55 @@ Mesh ReadMesh(const std::string& path, MeshReport* report) {
   for (auto& c : ext) c = static_cast<char>(std::tolower(c));
   if (ext != ".ply" && ext != ".obj" && ext != ".off" && ext != ".stl")
     GLINT_THROW_INPUT(path << ": unsupported mesh format '" << ext << "' (use PLY or OBJ)");
+  // OpenMesh reads the file first. Its readers are lenient where a scan must not be:
+  // a text PLY stops at a "nan", an OBJ `v` line it cannot parse is skipped (shifting
+  // every later index), `tristrips` are ignored. When what it delivers does not match
+  // what the file declares, Glint's strict readers (same file, same layout) take over
+  // and the switch is reported.
   Mesh mesh;
   int polygons = 0;
-  if (ext == ".ply") {
-    ReadPlyMesh(path, &mesh, &polygons);
-  } else if (ext == ".obj") {
-    ReadObjMesh(path, &mesh, &polygons);
-  } else {
+  {
     SoupImporter importer(&mesh, &polygons);
     OpenMesh::IO::Options opt = OpenMesh::IO::Options::VertexNormal;
-    if (!OpenMesh::IO::IOManager().read(path, importer, opt))
+    bool ok = false;
+    try {
+      ok = OpenMesh::IO::IOManager().read(path, importer, opt);
+    } catch (const std::exception&) {
+      ok = false;
+    }
+    if (ok) {
+      const bool has_normals = opt.check(OpenMesh::IO::Options::VertexNormal) && importer.TakeNormals();
+      if (!has_normals) mesh.normals.clear();
+    }
+    bool strict = !ok;
+    if (ext == ".ply") {
+      std::ifstream check(path, std::ios::binary);
+      PlyHeader header;
+      GLINT_CHECK_INPUT(ParsePlyHeader(check, path, &header), path << ": not a PLY file");
+      for (const auto& e : header.elements) {
+        if (e.name == "vertex" && e.count != mesh.NumVertices()) strict = true;
+        if (e.name == "face" && e.count > 0 && mesh.faces.empty()) strict = true;
+        if (e.name == "tristrips" && e.count > 0) strict = true;
+      }
+    } else if (ext == ".obj") {
+      std::ifstream check(path);
+      std::string line;
+      long long v_lines = 0;
+      while (std::getline(check, line)) v_lines += line.rfind("v ", 0) == 0 || line.rfind("v\t", 0) == 0;
+      strict |= v_lines != mesh.NumVertices();
+    }
+    if (strict && (ext == ".ply" || ext == ".obj")) {
+      const bool tristrips_only = ok && ext == ".ply" && !mesh.positions.empty() && mesh.faces.empty();
+      mesh = Mesh();
+      polygons = 0;
+      if (ext == ".ply") ReadPlyMesh(path, &mesh, &polygons);
+      else ReadObjMesh(path, &mesh, &polygons);
+      r.strict_reader = tristrips_only ? "tristrips decoded by Glint's PLY reader"
+                                       : "OpenMesh's reader disagreed with the file's declared contents; read by "
+                                         "Glint's strict reader";
+    } else if (!ok) {
       GLINT_THROW_INPUT(path << ": OpenMesh could not read the mesh (corrupt or unsupported file)");
-    const bool has_normals = opt.check(OpenMesh::IO::Options::VertexNormal) && importer.TakeNormals();
-    if (!has_normals) mesh.normals.clear();
+    }
   }
   if (mesh.positions.empty()) GLINT_THROW_INPUT(path << ": mesh has no vertices");
   r.non_triangle_faces = polygons;

@@ -35,13 +35,17 @@ struct PhongParams {
 
 // (R.E)^alpha for a cosine r_dot_e, safe for r_dot_e <= 0, = 1, tiny, and any alpha
 // in [0, inf): never NaN or Inf; underflows smoothly to 0.
+// T may be an automatic-differentiation type (ceres::Jet): log and exp are found by
+// argument-dependent lookup.
 template <typename T>
 inline T SpecularLobe(T r_dot_e, T shininess) {
+  using std::exp;
+  using std::log;
   if (!(r_dot_e > T(0))) return T(0);
   if (r_dot_e >= T(1)) return T(1);
   if (!(shininess > T(0))) return T(1);
-  const T e = shininess * std::log(r_dot_e);
-  return e < T(-700) ? T(0) : std::exp(e);
+  const T e = shininess * log(r_dot_e);
+  return e < T(-700) ? T(0) : exp(e);
 }
 
 // Mirror direction of L about N.

@@ -15,6 +15,9 @@ int RunCompare(const std::vector<std::string>& args, std::ostream& out, std::ost
 int RunSuggest(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunPlanEval(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunBench(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int RunBenchLatency(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int RunBenchCeres(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int RunBenchAccuracy(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunDemo(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 
 // The built-in demo scene (JSON text), also used by glintd's simulated camera.

@@ -30,6 +30,13 @@ const char* kUsage = R"(usage: glint COMMAND [options]
       simulated capture loops: photos to 95% well_determined, errors at 16/32/64, plot
   bench [--vertices 10000,100000,1000000] [--photos 16,64,256] [--backends cpu,gl] [--cycles 4]
       fit throughput per optimisation cycle, CPU and GL, beside the memory bandwidth
+  bench-latency [--resolution 500] [--photos 64] [--image 640] [--planner both|bins|uncertainty]
+      [--backend cpu|gl|auto] [--candidates 160]
+      photo-to-suggestion latency on a relief of resolution^2 vertices (500: 250k)
+  bench-ceres [--vertices 2000] [--photos 64]
+      the same per-vertex problem in Ceres: time and final cost against Glint's minimiser
+  bench-accuracy [--photos 8,16,32,64] [--cycles 1,2,4,8,40] [--out DIR]
+      error of each parameter and relighting error on held-out lights against fit time
   demo [--out DIR]
       simulate the built-in demo scene, fit it with both methods, print the tables
 )";
@@ -42,7 +49,9 @@ int main(int argc, char** argv) {
       {"simulate", &glint::cli::RunSimulate}, {"fit", &glint::cli::RunFit},
       {"relight", &glint::cli::RunRelight},   {"compare", &glint::cli::RunCompare},
       {"suggest", &glint::cli::RunSuggest},   {"plan-eval", &glint::cli::RunPlanEval},
-      {"bench", &glint::cli::RunBench},       {"demo", &glint::cli::RunDemo}};
+      {"bench", &glint::cli::RunBench},       {"bench-latency", &glint::cli::RunBenchLatency},
+      {"bench-ceres", &glint::cli::RunBenchCeres},   {"bench-accuracy", &glint::cli::RunBenchAccuracy},
+      {"demo", &glint::cli::RunDemo}};
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
     std::cout << kUsage;
     return argc < 2 ? 2 : 0;

@@ -1,0 +1,122 @@
+// glint bench-latency: time from a new photo to an updated model, coverage summary
+// and next-light suggestion, over a simulated session.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+
+#include "core/fit/fitter.h"
+#include "core/mesh/mesh_io.h"
+#include "core/sim/builtin_meshes.h"
+#include "core/gpu/gl_backend.h"
+#include "core/photo/photo.h"
+#include "core/plan/coverage.h"
+#include "core/plan/next_light.h"
+#include "core/sim/simulator.h"
+#include "core/util/error.h"
+#include "server/cli/args.h"
+#include "server/cli/commands.h"
+
+namespace glint::cli {
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t i = std::min(v.size() - 1, static_cast<std::size_t>(q * (v.size() - 1) + 0.5));
+  return v[i];
+}
+
+}  // namespace
+
+int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
+  Args args(argv, {"resolution", "photos", "image", "planner", "backend", "candidates"}, {});
+  const int res = args.GetInt("resolution", 500);  // relief vertices per side: 500 -> 250k
+  const int photos = args.GetInt("photos", 64);
+  const int image = args.GetInt("image", 640);
+  const std::string planner = args.Get("planner", "both");
+  GLINT_CHECK_INPUT(res >= 8 && res <= 2000 && photos >= 2 && image >= 32, "bench-latency: bad sizes");
+  Scene scene;
+  scene.mesh.builtin = BuiltinMesh::kConcave;
+  scene.material.kind = MaterialKind::kUniform;
+  scene.material.uniform = PhongParams::FromAlbedo({0.6, 0.5, 0.4}, 0.3, 30);
+  scene.camera.width = scene.camera.height = image;
+  scene.camera.hfov_deg = 25;
+  scene.effects.cast_shadows = CastShadowsEffect{};
+  scene.effects.specular = SpecularEffect{};
+  scene.effects.sensor_noise = SensorNoiseEffect{0.01, 0};
+  // The relief at the requested resolution, handed to the simulator as a mesh file.
+  const Mesh mesh = MakeConcaveRelief(res, 1.0);
+  const std::string tmp = "/tmp/glint-bench-latency-relief.ply";
+  WritePly(tmp, mesh, PlyVertexProperties{});
+  scene.mesh.file = tmp;
+  const CaptureRenderer big(scene);
+  err << "bench-latency: " << big.Capture().mesh.NumVertices() << " vertices, " << photos << " photos, " << image
+      << "x" << image << "\n";
+  const std::vector<Eigen::Vector3d> dirs = SceneLightDirections(LightsSpec{LightPattern::kSpiral, photos}, 1);
+  std::vector<SimulatedPhoto> shots;
+  for (int i = 0; i < photos; ++i) shots.push_back(big.Render(dirs[i], i));
+  std::string note;
+  std::unique_ptr<FitBackend> backend = gpu::CreateBackend(
+      args.Get("backend", "cpu") == "gl" ? Backend::kGl : args.Get("backend", "cpu") == "auto" ? Backend::kAuto : Backend::kCpu,
+      &note);
+  FitterOptions fo;
+  Fitter fitter(big.Capture().mesh, big.Capture().camera, fo);
+  if (backend) fitter.SetBackend(backend.get());
+  PlannerOptions po;
+  po.num_candidates = args.GetInt("candidates", po.num_candidates);
+  std::vector<double> t_sample, t_fit, t_cov, t_bins, t_unc, t_total_bins, t_total_unc;
+  for (int i = 0; i < photos; ++i) {
+    const Photo photo = PhotoFromImage(shots[i].image, PhotoOptions{}, shots[i].light.photo_path);
+    const auto t0 = std::chrono::steady_clock::now();
+    fitter.AddSamples(fitter.SamplePhotoOnly(photo, shots[i].light));
+    const auto t1 = std::chrono::steady_clock::now();
+    fitter.Refine(fo.incremental_steps);
+    const auto t2 = std::chrono::steady_clock::now();
+    SummarizeCoverage(fitter.GetMesh(), fitter.Geometry(), fitter.Model(), fo.fit);
+    const auto t3 = std::chrono::steady_clock::now();
+    double bins = 0, unc = 0;
+    if (planner != "uncertainty") {
+      po.method = PlannerMethod::kSeedBins;
+      const auto a = std::chrono::steady_clock::now();
+      SuggestLights(fitter.GetMesh(), fitter.GetCamera(), fitter.Geometry(), fitter.Photos(), fitter.Model(), fo.fit,
+                    fo.sampler, po);
+      bins = Seconds(a, std::chrono::steady_clock::now());
+    }
+    if (planner != "bins" && (i % 8 == 7 || i == photos - 1)) {  // the slow planner on every 8th photo
+      po.method = PlannerMethod::kUncertainty;
+      const auto a = std::chrono::steady_clock::now();
+      SuggestLights(fitter.GetMesh(), fitter.GetCamera(), fitter.Geometry(), fitter.Photos(), fitter.Model(), fo.fit,
+                    fo.sampler, po);
+      unc = Seconds(a, std::chrono::steady_clock::now());
+      t_unc.push_back(unc);
+    }
+    t_sample.push_back(Seconds(t0, t1));
+    t_fit.push_back(Seconds(t1, t2));
+    t_cov.push_back(Seconds(t2, t3));
+    t_bins.push_back(bins);
+    t_total_bins.push_back(Seconds(t0, t3) + bins);
+    err << "\rphoto " << (i + 1) << "/" << photos << std::flush;
+  }
+  err << "\n";
+  char buf[256];
+  out << "photo-to-suggestion latency, " << fitter.GetMesh().NumVertices() << " vertices, " << photos
+      << " photos, backend " << fitter.BackendName() << (note.empty() ? "" : " (" + note + ")") << "\n\n"
+      << "| stage | median ms | p95 ms |\n|---|---|---|\n";
+  auto row = [&](const char* name, const std::vector<double>& v) {
+    std::snprintf(buf, sizeof buf, "| %s | %.0f | %.0f |\n", name, 1e3 * Percentile(v, 0.5), 1e3 * Percentile(v, 0.95));
+    out << buf;
+  };
+  row("sample the photo (camera depth test, shadow map, bilinear reads)", t_sample);
+  row("refine the model (<= 4 LM steps per vertex, warm)", t_fit);
+  row("coverage summary", t_cov);
+  if (planner != "uncertainty") row("next light, seed bins", t_bins);
+  if (planner != "uncertainty") row("total with seed bins", t_total_bins);
+  if (planner != "bins") row("next light, uncertainty planner (every 8th photo)", t_unc);
+  return 0;
+}
+
+}  // namespace glint::cli
