@@ -127,6 +127,7 @@ int RunBenchAccuracy(const std::vector<std::string>& argv, std::ostream& out, st
   out << "| photos | cycles | samples | backend | fit s | albedo RMSE | ks rel.err (well-det.) | shininess rel.err | "
          "well-det. vertices | relight RMSE (4 held-out lights) |\n|---|---|---|---|---|---|---|---|---|---|\n";
   std::map<std::string, PlotSeries> series;
+  std::map<std::string, std::vector<double>> ks_series;
   char buf[512];
   for (const Config& c : configs) {
     FitterOptions fo;
@@ -163,26 +164,36 @@ int RunBenchAccuracy(const std::vector<std::string>& argv, std::ostream& out, st
     series[key].label = key;
     series[key].x.push_back(fit_s);
     series[key].y.push_back(relight);
+    ks_series[key].push_back(ks);
   }
   if (args.Has("out")) {
-    PlotPanel panel;
-    panel.title = "relighting error against fit time (cycles vary along each line)";
-    panel.x_label = "fit seconds";
-    panel.y_label = "relight RMSE, held-out lights";
-    panel.y_min = 0;
-    panel.y_max = 0;
-    for (auto& [k, s] : series) {
-      if (k.find("cpu double/float") == std::string::npos && k.find("gl") == std::string::npos) continue;
-      for (double y : s.y) panel.y_max = std::max(panel.y_max, y * 1.1);
-      panel.series.push_back(s);
+    // Two panels: ks error (the parameter cycles matter for) and the relighting error.
+    PlotPanel ks_panel, relight_panel;
+    ks_panel.title = "ks relative error (well-determined vertices)";
+    relight_panel.title = "relighting RMSE, 4 held-out lights";
+    for (PlotPanel* p : {&ks_panel, &relight_panel}) {
+      p->x_label = "fit seconds (LM cycles grow along each line)";
+      p->y_label = p == &ks_panel ? "mean |relative error|" : "RMSE (linear radiance)";
+      p->y_min = 0;
+      p->y_max = 0;
     }
-    if (panel.y_max <= 0) panel.y_max = 1;
+    for (auto& [k, s] : series) {
+      if (k.find("cpu double/half") != std::string::npos) continue;  // indistinguishable from float
+      PlotSeries ks = s;
+      ks.y = ks_series[k];
+      for (double y : ks.y) ks_panel.y_max = std::max(ks_panel.y_max, y * 1.1);
+      for (double y : s.y) relight_panel.y_max = std::max(relight_panel.y_max, y * 1.1);
+      ks_panel.series.push_back(ks);
+      relight_panel.series.push_back(s);
+    }
+    for (PlotPanel* p : {&ks_panel, &relight_panel})
+      if (p->y_max <= 0) p->y_max = 1;
     std::filesystem::create_directories(args.Get("out"));
     const std::string path = (std::filesystem::path(args.Get("out")) / "accuracy_time.svg").string();
     std::ofstream svg(path);
     std::string cmd = "glint bench-accuracy";
     for (const auto& a : argv) cmd += " " + a;
-    svg << RenderSvgPlot({panel}, cmd);
+    svg << RenderSvgPlot({ks_panel, relight_panel}, cmd);
     GLINT_CHECK_INPUT(svg.good(), path << ": could not write");
     out << "plot: " << path << "\n";
   }

@@ -7,7 +7,7 @@
 namespace glint::cli {
 
 namespace {
-const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"};
+const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"};
 
 std::string Escape(const std::string& s) {
   std::string o;
@@ -24,8 +24,11 @@ std::string Escape(const std::string& s) {
 std::string RenderSvgPlot(const std::vector<PlotPanel>& panels, const std::string& caption) {
   const int pw = 360, ph = 260, ml = 55, mr = 15, mt = 30, mb = 45;
   const std::size_t legend = panels.empty() ? 0 : panels[0].series.size();
-  const int width = std::max(static_cast<int>(panels.size()) * (pw + ml + mr) + 20, ml + 20 + 115 * static_cast<int>(legend));
-  const int height = ph + mt + mb + 70;
+  const int width = static_cast<int>(panels.size()) * (pw + ml + mr) + 20;
+  int legend_chars = 0;
+  for (std::size_t k = 0; k < legend; ++k) legend_chars += 30 + 7 * static_cast<int>(panels[0].series[k].label.size());
+  const int legend_rows = 1 + legend_chars / std::max(1, static_cast<int>(panels.size()) * (pw + ml + mr) - ml);
+  const int height = ph + mt + mb + 50 + 18 * legend_rows;
   std::ostringstream s;
   char buf[256];
   s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
@@ -33,9 +36,10 @@ std::string RenderSvgPlot(const std::vector<PlotPanel>& panels, const std::strin
   for (std::size_t p = 0; p < panels.size(); ++p) {
     const PlotPanel& panel = panels[p];
     const int x0 = 10 + static_cast<int>(p) * (pw + ml + mr) + ml, y0 = mt;
-    double xmax = 1;
+    double xmax = 0;
     for (const auto& se : panel.series)
       for (double x : se.x) xmax = std::max(xmax, x);
+    if (!(xmax > 0)) xmax = 1;
     auto sx = [&](double x) { return x0 + pw * x / xmax; };
     auto sy = [&](double y) { return y0 + ph * (1.0 - (y - panel.y_min) / (panel.y_max - panel.y_min)); };
     s << "<text x=\"" << x0 + pw / 2 << "\" y=\"" << y0 - 10 << "\" text-anchor=\"middle\" font-weight=\"bold\">"
@@ -49,7 +53,7 @@ std::string RenderSvgPlot(const std::vector<PlotPanel>& panels, const std::strin
         << "\" stroke=\"#ddd\"/><text x=\"" << x0 - 6 << "\" y=\"" << sy(yv) + 4 << "\" text-anchor=\"end\">" << buf
         << "</text>\n";
       const double xv = xmax * t / 4.0;
-      std::snprintf(buf, sizeof buf, "%.0f", xv);
+      std::snprintf(buf, sizeof buf, xmax >= 10 ? "%.0f" : "%.2g", xv);
       s << "<text x=\"" << sx(xv) << "\" y=\"" << y0 + ph + 16 << "\" text-anchor=\"middle\">" << buf << "</text>\n";
     }
     s << "<text x=\"" << x0 + pw / 2 << "\" y=\"" << y0 + ph + 34 << "\" text-anchor=\"middle\">"
@@ -58,18 +62,24 @@ std::string RenderSvgPlot(const std::vector<PlotPanel>& panels, const std::strin
       << Escape(panel.y_label) << "</text>\n";
     for (std::size_t k = 0; k < panel.series.size(); ++k) {
       const auto& se = panel.series[k];
-      s << "<polyline fill=\"none\" stroke-width=\"2\" stroke=\"" << kColors[k % 6] << "\" points=\"";
+      s << "<polyline fill=\"none\" stroke-width=\"2\" stroke=\"" << kColors[k % 8] << "\" points=\"";
       for (std::size_t i = 0; i < se.x.size(); ++i) s << sx(se.x[i]) << "," << sy(se.y[i]) << " ";
       s << "\"/>\n";
     }
   }
   if (!panels.empty()) {
-    int lx = 10 + ml;
+    // Legend rows, entries as wide as their labels.
+    int lx = 10 + ml, ly = mt + ph + 50;
     for (std::size_t k = 0; k < panels[0].series.size(); ++k) {
-      s << "<rect x=\"" << lx << "\" y=\"" << mt + ph + 44 << "\" width=\"14\" height=\"4\" fill=\"" << kColors[k % 6]
-        << "\"/><text x=\"" << lx + 18 << "\" y=\"" << mt + ph + 50 << "\">" << Escape(panels[0].series[k].label)
+      const int w = 30 + 7 * static_cast<int>(panels[0].series[k].label.size());
+      if (lx + w > width - 10 && lx > 10 + ml) {
+        lx = 10 + ml;
+        ly += 18;
+      }
+      s << "<rect x=\"" << lx << "\" y=\"" << ly - 6 << "\" width=\"14\" height=\"4\" fill=\"" << kColors[k % 8]
+        << "\"/><text x=\"" << lx + 18 << "\" y=\"" << ly << "\">" << Escape(panels[0].series[k].label)
         << "</text>\n";
-      lx += 115;
+      lx += w;
     }
   }
   s << "<text x=\"10\" y=\"" << height - 8 << "\" fill=\"#555\">" << Escape(caption) << "</text>\n</svg>\n";
