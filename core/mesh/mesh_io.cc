@@ -480,25 +480,53 @@ Mesh ReadMesh(const std::string& path, MeshReport* report) {
   // and the switch is reported.
   Mesh mesh;
   int polygons = 0;
+  PlyHeader ply_header;
+  if (ext == ".ply") {
+    // Validated before OpenMesh sees the file: a malformed header or a count the file
+    // cannot hold makes OpenMesh loop or allocate without bound.
+    std::ifstream check(path, std::ios::binary);
+    GLINT_CHECK_INPUT(ParsePlyHeader(check, path, &ply_header), path << ": not a PLY file");
+  }
+  // A text PLY body holds only numbers: a letter ("nan", "inf") derails OpenMesh's
+  // parser (it stops, or loops on the failed stream), so such files go straight to
+  // the strict reader.
+  bool letters = false;
+  if (ext == ".ply" && ply_header.format == "ascii") {
+    std::ifstream body(path, std::ios::binary);
+    std::string line;
+    bool in_body = false;
+    while (!letters && std::getline(body, line)) {
+      if (!in_body) {
+        in_body = line.rfind("end_header", 0) == 0;
+        continue;
+      }
+      for (char ch : line)
+        if (std::isalpha(static_cast<unsigned char>(ch))) {
+          letters = true;
+          break;
+        }
+    }
+  }
   {
     SoupImporter importer(&mesh, &polygons);
     OpenMesh::IO::Options opt = OpenMesh::IO::Options::VertexNormal;
     bool ok = false;
-    try {
-      ok = OpenMesh::IO::IOManager().read(path, importer, opt);
-    } catch (const std::exception&) {
-      ok = false;
+    if (!letters) {
+      try {
+        ok = OpenMesh::IO::IOManager().read(path, importer, opt);
+      } catch (const std::exception&) {
+        ok = false;
+      }
     }
     if (ok) {
       const bool has_normals = opt.check(OpenMesh::IO::Options::VertexNormal) && importer.TakeNormals();
       if (!has_normals) mesh.normals.clear();
     }
-    bool strict = !ok;
+    bool strict = !ok || letters;
+    for (const auto& f : mesh.faces)
+      if ((f.array() < 0).any() || (f.array() >= mesh.NumVertices()).any()) strict = true;  // misread body
     if (ext == ".ply") {
-      std::ifstream check(path, std::ios::binary);
-      PlyHeader header;
-      GLINT_CHECK_INPUT(ParsePlyHeader(check, path, &header), path << ": not a PLY file");
-      for (const auto& e : header.elements) {
+      for (const auto& e : ply_header.elements) {
         if (e.name == "vertex" && e.count != mesh.NumVertices()) strict = true;
         if (e.name == "face" && e.count > 0 && mesh.faces.empty()) strict = true;
         if (e.name == "tristrips" && e.count > 0) strict = true;
