@@ -236,52 +236,16 @@ struct PlyBody {
 };
 
 PlyBody ReadPlyBody(const std::string& path) {
-  {
-    // Refuses counts the file cannot hold before anything is reserved for them.
-    std::ifstream check(path, std::ios::binary);
-    PlyHeader header;
-    GLINT_CHECK_INPUT(ParsePlyHeader(check, path, &header), path << ": not a PLY file");
-  }
   std::ifstream in(path, std::ios::binary);
   GLINT_CHECK_INPUT(in, path << ": cannot open");
-  std::string line;
-  GLINT_CHECK_INPUT(std::getline(in, line) && line.rfind("ply", 0) == 0, path << ": not a PLY file");
-  std::string format;
-  std::vector<PlyElement> elements;
-  bool ended = false;
-  while (std::getline(in, line)) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    std::istringstream ls(line);
-    std::string word;
-    ls >> word;
-    if (word == "format") {
-      ls >> format;
-    } else if (word == "element") {
-      PlyElement e;
-      ls >> e.name >> e.count;
-      GLINT_CHECK_INPUT(e.count >= 0 && e.count < (1LL << 31), path << ": bad element count for " << e.name);
-      elements.push_back(e);
-    } else if (word == "property" && !elements.empty()) {
-      PlyProperty p;
-      std::string t;
-      ls >> t;
-      if (t == "list") {
-        ls >> p.count_type >> p.type >> p.name;
-      } else {
-        p.type = t;
-        ls >> p.name;
-      }
-      GLINT_CHECK_INPUT(TypeSize(p.type) > 0 && (p.count_type.empty() || TypeSize(p.count_type) > 0),
-                        path << ": unknown PLY property type in '" << line << "'");
-      elements.back().props.push_back(p);
-    } else if (word == "end_header") {
-      ended = true;
-      break;
-    }
-  }
-  GLINT_CHECK_INPUT(ended, path << ": PLY header has no end_header");
-  GLINT_CHECK_INPUT(format == "ascii" || format == "binary_little_endian" || format == "binary_big_endian",
-                    path << ": unknown PLY format '" << format << "'");
+  // The header is checked (counts the file cannot hold are refused before anything
+  // is reserved for them); the stream is left at the start of the body.
+  PlyHeader header;
+  GLINT_CHECK_INPUT(ParsePlyHeader(in, path, &header), path << ": not a PLY file");
+  const std::string& format = header.format;
+  const std::vector<PlyElement>& elements = header.elements;
+  for (const auto& e : elements)
+    GLINT_CHECK_INPUT(e.count < (1LL << 31), path << ": bad element count for " << e.name);
   const bool ascii = format == "ascii";
   const bool swap = format == "binary_big_endian";  // this code runs on little-endian hosts only
   PlyBody body;
