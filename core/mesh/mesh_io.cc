@@ -331,8 +331,8 @@ void AppendStripTriangles(const std::vector<std::vector<int>>& strips, Mesh* mes
 
 // A PLY mesh through ReadPlyBody: OpenMesh's reader stops at a "nan" in a text
 // PLY and returns what it read so far.
-void ReadPlyMesh(const std::string& path, Mesh* mesh, int* polygons) {
-  const PlyBody body = ReadPlyBody(path);
+// Appends the body's vertex positions (and normals, when it has nx ny nz) to *mesh.
+void AppendPlyVertices(const PlyBody& body, const std::string& path, Mesh* mesh) {
   auto col = [&](const char* name) -> const std::vector<double>* {
     auto it = body.vertex_columns.find(name);
     return it == body.vertex_columns.end() ? nullptr : &it->second;
@@ -345,6 +345,11 @@ void ReadPlyMesh(const std::string& path, Mesh* mesh, int* polygons) {
     mesh->positions.emplace_back((*x)[i], (*y)[i], (*z)[i]);
     if (nx && ny && nz) mesh->normals.emplace_back((*nx)[i], (*ny)[i], (*nz)[i]);
   }
+}
+
+void ReadPlyMesh(const std::string& path, Mesh* mesh, int* polygons) {
+  const PlyBody body = ReadPlyBody(path);
+  AppendPlyVertices(body, path, mesh);
   for (const auto& f : body.faces) {
     if (f.empty()) continue;
     if (f.size() < 3) {
@@ -592,17 +597,11 @@ PlyContents ReadPlyProperties(const std::string& path, const std::vector<std::st
   PlyBody body = ReadPlyBody(path);
   PlyContents out;
   const std::size_t n = static_cast<std::size_t>(body.num_vertices);
+  AppendPlyVertices(body, path, &out.mesh);
   auto col = [&](const char* name) -> const std::vector<double>* {
     auto it = body.vertex_columns.find(name);
     return it == body.vertex_columns.end() ? nullptr : &it->second;
   };
-  const auto *x = col("x"), *y = col("y"), *z = col("z");
-  GLINT_CHECK_INPUT(x && y && z, path << ": PLY vertices have no x, y, z");
-  const auto *nx = col("nx"), *ny = col("ny"), *nz = col("nz");
-  for (std::size_t i = 0; i < n; ++i) {
-    out.mesh.positions.emplace_back((*x)[i], (*y)[i], (*z)[i]);
-    if (nx && ny && nz) out.mesh.normals.emplace_back((*nx)[i], (*ny)[i], (*nz)[i]);
-  }
   for (const auto& f : body.faces)
     for (std::size_t k = 1; k + 1 < f.size(); ++k) out.mesh.faces.emplace_back(f[0], f[k], f[k + 1]);
   AppendStripTriangles(body.strips, &out.mesh);
