@@ -1,0 +1,91 @@
+#pragma once
+// The live fit of a capture session: one worker thread owns the Fitter (and the GL
+// backend, whose context must stay on one thread). Each new photo is sampled and
+// refined by a bounded number of steps warm-started from the current model, its
+// coverage and next-light suggestion computed, and a new snapshot published; then
+// the worker converges in the background, publishing a new version after every
+// round, until a new photo preempts it. Readers take immutable snapshots: they never
+// wait for a fit and never see a half-updated model.
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <future>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/camera/camera.h"
+#include "core/fit/fit_backend.h"
+#include "core/fit/fitter.h"
+#include "core/lights/lights.h"
+#include "core/mesh/mesh.h"
+#include "core/photo/photo.h"
+#include "core/plan/coverage.h"
+#include "core/plan/next_light.h"
+
+namespace glint {
+
+struct LiveFitOptions {
+  FitterOptions fitter;           // fitter.incremental_steps: the bounded refinement per photo
+  PlannerOptions planner;         // the suggestion computed with every photo
+  bool plan = true;               // compute suggestions (off: snapshots carry none)
+  bool background_converge = true;  // converge between photos
+  int background_steps = 4;       // LM steps per background round (a snapshot after each)
+  void Check() const;
+};
+
+enum class SnapshotStage {
+  kEmpty,       // no photo yet
+  kIncremental, // just after a photo: bounded refinement only
+  kConverging,  // a background round finished, more to come
+  kConverged,   // every vertex converged (or max_cycles spent) for this photo set
+};
+
+struct FitSnapshot {
+  uint64_t version = 0;              // increases with every snapshot
+  SnapshotStage stage = SnapshotStage::kEmpty;
+  int num_photos = 0;
+  std::vector<LightSpec> lights;     // of the photos in the fit, in photo order
+  std::vector<VertexModel> model;    // per vertex
+  CoverageSummary coverage;
+  PlanResult plan;                   // empty when options.plan is off
+  uint64_t plan_version = 0;         // the snapshot version the plan was computed for
+  double rms_residual = 0;           // area-weighted mean per-vertex residual RMS over visible vertices
+  double last_photo_ms = 0;          // time from the last photo's job start to its snapshot
+};
+
+class LiveFit {
+ public:
+  // Called once on the worker thread; nullptr (or an empty factory): the CPU reference.
+  using BackendFactory = std::function<std::unique_ptr<FitBackend>()>;
+  // Called on the worker thread after every publish (keep it short: enqueue, notify).
+  using Listener = std::function<void(const FitSnapshot&)>;
+
+  LiveFit(Mesh mesh, Camera camera, LiveFitOptions options, BackendFactory backend = {});
+  ~LiveFit();  // stops the worker (a background round in flight is abandoned)
+  LiveFit(const LiveFit&) = delete;
+  LiveFit& operator=(const LiveFit&) = delete;
+
+  // Queues a photo. The future yields its photo index once it is in the fit and its
+  // snapshot published, or rethrows the InputError that rejected it (nothing added).
+  std::future<int> AddPhoto(Photo photo, LightSpec light);
+  // Removes a photo (marked bad) and refits from scratch without it; later photos'
+  // indices shift down by one.
+  std::future<void> RemovePhoto(int index);
+
+  std::shared_ptr<const FitSnapshot> Snapshot() const;  // the latest; never blocks on a fit
+  // Waits until a snapshot with version >= min_version exists (or the timeout passes).
+  std::shared_ptr<const FitSnapshot> WaitForVersion(uint64_t min_version, std::chrono::milliseconds timeout) const;
+  // Waits until every queued job is done and the background convergence finished.
+  void WaitIdle() const;
+
+  void SetListener(Listener listener);
+  int QueueDepth() const;          // jobs waiting (not counting the one running)
+  std::string BackendName() const; // "cpu", or the GL backend's name once the worker made it
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace glint

@@ -1,0 +1,131 @@
+#pragma once
+// The camera seam of glintd: one interface for GigE Vision / USB3 Vision (Aravis),
+// V4L2 and the simulated camera, each built from CameraOptions by OpenCamera.
+// The daemon owns one CameraDevice on its camera thread; a CameraDevice is not
+// thread-safe and is used from that one thread only.
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <opencv2/core.hpp>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/sim/scene.h"
+
+namespace glint {
+
+enum class CameraDriver {
+  kSimulated,  // renders a core/sim Scene under the light the rig last reported
+  kAravis,     // GigE Vision and USB3 Vision through Aravis 0.8
+  kV4l2,       // Video4Linux2 (USB webcams, capture cards)
+};
+
+enum class PixelFormat {
+  kAuto,       // the best the device offers: 16-bit over 8-bit, colour (or Bayer) over mono
+  kMono8,
+  kMono16,     // also Mono10/12 delivered in 16-bit containers
+  kRgb8,
+  kBayerRg8,   // Bayer formats are demosaiced with OpenCV into BGR
+  kBayerGr8,
+  kBayerGb8,
+  kBayerBg8,
+  kBayerRg16,
+  kBayerGr16,
+  kBayerGb16,
+  kBayerBg16,
+};
+
+// A sensor region; width or height 0 means the full sensor.
+struct Roi {
+  int x = 0, y = 0, width = 0, height = 0;
+};
+
+// Settings an operator may change while the daemon runs.
+struct CameraSettings {
+  std::optional<double> exposure_us;  // unset: leave as it is
+  std::optional<double> gain_db;      // unset: leave as it is
+};
+
+struct CameraOptions {
+  CameraDriver driver = CameraDriver::kSimulated;
+  std::string device_id;                 // Aravis device id, or a V4L2 path (/dev/video0); empty: the first found
+  PixelFormat pixel_format = PixelFormat::kAuto;
+  double exposure_us = 20000;            // initial exposure
+  double gain_db = 0;                    // initial gain
+  Roi roi;                               // full sensor by default
+  int frame_timeout_ms = 3000;           // a frame not complete by then is a CameraError
+  bool packet_resend = true;             // GigE: ask the camera to resend lost packets
+  int packet_timeout_ms = 40;            // GigE: wait this long for a missing packet before asking again
+  int frame_retention_ms = 200;          // GigE: give up on an incomplete frame after this long
+  int reconnect_attempts = 3;            // re-open attempts after the device disappears
+  std::optional<Scene> sim_scene;        // kSimulated: the scene it renders (required there)
+  void Check() const;                    // InputError naming the bad field
+};
+
+struct CameraInfo {
+  CameraDriver driver = CameraDriver::kSimulated;
+  std::string id;                        // what device_id would open it by
+  std::string vendor, model, serial;
+  int width = 0, height = 0;             // of the frames Capture returns (after the ROI)
+  PixelFormat pixel_format = PixelFormat::kAuto;  // what the device delivers
+  bool connected = false;
+};
+
+struct CameraStats {
+  uint64_t frames = 0;                   // frames delivered
+  uint64_t errors = 0;                   // failed captures (timeouts, incomplete frames, disconnects)
+  uint64_t reconnects = 0;               // successful re-opens
+  std::string last_error;                // empty when none
+};
+
+struct Frame {
+  cv::Mat image;                         // CV_8UC1 / CV_16UC1 (mono) or CV_8UC3 / CV_16UC3 (BGR)
+  int bit_depth = 8;                     // significant bits (12 for Mono12 in a 16-bit container)
+  uint64_t frame_id = 0;                 // the device's frame or block id
+  int64_t timestamp_ns = 0;              // the device's timestamp (0 when it gives none)
+  double exposure_us = 0;                // in effect for this frame
+  double gain_db = 0;
+};
+
+struct CaptureRequest {
+  // The light the rig reports for this shot (RTI frame). The simulated camera renders
+  // under it (required there); real cameras ignore it.
+  std::optional<Eigen::Vector3d> light_dir_rti;
+};
+
+// A device failure (timeout, lost camera, incomplete frame): not the user's input.
+class CameraError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class CameraDevice {
+ public:
+  virtual ~CameraDevice() = default;
+  virtual CameraInfo Info() const = 0;
+  virtual CameraStats Stats() const = 0;
+  // InputError for a value the device cannot take (naming it and the allowed range).
+  virtual void Apply(const CameraSettings& settings) = 0;
+  // One software-triggered frame. CameraError on a device failure; after a
+  // disconnect the next call tries to reconnect (reconnect_attempts times).
+  virtual Frame Capture(const CaptureRequest& request) = 0;
+  // Re-opens the device (after a disconnect) without restarting the daemon.
+  virtual void Reconnect() = 0;
+};
+
+// Cameras a driver can see now (the simulated driver lists one).
+std::vector<CameraInfo> DiscoverCameras(CameraDriver driver);
+
+// Opens the camera the options name. InputError for bad options, CameraError when
+// the device cannot be opened.
+std::unique_ptr<CameraDevice> OpenCamera(const CameraOptions& options);
+
+const char* CameraDriverName(CameraDriver d);   // "sim", "aravis", "v4l2"
+std::optional<CameraDriver> ParseCameraDriver(const std::string& s);
+const char* PixelFormatName(PixelFormat f);     // "auto", "Mono8", ... (GenICam names)
+std::optional<PixelFormat> ParsePixelFormat(const std::string& s);
+
+}  // namespace glint
