@@ -64,3 +64,8 @@ glint_add_library(glint_gpu
   SRCS gpu/gl_context.cc gpu/gl_fitter.cc gpu/gl_backend.cc ${GLINT_SHADERS_CC}
   PUBLIC_DEPS glint_fit glint_util
   PRIVATE_DEPS PkgConfig::EPOXY)
+
+# core/live: the capture session's fit on one worker thread, with versioned snapshots.
+glint_add_library(glint_live
+  SRCS live/live_fit.cc
+  PUBLIC_DEPS glint_fit glint_plan glint_util)

@@ -1,0 +1,349 @@
+#include "core/live/live_fit.h"
+
+#include <cassert>
+#include <condition_variable>
+#include <deque>
+#include <mutex>
+#include <thread>
+
+#include "core/util/error.h"
+
+namespace glint {
+
+void LiveFitOptions::Check() const {
+  fitter.Check();
+  planner.Check();
+  GLINT_CHECK_INPUT(background_steps >= 1 && background_steps <= 1000, "live fit: background_steps must be in 1..1000");
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Ms(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+struct Job {
+  enum class Kind { kPhoto, kRemove };
+  Kind kind = Kind::kPhoto;
+  Photo photo;
+  LightSpec light;
+  int remove_index = -1;
+  std::promise<int> added;     // kPhoto
+  std::promise<void> removed;  // kRemove
+};
+
+}  // namespace
+
+struct LiveFit::Impl {
+  Impl(Mesh mesh, Camera camera, LiveFitOptions options, BackendFactory factory)
+      : options(std::move(options)), make_backend(std::move(factory)) {
+    this->options.Check();
+    fitter = std::make_unique<Fitter>(std::move(mesh), std::move(camera), this->options.fitter);
+    areas = VertexAreas(fitter->GetMesh());
+    auto first = std::make_shared<FitSnapshot>();
+    first->version = 1;
+    first->model = fitter->Model();
+    first->coverage = SummarizeCoverage(fitter->GetMesh(), fitter->Geometry(), first->model, this->options.fitter.fit);
+    snapshot = std::move(first);
+    worker = std::thread([this] { Run(); });
+  }
+
+  ~Impl() {
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      stop = true;
+    }
+    work_cv.notify_all();
+    worker.join();
+    // Jobs never run: their futures report why.
+    for (auto& j : queue) {
+      auto e = std::make_exception_ptr(std::runtime_error("live fit: stopped before the job ran"));
+      if (j->kind == Job::Kind::kPhoto) j->added.set_exception(e);
+      else j->removed.set_exception(e);
+    }
+  }
+
+  // --- worker thread only -------------------------------------------------
+  void MakeBackend() {
+    if (!make_backend) return;
+    try {
+      backend = make_backend();
+    } catch (const std::exception& e) {
+      backend_note = std::string("cpu (backend failed: ") + e.what() + ")";
+    }
+    if (backend) fitter->SetBackend(backend.get());
+    std::lock_guard<std::mutex> lock(mu);
+    backend_name = backend ? backend->Name() : (backend_note.empty() ? "cpu" : backend_note);
+  }
+
+  bool AllConverged() const {
+    const auto& geom = fitter->Geometry();
+    const auto& model = fitter->Model();
+    const auto& valid = fitter->GetMesh().valid;
+    for (std::size_t v = 0; v < model.size(); ++v) {
+      if (!valid[v] || !geom.visible[v] || model[v].num_usable == 0) continue;
+      if (!model[v].converged) return false;
+    }
+    return true;
+  }
+
+  // Publishes the fitter's current state. `with_plan`: recompute the suggestion,
+  // else carry the last one over.
+  void Publish(SnapshotStage stage, bool with_plan, double last_photo_ms) {
+    auto s = std::make_shared<FitSnapshot>();
+    s->stage = stage;
+    s->num_photos = static_cast<int>(fitter->Photos().size());
+    s->lights = lights;
+    s->model = fitter->Model();
+    const Mesh& mesh = fitter->GetMesh();
+    const VertexGeometry& geom = fitter->Geometry();
+    s->coverage = SummarizeCoverage(mesh, geom, s->model, options.fitter.fit);
+    double area = 0, weighted = 0;
+    for (std::size_t v = 0; v < s->model.size(); ++v) {
+      if (!mesh.valid[v] || !geom.visible[v] || s->model[v].num_usable == 0) continue;
+      area += areas[v];
+      weighted += areas[v] * s->model[v].rms;
+    }
+    s->rms_residual = area > 0 ? weighted / area : 0;
+    s->last_photo_ms = last_photo_ms;
+    std::shared_ptr<const FitSnapshot> prev;
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      prev = snapshot;
+    }
+    s->version = prev->version + 1;
+    if (with_plan && options.plan) {
+      s->plan = SuggestLights(mesh, fitter->GetCamera(), geom, fitter->Photos(), s->model, options.fitter.fit,
+                              options.fitter.sampler, options.planner);
+      s->plan_version = s->version;
+    } else {
+      s->plan = prev->plan;
+      s->plan_version = prev->plan_version;
+    }
+    if (s->last_photo_ms == 0) s->last_photo_ms = prev->last_photo_ms;
+    Listener l;
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      snapshot = s;
+      l = listener;
+    }
+    snap_cv.notify_all();
+    if (l) l(*s);
+  }
+
+  // Photos queued together are sampled, appended and refined once. Returns whether
+  // background convergence is to follow (`pending`: whether it was before).
+  bool RunPhotos(std::vector<std::unique_ptr<Job>> jobs, bool pending) {
+    const auto t0 = Clock::now();
+    std::vector<std::pair<Job*, int>> added;
+    for (auto& j : jobs) {
+      try {
+        PhotoSamples samples = fitter->SamplePhotoOnly(j->photo, j->light);
+        const int index = fitter->AddSamples(std::move(samples));
+        lights.push_back(j->light);
+        added.emplace_back(j.get(), index);
+        j->photo = Photo();  // the samples are all the fit keeps
+      } catch (...) {
+        j->added.set_exception(std::current_exception());
+      }
+    }
+    if (added.empty()) return pending;
+    try {
+      fitter->Refine(options.fitter.incremental_steps);
+      steps_since_photo = options.fitter.incremental_steps;
+      Publish(SnapshotStage::kIncremental, true, Ms(t0, Clock::now()));
+    } catch (...) {
+      for (auto& [j, index] : added) j->added.set_exception(std::current_exception());
+      return pending;
+    }
+    for (auto& [j, index] : added) j->added.set_value(index);
+    return options.background_converge;
+  }
+
+  bool RunRemove(Job* j, bool pending) {
+    const int n = static_cast<int>(fitter->Photos().size());
+    if (j->remove_index < 0 || j->remove_index >= n) {
+      j->removed.set_exception(std::make_exception_ptr(InputError(
+          "live fit: no photo " + std::to_string(j->remove_index) + " (the fit has " + std::to_string(n) + ")")));
+      return pending;
+    }
+    try {
+      const auto t0 = Clock::now();
+      std::vector<PhotoSamples> photos = fitter->Photos();
+      photos.erase(photos.begin() + j->remove_index);
+      lights.erase(lights.begin() + j->remove_index);
+      auto fresh = std::make_unique<Fitter>(fitter->GetMesh(), fitter->GetCamera(), options.fitter);
+      // A backend holds the old photos' store: a fresh one starts empty.
+      fitter = std::move(fresh);
+      backend.reset();
+      MakeBackend();
+      for (auto& p : photos) fitter->AddSamples(std::move(p));
+      if (!fitter->Photos().empty()) fitter->Refine(options.fitter.incremental_steps);
+      steps_since_photo = options.fitter.incremental_steps;
+      Publish(fitter->Photos().empty() ? SnapshotStage::kEmpty : SnapshotStage::kIncremental, true,
+              Ms(t0, Clock::now()));
+      j->removed.set_value();
+      return options.background_converge && !fitter->Photos().empty();
+    } catch (...) {
+      j->removed.set_exception(std::current_exception());
+      return pending;
+    }
+  }
+
+  // One background round; false when convergence is finished.
+  bool RunBackgroundRound() {
+    if (AllConverged() || steps_since_photo >= options.fitter.fit.max_cycles) {
+      Publish(SnapshotStage::kConverged, true, 0);
+      return false;
+    }
+    fitter->Refine(options.background_steps);
+    steps_since_photo += options.background_steps;
+    const bool done = AllConverged() || steps_since_photo >= options.fitter.fit.max_cycles;
+    // The suggestion is recomputed once convergence ends (it is the costly part).
+    Publish(done ? SnapshotStage::kConverged : SnapshotStage::kConverging, done, 0);
+    return !done;
+  }
+
+  void Run() {
+    MakeBackend();
+    if (options.plan) Publish(SnapshotStage::kEmpty, true, 0);
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      busy = false;
+    }
+    idle_cv.notify_all();
+    bool pending = false;
+    for (;;) {
+      std::vector<std::unique_ptr<Job>> photos;
+      std::unique_ptr<Job> remove;
+      {
+        std::unique_lock<std::mutex> lock(mu);
+        work_cv.wait(lock, [&] { return stop || !queue.empty() || background_pending; });
+        if (stop) return;
+        if (!queue.empty()) {
+          if (queue.front()->kind == Job::Kind::kRemove) {
+            remove = std::move(queue.front());
+            queue.pop_front();
+          } else {
+            while (!queue.empty() && queue.front()->kind == Job::Kind::kPhoto) {
+              photos.push_back(std::move(queue.front()));
+              queue.pop_front();
+            }
+          }
+        }
+        busy = true;
+        pending = background_pending;
+      }
+      std::string error;
+      if (remove) {
+        pending = RunRemove(remove.get(), pending);
+      } else if (!photos.empty()) {
+        pending = RunPhotos(std::move(photos), pending);
+      } else {
+        try {
+          pending = RunBackgroundRound();
+        } catch (const std::exception& e) {
+          pending = false;  // the last good snapshot stays published
+          error = e.what();
+        }
+      }
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        busy = false;
+        background_pending = pending;
+        if (!error.empty()) last_error = error;
+      }
+      idle_cv.notify_all();
+    }
+  }
+
+  // --- shared --------------------------------------------------------------
+  LiveFitOptions options;
+  BackendFactory make_backend;
+  std::unique_ptr<Fitter> fitter;         // worker thread only (after construction)
+  std::unique_ptr<FitBackend> backend;    // worker thread only
+  std::string backend_note;               // worker thread only
+  std::vector<LightSpec> lights;          // worker thread only
+  std::vector<double> areas;              // constant
+  int steps_since_photo = 0;              // worker thread only
+
+  mutable std::mutex mu;
+  mutable std::condition_variable work_cv, snap_cv, idle_cv;
+  std::deque<std::unique_ptr<Job>> queue;
+  bool stop = false;
+  bool busy = true;                       // a job (or the start-up) is running
+  bool background_pending = false;        // background convergence still to run
+  std::shared_ptr<const FitSnapshot> snapshot;
+  Listener listener;
+  std::string backend_name = "cpu";
+  std::string last_error;
+  std::thread worker;
+};
+
+LiveFit::LiveFit(Mesh mesh, Camera camera, LiveFitOptions options, BackendFactory backend)
+    : impl_(std::make_unique<Impl>(std::move(mesh), std::move(camera), std::move(options), std::move(backend))) {}
+
+LiveFit::~LiveFit() = default;
+
+std::future<int> LiveFit::AddPhoto(Photo photo, LightSpec light) {
+  auto job = std::make_unique<Job>();
+  job->kind = Job::Kind::kPhoto;
+  job->photo = std::move(photo);
+  job->light = std::move(light);
+  std::future<int> f = job->added.get_future();
+  {
+    std::lock_guard<std::mutex> lock(impl_->mu);
+    impl_->queue.push_back(std::move(job));
+  }
+  impl_->work_cv.notify_all();
+  return f;
+}
+
+std::future<void> LiveFit::RemovePhoto(int index) {
+  auto job = std::make_unique<Job>();
+  job->kind = Job::Kind::kRemove;
+  job->remove_index = index;
+  std::future<void> f = job->removed.get_future();
+  {
+    std::lock_guard<std::mutex> lock(impl_->mu);
+    impl_->queue.push_back(std::move(job));
+  }
+  impl_->work_cv.notify_all();
+  return f;
+}
+
+std::shared_ptr<const FitSnapshot> LiveFit::Snapshot() const {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  return impl_->snapshot;
+}
+
+std::shared_ptr<const FitSnapshot> LiveFit::WaitForVersion(uint64_t min_version,
+                                                           std::chrono::milliseconds timeout) const {
+  std::unique_lock<std::mutex> lock(impl_->mu);
+  impl_->snap_cv.wait_for(lock, timeout, [&] { return impl_->snapshot->version >= min_version; });
+  return impl_->snapshot;
+}
+
+void LiveFit::WaitIdle() const {
+  std::unique_lock<std::mutex> lock(impl_->mu);
+  impl_->idle_cv.wait(lock, [&] { return impl_->queue.empty() && !impl_->busy && !impl_->background_pending; });
+}
+
+void LiveFit::SetListener(Listener listener) {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  impl_->listener = std::move(listener);
+}
+
+int LiveFit::QueueDepth() const {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  return static_cast<int>(impl_->queue.size());
+}
+
+std::string LiveFit::BackendName() const {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  return impl_->backend_name;
+}
+
+}  // namespace glint
