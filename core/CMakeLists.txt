@@ -69,3 +69,10 @@ glint_add_library(glint_gpu
 glint_add_library(glint_live
   SRCS live/live_fit.cc
   PUBLIC_DEPS glint_fit glint_plan glint_util)
+
+# core/rti: objects without a scan. Image-space fits (one vertex per pixel or block),
+# robust photometric stereo, the classic PTM baseline and leave-one-out evaluation.
+glint_add_library(glint_rti
+  SRCS rti/rti_stack.cc rti/image_grid.cc rti/normal_maps.cc rti/photometric_stereo.cc rti/image_fit.cc
+       rti/ptm.cc rti/holdout.cc rti/maps_io.cc
+  PUBLIC_DEPS glint_fit glint_photo glint_lights glint_camera glint_mesh glint_model glint_util)

@@ -26,6 +26,22 @@ Fitter::Fitter(Mesh mesh, Camera camera, FitterOptions options)
   model_.assign(mesh_.NumVertices(), UndeterminedVertex());
 }
 
+Fitter::Fitter(Mesh mesh, Camera camera, VertexGeometry geometry, FitterOptions options)
+    : mesh_(std::move(mesh)), camera_(std::move(camera)), options_(std::move(options)) {
+  options_.Check();
+  camera_.Check();
+  GLINT_CHECK_INPUT(mesh_.NumVertices() > 0, "fitter: the mesh has no vertices");
+  if (mesh_.valid.size() != mesh_.positions.size()) mesh_.valid.assign(mesh_.positions.size(), 1);
+  GLINT_CHECK_INPUT(mesh_.normals.size() == mesh_.positions.size(), "fitter: the mesh has no normals");
+  GLINT_CHECK_INPUT(geometry.NumVertices() == mesh_.NumVertices() &&
+                        geometry.visible.size() == mesh_.positions.size() &&
+                        geometry.pixel.size() == mesh_.positions.size() &&
+                        geometry.view_dir_world.size() == mesh_.positions.size(),
+                    "fitter: the vertex geometry does not match the mesh");
+  geometry_ = std::move(geometry);
+  model_.assign(mesh_.NumVertices(), UndeterminedVertex());
+}
+
 PhotoSamples Fitter::SamplePhotoOnly(const Photo& photo, const LightSpec& light) const {
   return SamplePhoto(mesh_, camera_, geometry_, photo, light, options_.sampler);
 }

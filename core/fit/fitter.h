@@ -27,6 +27,9 @@ class Fitter {
   using Progress = std::function<void(const char* stage, int done, int total)>;
 
   Fitter(Mesh mesh, Camera camera, FitterOptions options);
+  // With the vertex geometry given instead of computed by ComputeVertexGeometry
+  // (image-space fits, core/rti: every grid vertex is seen by construction).
+  Fitter(Mesh mesh, Camera camera, VertexGeometry geometry, FitterOptions options);
 
   // Samples the photo (InputError when its size or light is wrong: nothing is
   // added then), appends its samples and refines every vertex by at most

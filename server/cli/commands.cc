@@ -1,5 +1,6 @@
 #include "server/cli/commands.h"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -27,6 +28,7 @@
 #include "proto/model_json.h"
 #include "proto/scene_json.h"
 #include "server/cli/args.h"
+#include "server/cli/rti_commands.h"
 #include "server/cli/svg_plot.h"
 
 namespace glint::cli {
@@ -384,6 +386,7 @@ int RunSimulate(const std::vector<std::string>& argv, std::ostream& out, std::os
 }
 
 int RunFit(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
+  if (std::find(argv.begin(), argv.end(), "--rti") != argv.end()) return RunFitRti(argv, out, err);
   Args args(argv,
             {"mesh", "camera", "lights", "out", "json", "method", "cycles", "encoding", "loss", "loss-scale", "backend"},
             {"incremental", "skip-bad-photos", "no-shadows"});

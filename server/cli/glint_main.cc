@@ -6,6 +6,7 @@
 
 #include "core/util/error.h"
 #include "server/cli/commands.h"
+#include "server/cli/rti_commands.h"
 
 namespace {
 
@@ -37,6 +38,13 @@ const char* kUsage = R"(usage: glint COMMAND [options]
       the same per-vertex problem in Ceres: time and final cost against Glint's minimiser
   bench-accuracy [--photos 8,16,32,64] [--cycles 1,2,4,8,40] [--out DIR]
       error of each parameter and relighting error on held-out lights against fit time
+  fit --rti DIR/dirs.lp|LIGHTS.txt [--photo-pattern 'obj.{K}.png'] --out DIR
+      [--normals from-photos|NORMALMAP.png] [--depth D.png [--depth-scale S]] [--block k]
+      [--mask M.png] [--lit-level L] [--min-lit-photos N] [--encoding ..] [--method ..] [--cycles N]
+      image-space fit of an RTI capture: normal, albedo, ks, shininess maps (16-bit PNG),
+      model.ply and manifest.json (how a viewer relights the maps)
+  evaluate --rti ... [same options] [--holdout K|all] [--stride N] [--reference-normals F.dat|F.png]
+      leave-one-out PSNR/RMSE of the Phong fit against the classic PTM; normal error
   demo [--out DIR]
       simulate the built-in demo scene, fit it with both methods, print the tables
 )";
@@ -51,7 +59,8 @@ int main(int argc, char** argv) {
       {"suggest", &glint::cli::RunSuggest},   {"plan-eval", &glint::cli::RunPlanEval},
       {"bench", &glint::cli::RunBench},       {"bench-latency", &glint::cli::RunBenchLatency},
       {"bench-ceres", &glint::cli::RunBenchCeres},   {"bench-accuracy", &glint::cli::RunBenchAccuracy},
-      {"demo", &glint::cli::RunDemo}};
+      {"demo", &glint::cli::RunDemo},
+      {"evaluate", &glint::cli::RunEvaluate}};
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
     std::cout << kUsage;
     return argc < 2 ? 2 : 0;

@@ -1,0 +1,37 @@
+#include "proto/rti_manifest.h"
+
+namespace glint::proto {
+
+Json RtiManifestToJson(const RtiMapsInfo& info) {
+  Json j;
+  j["version"] = 1;
+  j["format"] = "glint-phong-maps";
+  j["width"] = info.cols;
+  j["height"] = info.rows;
+  j["block"] = info.block;
+  j["image_width"] = info.image_width;
+  j["image_height"] = info.image_height;
+  j["num_photos"] = info.num_photos;
+  j["fitted_pixels"] = info.fitted_vertices;
+  j["frame"] = "RTI: x right, y up, z towards the camera; light directions point from the object to the light";
+  j["output_encoding"] = info.encoding == PhotoEncoding::kSrgb ? "srgb" : "linear";
+  j["maps"] = {
+      {"normal", {{"file", "normal.png"}, {"type", "rgb16"}, {"decode", "n = v / 65535 * 2 - 1; black: no normal"}}},
+      {"albedo", {{"file", "albedo.png"}, {"type", "rgb16"}, {"decode", "kd*C = v / 65535 (linear)"}}},
+      {"ks", {{"file", "ks.png"}, {"type", "grey16"}, {"decode", "ks = v / 65535 * ks_scale"}, {"ks_scale", info.ks_scale}}},
+      {"shininess",
+       {{"file", "shininess.png"},
+        {"type", "grey16"},
+        {"decode", "alpha = exp(v / 65535 * log_shininess_scale)"},
+        {"log_shininess_scale", info.log_shininess_scale}}},
+      {"determined", {{"file", "determined.png"}, {"type", "grey8"}, {"decode", "bits: 1 albedo, 2 ks, 4 shininess"}}},
+  };
+  j["relight"] =
+      "nl = dot(n, l); if nl <= 0: f = 0; else r = 2 nl n - l, re = r.z (view (0, 0, 1)), "
+      "f = albedo * nl + ks * (re > 0 ? re^alpha : 0) (per channel, light of unit radiance); "
+      "display = output_encoding == srgb ? sRGB(f) : f, clamped to [0, 1]";
+  j["model_ply"] = "model.ply";
+  return j;
+}
+
+}  // namespace glint::proto

@@ -1,0 +1,209 @@
+#include "server/cli/rti_commands.h"
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <iomanip>
+#include <optional>
+#include <set>
+
+#include "core/fit/model_io.h"
+#include "core/lights/lp_file.h"
+#include "core/rti/holdout.h"
+#include "core/rti/image_fit.h"
+#include "core/rti/maps_io.h"
+#include "core/rti/normal_maps.h"
+#include "core/util/error.h"
+#include "proto/rti_manifest.h"
+#include "server/cli/args.h"
+
+namespace glint::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+// What both commands load: the capture at cell resolution, its grid, the geometry input.
+struct RtiSetup {
+  RtiStack stack;
+  ImageGrid grid;
+  ImageFitInput input;
+  ImageFitOptions options;
+  std::string normals_from;  // for messages
+};
+
+const std::set<std::string> kCommonFlags = {"rti",       "photo-pattern",  "normals", "depth",     "depth-scale",
+                                            "block",     "mask",           "encoding", "method",    "cycles",
+                                            "loss",      "loss-scale",     "lit-level", "min-lit-photos"};
+
+std::set<std::string> With(std::set<std::string> s, std::initializer_list<std::string> more) {
+  s.insert(more);
+  return s;
+}
+
+RtiSetup LoadSetup(const Args& args, std::ostream& err) {
+  RtiSetup s;
+  const std::string lights_path = args.Get("rti");
+  const std::vector<LightSpec> lights = args.Has("photo-pattern")
+                                            ? ReadLightListWithPattern(lights_path, args.Get("photo-pattern"))
+                                            : ReadLpFile(lights_path);
+  RtiStackOptions so;
+  so.block = args.GetInt("block", 1);
+  const std::string enc = args.Get("encoding", "auto");
+  if (enc == "auto") so.photo.encoding = PhotoEncoding::kAuto;
+  else if (enc == "linear") so.photo.encoding = PhotoEncoding::kLinear;
+  else if (enc == "srgb") so.photo.encoding = PhotoEncoding::kSrgb;
+  else GLINT_THROW_INPUT("--encoding must be auto, linear or srgb (got '" << enc << "')");
+  so.Check();
+  std::optional<cv::Mat> mask;
+  if (args.Has("mask")) {
+    // The mask's size is checked against the first photo's.
+    const Photo first = LoadPhoto(lights.at(0).photo_path, so.photo);
+    mask = ReadMaskImage(args.Get("mask"), first.width(), first.height());
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  s.stack = LoadRtiStack(lights, mask, so);
+  err << "loaded " << s.stack.NumPhotos() << " photos of " << s.stack.image_width << " x " << s.stack.image_height
+      << " (" << std::fixed << std::setprecision(1) << Seconds(t0) << " s)\n";
+  cv::Mat cell_mask = s.stack.cell_mask;
+  if (!mask) {
+    MaskFromPhotosOptions mo;
+    mo.lit_level = args.GetDouble("lit-level", mo.lit_level);
+    mo.min_lit_photos = args.GetInt("min-lit-photos", mo.min_lit_photos);
+    cell_mask = CellMaskFromPhotos(s.stack, mo);
+  }
+  s.grid = MakeImageGrid(cell_mask);
+
+  FitterOptions& fo = s.options.fitter;
+  const std::string method = args.Get("method", "robust");
+  if (method == "robust") fo.fit.method = FitMethod::kRobust;
+  else if (method == "seed") fo.fit.method = FitMethod::kSeed;
+  else GLINT_THROW_INPUT("--method must be seed or robust (got '" << method << "')");
+  const std::string loss = args.Get("loss", "cauchy");
+  if (loss == "cauchy") fo.fit.loss = RobustLoss::kCauchy;
+  else if (loss == "huber") fo.fit.loss = RobustLoss::kHuber;
+  else if (loss == "none") fo.fit.loss = RobustLoss::kNone;
+  else GLINT_THROW_INPUT("--loss must be cauchy, huber or none (got '" << loss << "')");
+  fo.fit.max_cycles = args.GetInt("cycles", fo.fit.max_cycles);
+  fo.fit.loss_scale = args.GetDouble("loss-scale", fo.fit.loss_scale);
+  s.options.Check();
+
+  const std::string normals = args.Get("normals", "from-photos");
+  GLINT_CHECK_INPUT(!(args.Has("depth") && args.Has("normals")), "give --normals or --depth, not both");
+  if (args.Has("depth")) {
+    DepthNormalsOptions dopt;
+    dopt.height_per_unit = args.GetDouble("depth-scale", 1.0);
+    const cv::Mat depth = ReadDepthImage(args.Get("depth"), s.stack.image_width, s.stack.image_height);
+    NormalsFromDepth(depth, s.grid, s.stack.block, dopt, &s.input.normals, &s.input.heights);
+    s.normals_from = "depth map " + args.Get("depth");
+  } else if (normals != "from-photos") {
+    const cv::Mat map = ReadNormalMapImage(normals, s.stack.image_width, s.stack.image_height);
+    s.input.normals = NormalsFromImage(map, s.grid, s.stack.block);
+    s.normals_from = "normal map " + normals;
+  } else {
+    s.normals_from = "photometric stereo";
+  }
+  err << "grid: " << s.grid.cols << " x " << s.grid.rows << " cells of " << s.stack.block << " px, "
+      << s.grid.NumVertices() << " inside the " << (mask ? "mask" : "photos' lit mask") << "; normals from "
+      << s.normals_from << "\n";
+  return s;
+}
+
+void PrintFitSummary(const ImageFit& fit, std::ostream& out) {
+  int albedo = 0, ks = 0, well = 0;
+  for (const VertexModel& m : fit.model) {
+    albedo += (m.determined & kAlbedoDetermined) != 0;
+    ks += (m.determined & kKsDetermined) != 0;
+    well += m.coverage == Coverage::kWellDetermined;
+  }
+  const int n = static_cast<int>(fit.model.size());
+  out << "vertices: " << n << "; with a normal: " << fit.mesh.NumVertices() - std::count(fit.mesh.valid.begin(), fit.mesh.valid.end(), 0)
+      << "; albedo determined: " << albedo << "; ks determined: " << ks << "; well determined: " << well << "\n";
+  if (fit.stereo) {
+    long long shadow = 0, highlight = 0, total = 0;
+    for (const auto& photo : fit.stereo->sample)
+      for (StereoSample c : photo) {
+        if (c == StereoSample::kUnusable) continue;
+        ++total;
+        shadow += c == StereoSample::kShadow;
+        highlight += c == StereoSample::kHighlight;
+      }
+    out << "photometric stereo: " << fit.stereo->NumDetermined() << " normals; of " << total << " usable samples "
+        << std::fixed << std::setprecision(1) << 100.0 * shadow / std::max(1LL, total) << "% shadow outliers "
+        << "(flagged shadowed for the Phong fit), " << 100.0 * highlight / std::max(1LL, total)
+        << "% highlight outliers (kept for the lobe)\n";
+  }
+}
+
+}  // namespace
+
+int RunFitRti(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
+  Args args(argv, With(kCommonFlags, {"out"}), {});
+  const auto t0 = std::chrono::steady_clock::now();
+  const RtiSetup s = LoadSetup(args, err);
+  const ImageFit fit = FitImageSpace(s.stack, s.grid, s.input, s.options);
+  const std::string dir = args.Get("out");
+  const RtiMapsInfo info = WriteImageFitMaps(dir, s.stack, s.grid, fit);
+  WriteModelPly((fs::path(dir) / "model.ply").string(), fit.mesh, fit.model);
+  proto::WriteJsonFile((fs::path(dir) / "manifest.json").string(), proto::RtiManifestToJson(info));
+  out << "fitted " << s.grid.NumVertices() << " grid vertices from " << s.stack.NumPhotos() << " photos in "
+      << std::fixed << std::setprecision(2) << Seconds(t0) << " s -> " << dir
+      << "/{normal,albedo,ks,shininess,determined}.png, model.ply, manifest.json\n";
+  PrintFitSummary(fit, out);
+  return 0;
+}
+
+int RunEvaluate(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
+  Args args(argv, With(kCommonFlags, {"holdout", "stride", "reference-normals"}), {});
+  const RtiSetup s = LoadSetup(args, err);
+  out << "capture " << args.Get("rti") << ": " << s.stack.NumPhotos() << " photos, " << s.stack.image_width << " x "
+      << s.stack.image_height << ", block " << s.stack.block << ", " << s.grid.NumVertices()
+      << " grid vertices; normals from " << s.normals_from << "\n";
+  const auto t0 = std::chrono::steady_clock::now();
+  const ImageFit full = FitImageSpace(s.stack, s.grid, s.input, s.options);
+  out << "fit on all photos (" << std::fixed << std::setprecision(2) << Seconds(t0) << " s): ";
+  PrintFitSummary(full, out);
+  if (args.Has("reference-normals")) {
+    const std::string ref_path = args.Get("reference-normals");
+    const cv::Mat ref = fs::path(ref_path).extension() == ".dat"
+                            ? ReadUwNormalsDat(ref_path)
+                            : ReadNormalMapImage(ref_path, s.stack.image_width, s.stack.image_height);
+    GLINT_CHECK_INPUT(ref.cols == s.stack.image_width && ref.rows == s.stack.image_height,
+                      ref_path << ": reference normals are " << ref.cols << " x " << ref.rows << " but the photos are "
+                               << s.stack.image_width << " x " << s.stack.image_height);
+    const AngularErrorStats e = AngularError(full.normals, NormalsFromImage(ref, s.grid, s.stack.block));
+    out << "\nnormal error against " << ref_path << "\n\n"
+        << "| vertices | mean deg | median deg | 90th pct deg | within 10 deg |\n|---|---|---|---|---|\n"
+        << "| " << e.count << " | " << std::setprecision(2) << e.mean_deg << " | " << e.median_deg << " | "
+        << e.p90_deg << " | " << std::setprecision(1) << 100 * e.within_10deg << "% |\n";
+  }
+  const std::string holdout = args.Get("holdout", "all");
+  std::vector<int> photos;
+  if (holdout == "all") {
+    photos = HoldoutPhotos(s.stack.NumPhotos(), args.GetInt("stride", 1));
+  } else {
+    GLINT_CHECK_INPUT(!args.Has("stride"), "--stride goes with --holdout all");
+    try {
+      std::size_t used = 0;
+      photos.push_back(std::stoi(holdout, &used));
+      if (used != holdout.size()) throw std::invalid_argument(holdout);
+    } catch (const std::exception&) {
+      GLINT_THROW_INPUT("--holdout must be a photo index or all (got '" << holdout << "')");
+    }
+  }
+  const auto t1 = std::chrono::steady_clock::now();
+  const std::vector<HoldoutRow> rows =
+      EvaluateHoldouts(s.stack, s.grid, photos, s.input, s.options, [&](int done, int total) {
+        err << "\rleave-one-out " << done << "/" << total << (done == total ? "\n" : "") << std::flush;
+      });
+  out << "\nleave-one-out (" << std::setprecision(1) << Seconds(t1) << " s): display values, vertices with a "
+      << "determined albedo and an unsaturated held-out pixel\n\n"
+      << FormatHoldoutTable(rows);
+  return 0;
+}
+
+}  // namespace glint::cli

@@ -1,0 +1,92 @@
+#include "core/rti/holdout.h"
+
+#include <gtest/gtest.h>
+
+#include "core/lights/lp_file.h"
+#include "core/util/error.h"
+#include "tests/core/rti/rti_test_scene.h"
+#include "tests/core/test_helpers.h"
+
+namespace glint {
+namespace {
+
+double MeanPhong(const std::vector<HoldoutRow>& rows) {
+  double s = 0;
+  for (const auto& r : rows) s += r.phong_psnr;
+  return s / rows.size();
+}
+double MeanPtm(const std::vector<HoldoutRow>& rows) {
+  double s = 0;
+  for (const auto& r : rows) s += r.ptm_psnr;
+  return s / rows.size();
+}
+
+TEST(Holdout, PhongBeatsPtmOnAShinyScene) {
+  testing::RtiSceneSpec spec;
+  spec.num_lights = 32;
+  spec.material = PhongParams::FromAlbedo(Eigen::Vector3d(0.5, 0.4, 0.3), 0.5, 60.0);
+  spec.noise_sigma = 0.005;
+  // No cast shadows: the image-space model does not predict them (a flat grid casts
+  // none), and with the relief's own shadows PTM's smoothing scores about the same
+  // (measured 23.7 dB PTM, 23.1 dB Phong; see README).
+  spec.cast_shadows = false;
+  const testing::RtiScene scene = testing::MakeRtiScene(spec);
+  const RtiStack stack = StackFromPhotos(scene.photos, scene.lights, scene.mask, {});
+  const ImageGrid grid = MakeImageGrid(stack.cell_mask);
+  const std::vector<HoldoutRow> rows = EvaluateHoldouts(stack, grid, HoldoutPhotos(stack.NumPhotos(), 4), {}, {});
+  ASSERT_EQ(rows.size(), 8u);
+  int wins = 0;
+  for (const HoldoutRow& r : rows) {
+    EXPECT_GT(r.vertices, 0.8 * grid.NumVertices());
+    wins += r.phong_psnr > r.ptm_psnr;
+  }
+  EXPECT_GE(wins, 7);
+  EXPECT_GT(MeanPhong(rows), MeanPtm(rows) + 3.0);  // measured 33.0 against 28.4 dB
+  const std::string table = FormatHoldoutTable(rows);
+  EXPECT_NE(table.find("| mean of 8 |"), std::string::npos);
+}
+
+TEST(Holdout, BadIndexIsAnInputError) {
+  const testing::RtiScene scene = testing::MakeRtiScene({});
+  const RtiStack stack = StackFromPhotos(scene.photos, scene.lights, scene.mask, {});
+  const ImageGrid grid = MakeImageGrid(stack.cell_mask);
+  EXPECT_THROW(EvaluateHoldout(stack, grid, stack.NumPhotos(), {}, {}), InputError);
+  EXPECT_THROW(HoldoutPhotos(10, 0), InputError);
+  EXPECT_EQ(HoldoutPhotos(10, 4), (std::vector<int>{0, 4, 8}));
+}
+
+// Real data: the stone lion, 240 lights (4 x 4 blocks, photos 0, 80, 160 held out, to
+// stay fast). With 239 dense lights and deep relief the PTM wins: its smooth
+// polynomial absorbs the cast shadows a flat Phong grid cannot predict (README).
+TEST(Holdout, LoewenkopfPhongAgainstPtm) {
+  GLINT_SHARED_FILE_OR_SKIP(lp, "rti/loewenkopf/dirs.lp");
+  RtiStackOptions so;
+  so.block = 4;
+  const RtiStack stack = LoadRtiStack(ReadLpFile(lp), std::nullopt, so);
+  const ImageGrid grid = MakeImageGrid(CellMaskFromPhotos(stack, {}));
+  EXPECT_EQ(grid.NumVertices(), 16 * 11);
+  const std::vector<HoldoutRow> rows = EvaluateHoldouts(stack, grid, HoldoutPhotos(stack.NumPhotos(), 80), {}, {});
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_GT(MeanPhong(rows), 25.0);  // measured 26.15 dB
+  EXPECT_GT(MeanPtm(rows), 27.5);    // measured 28.96 dB
+}
+
+// Real data: the UW cat, 12 lights, every photo held out in turn (4 x 4 blocks).
+TEST(Holdout, UwCatPhongAgainstPtm) {
+  GLINT_SHARED_FILE_OR_SKIP(lights, "photometric/uw/lights.txt");
+  GLINT_SHARED_FILE_OR_SKIP(mask, "photometric/uw/cat/cat.mask.png");
+  RtiStackOptions so;
+  so.block = 4;
+  so.photo.encoding = PhotoEncoding::kLinear;  // the UW photos are linear
+  const RtiStack stack =
+      LoadRtiStack(ReadLightListWithPattern(lights, "cat/cat.{K}.png"), ReadMaskImage(mask, 512, 340), so);
+  const ImageGrid grid = MakeImageGrid(stack.cell_mask);
+  const std::vector<HoldoutRow> rows = EvaluateHoldouts(stack, grid, HoldoutPhotos(stack.NumPhotos(), 1), {}, {});
+  ASSERT_EQ(rows.size(), 12u);
+  EXPECT_GT(MeanPhong(rows), 31.0);  // measured 31.75 dB
+  EXPECT_GT(MeanPtm(rows), 30.0);    // measured 30.72 dB
+  EXPECT_GT(MeanPhong(rows), MeanPtm(rows));
+}
+
+}  // namespace
+}  // namespace glint

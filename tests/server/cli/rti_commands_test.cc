@@ -1,0 +1,104 @@
+// `glint fit --rti` and `glint evaluate` end to end on a simulated relief written as
+// 16-bit PNGs with an .lp file.
+#include "server/cli/rti_commands.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+#include "core/fit/model_io.h"
+#include "core/lights/lp_file.h"
+#include "core/rti/normal_maps.h"
+#include "core/util/error.h"
+#include "proto/strict_json.h"
+#include "server/cli/commands.h"
+#include "tests/core/rti/rti_test_scene.h"
+#include "tests/core/test_helpers.h"
+
+namespace glint::cli {
+namespace {
+
+class RtiCommands : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    testing::RtiSceneSpec spec;
+    spec.size = 40;
+    spec.num_lights = 16;
+    spec.material = PhongParams::FromAlbedo(Eigen::Vector3d(0.5, 0.4, 0.3), 0.3, 30.0);
+    scene_ = testing::MakeRtiScene(spec);
+    std::vector<LightSpec> lights = scene_.lights;
+    for (std::size_t k = 0; k < lights.size(); ++k) {
+      lights[k].photo_path = tmp_.File("p" + std::to_string(k) + ".png");
+      WriteLinearImage(lights[k].photo_path, scene_.photos[k].rgb);
+    }
+    lp_ = tmp_.File("dirs.lp");
+    WriteLpFile(lp_, lights);
+    mask_ = tmp_.File("mask.png");
+    cv::imwrite(mask_, scene_.mask);
+  }
+  testing::TempDir tmp_;
+  testing::RtiScene scene_;
+  std::string lp_, mask_;
+};
+
+TEST_F(RtiCommands, FitWritesMapsPlyAndManifest) {
+  std::ostringstream out, err;
+  const std::string dir = tmp_.File("out");
+  // Through `glint fit`, which hands --rti over.
+  ASSERT_EQ(RunFit({"--rti", lp_, "--mask", mask_, "--out", dir}, out, err), 0);
+  EXPECT_NE(out.str().find("photometric stereo:"), std::string::npos) << out.str();
+  for (const char* f : {"normal.png", "albedo.png", "ks.png", "shininess.png", "determined.png", "model.ply"})
+    EXPECT_TRUE(std::filesystem::exists(dir + "/" + f)) << f;
+  const proto::Json manifest = proto::ReadJsonFile(dir + "/manifest.json");
+  EXPECT_EQ(manifest.at("width"), 40);
+  EXPECT_EQ(manifest.at("output_encoding"), "linear");
+  const ModelFile model = ReadModelPly(dir + "/model.ply");
+  EXPECT_EQ(model.mesh.NumVertices(), cv::countNonZero(scene_.mask));
+  // The normal map written is the photometric-stereo solution.
+  const cv::Mat n = ReadNormalMapImage(dir + "/normal.png", 40, 40);
+  const ImageGrid grid = MakeImageGrid(scene_.mask);
+  const AngularErrorStats e = AngularError(NormalsFromImage(n, grid, 1), NormalsFromImage(scene_.truth_normals, grid, 1));
+  EXPECT_LT(e.median_deg, 2.0);
+}
+
+TEST_F(RtiCommands, FitWithAGivenNormalMapAndBlocks) {
+  std::ostringstream out, err;
+  const ImageGrid grid = MakeImageGrid(scene_.mask);
+  WriteNormalMap(tmp_.File("truth_n.png"), grid, NormalsFromImage(scene_.truth_normals, grid, 1));
+  ASSERT_EQ(RunFitRti({"--rti", lp_, "--normals", tmp_.File("truth_n.png"), "--block", "2", "--out", tmp_.File("o2")},
+                      out, err),
+            0);
+  EXPECT_EQ(out.str().find("photometric stereo:"), std::string::npos);
+  EXPECT_EQ(cv::imread(tmp_.File("o2/albedo.png"), cv::IMREAD_UNCHANGED).cols, 20);
+}
+
+TEST_F(RtiCommands, EvaluatePrintsTheHoldoutTableAndNormalError) {
+  std::ostringstream out, err;
+  const ImageGrid grid = MakeImageGrid(scene_.mask);
+  WriteNormalMap(tmp_.File("ref.png"), grid, NormalsFromImage(scene_.truth_normals, grid, 1));
+  ASSERT_EQ(RunEvaluate({"--rti", lp_, "--mask", mask_, "--holdout", "all", "--stride", "8", "--reference-normals",
+                         tmp_.File("ref.png")},
+                        out, err),
+            0);
+  EXPECT_NE(out.str().find("| mean of 2 |"), std::string::npos) << out.str();
+  EXPECT_NE(out.str().find("median deg"), std::string::npos);
+  std::ostringstream out1;
+  ASSERT_EQ(RunEvaluate({"--rti", lp_, "--mask", mask_, "--holdout", "3"}, out1, err), 0);
+  EXPECT_NE(out1.str().find("| 3 |"), std::string::npos) << out1.str();
+}
+
+TEST_F(RtiCommands, BadArgumentsAreInputErrors) {
+  std::ostringstream out, err;
+  EXPECT_THROW(RunEvaluate({"--rti", lp_, "--holdout", "99"}, out, err), InputError);
+  EXPECT_THROW(RunEvaluate({"--rti", lp_, "--holdout", "x"}, out, err), InputError);
+  EXPECT_THROW(RunFitRti({"--rti", lp_, "--block", "0", "--out", tmp_.File("b")}, out, err), InputError);
+  EXPECT_THROW(RunFitRti({"--rti", lp_, "--normals", tmp_.File("none.png"), "--out", tmp_.File("b")}, out, err),
+               InputError);
+  EXPECT_THROW(RunFitRti({"--rti", lp_, "--depth", "d.png", "--normals", "n.png", "--out", tmp_.File("b")}, out, err),
+               InputError);
+  EXPECT_THROW(RunFitRti({"--rti", tmp_.File("missing.lp"), "--out", tmp_.File("b")}, out, err), InputError);
+}
+
+}  // namespace
+}  // namespace glint::cli
