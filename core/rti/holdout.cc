@@ -24,7 +24,7 @@ void DisplayError(const RtiStack& stack, const ImageGrid& grid, int k, const std
 }
 
 HoldoutRow EvaluateHoldout(const RtiStack& stack, const ImageGrid& grid, int k, const ImageFitInput& input,
-                           const ImageFitOptions& options) {
+                           const ImageFitOptions& options, cv::Mat* figure) {
   GLINT_CHECK_INPUT(k >= 0 && k < stack.NumPhotos(),
                     "--holdout " << k << " is not a photo index (0.." << stack.NumPhotos() - 1 << ")");
   const RtiStack rest = stack.WithoutPhoto(k);
@@ -42,13 +42,32 @@ HoldoutRow EvaluateHoldout(const RtiStack& stack, const ImageGrid& grid, int k, 
     vertices.push_back(v);
   }
   row.vertices = static_cast<int>(vertices.size());
-  DisplayError(stack, grid, k, vertices, [&](int v) {
+  auto phong = [&](int v) {
     const Eigen::Vector3d lin = RelightVertex(fit, v, light);
     return Eigen::Vector3d(DisplayFromLinear(lin.x(), stack.encoding), DisplayFromLinear(lin.y(), stack.encoding),
                            DisplayFromLinear(lin.z(), stack.encoding));
-  }, &row.phong_rmse, &row.phong_psnr);
-  DisplayError(stack, grid, k, vertices, [&](int v) { return EvaluatePtm(ptm, v, light.dir_rti); }, &row.ptm_rmse,
-               &row.ptm_psnr);
+  };
+  auto ptm_display = [&](int v) { return EvaluatePtm(ptm, v, light.dir_rti); };
+  DisplayError(stack, grid, k, vertices, phong, &row.phong_rmse, &row.phong_psnr);
+  DisplayError(stack, grid, k, vertices, ptm_display, &row.ptm_rmse, &row.ptm_psnr);
+  if (figure) {
+    const int gap = 4;
+    *figure = cv::Mat(grid.rows, 3 * grid.cols + 2 * gap, CV_8UC3, cv::Scalar::all(255));
+    for (int panel = 0; panel < 3; ++panel)
+      (*figure)(cv::Rect(panel * (grid.cols + gap), 0, grid.cols, grid.rows)).setTo(cv::Scalar::all(0));
+    for (int v : vertices) {
+      const Eigen::Vector3f& m = stack.rgb[k][grid.cell_of_vertex[v]];
+      const Eigen::Vector3d real(DisplayFromLinear(m.x(), stack.encoding), DisplayFromLinear(m.y(), stack.encoding),
+                                 DisplayFromLinear(m.z(), stack.encoding));
+      const Eigen::Vector3d values[3] = {real, phong(v), ptm_display(v)};
+      for (int panel = 0; panel < 3; ++panel) {
+        const Eigen::Vector3d& d = values[panel];
+        figure->at<cv::Vec3b>(grid.Row(v), panel * (grid.cols + gap) + grid.Col(v)) =
+            cv::Vec3b(cv::saturate_cast<uchar>(255 * d.z()), cv::saturate_cast<uchar>(255 * d.y()),
+                      cv::saturate_cast<uchar>(255 * d.x()));  // BGR
+      }
+    }
+  }
   return row;
 }
 

@@ -9,6 +9,7 @@
 // Phong fit's albedo determined. RMSE over the three channels; PSNR = 20 log10(1 / RMSE).
 #include <Eigen/Core>
 #include <functional>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
@@ -26,9 +27,11 @@ struct HoldoutRow {
   double ptm_rmse = 0, ptm_psnr = 0;
 };
 
-// Fits both models without photo k and scores them on it.
+// Fits both models without photo k and scores them on it. With `figure`, also the
+// side-by-side quality figure: the real photo | Phong relit | PTM relit, display values
+// as 8-bit BGR at the grid's size each, black outside the compared pixels.
 HoldoutRow EvaluateHoldout(const RtiStack& stack, const ImageGrid& grid, int k, const ImageFitInput& input,
-                           const ImageFitOptions& options);
+                           const ImageFitOptions& options, cv::Mat* figure = nullptr);
 
 // Every `stride`-th photo (0, stride, 2 stride, ...), or all for stride 1.
 std::vector<int> HoldoutPhotos(int num_photos, int stride);

@@ -44,6 +44,7 @@ const char* kUsage = R"(usage: glint COMMAND [options]
       image-space fit of an RTI capture: normal, albedo, ks, shininess maps (16-bit PNG),
       model.ply and manifest.json (how a viewer relights the maps)
   evaluate --rti ... [same options] [--holdout K|all] [--stride N] [--reference-normals F.dat|F.png]
+      [--figure F.png (with --holdout K: photo | Phong | PTM side by side)]
       leave-one-out PSNR/RMSE of the Phong fit against the classic PTM; normal error
   demo [--out DIR]
       simulate the built-in demo scene, fit it with both methods, print the tables

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <filesystem>
 #include <iomanip>
+#include <opencv2/imgcodecs.hpp>
 #include <optional>
 #include <set>
 
@@ -158,7 +159,7 @@ int RunFitRti(const std::vector<std::string>& argv, std::ostream& out, std::ostr
 }
 
 int RunEvaluate(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
-  Args args(argv, With(kCommonFlags, {"holdout", "stride", "reference-normals"}), {});
+  Args args(argv, With(kCommonFlags, {"holdout", "stride", "reference-normals", "figure"}), {});
   const RtiSetup s = LoadSetup(args, err);
   out << "capture " << args.Get("rti") << ": " << s.stack.NumPhotos() << " photos, " << s.stack.image_width << " x "
       << s.stack.image_height << ", block " << s.stack.block << ", " << s.grid.NumVertices()
@@ -196,6 +197,16 @@ int RunEvaluate(const std::vector<std::string>& argv, std::ostream& out, std::os
     }
   }
   const auto t1 = std::chrono::steady_clock::now();
+  GLINT_CHECK_INPUT(!args.Has("figure") || photos.size() == 1, "--figure goes with --holdout K (one photo)");
+  if (args.Has("figure")) {
+    cv::Mat figure;
+    const HoldoutRow row = EvaluateHoldout(s.stack, s.grid, photos[0], s.input, s.options, &figure);
+    GLINT_CHECK_INPUT(cv::imwrite(args.Get("figure"), figure), args.Get("figure") << ": cannot write the figure");
+    out << "\nleave-one-out (" << std::setprecision(1) << Seconds(t1) << " s); figure (photo | Phong | PTM) -> "
+        << args.Get("figure") << "\n\n"
+        << FormatHoldoutTable({row});
+    return 0;
+  }
   const std::vector<HoldoutRow> rows =
       EvaluateHoldouts(s.stack, s.grid, photos, s.input, s.options, [&](int done, int total) {
         err << "\rleave-one-out " << done << "/" << total << (done == total ? "\n" : "") << std::flush;

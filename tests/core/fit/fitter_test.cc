@@ -205,5 +205,26 @@ TEST(Fitter, RejectsBadConstruction) {
   EXPECT_THROW(Fitter(c.mesh, c.camera, o), InputError);
 }
 
+TEST(Fitter, GivenGeometryIsUsedAsItIs) {
+  const Capture& c = SphereCapture();
+  VertexGeometry geom = ComputeVertexGeometry(c.mesh, c.camera, Options().sampler);
+  // Mark every vertex hidden but one: only that one is fitted.
+  int kept = -1;
+  for (int v = 0; v < geom.NumVertices(); ++v) {
+    if (geom.visible[v] && kept < 0) kept = v;
+    else geom.visible[v] = 0;
+  }
+  ASSERT_GE(kept, 0);
+  Fitter f(c.mesh, c.camera, geom, Options());
+  EXPECT_EQ(f.Geometry().visible, geom.visible);
+  for (std::size_t k = 0; k < c.photos.size(); ++k) f.AddSamples(f.SamplePhotoOnly(c.photos[k], c.lights[k]));
+  f.FitAll();
+  for (int v = 0; v < geom.NumVertices(); ++v)
+    EXPECT_EQ(f.Model()[v].coverage != Coverage::kNone, v == kept) << v;
+  VertexGeometry short_geom = geom;
+  short_geom.visible.pop_back();
+  EXPECT_THROW(Fitter(c.mesh, c.camera, short_geom, Options()), InputError);
+}
+
 }  // namespace
 }  // namespace glint

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "core/lights/lp_file.h"
 #include "core/util/error.h"
 #include "tests/core/rti/rti_test_scene.h"
@@ -44,6 +46,38 @@ TEST(Holdout, PhongBeatsPtmOnAShinyScene) {
   EXPECT_GT(MeanPhong(rows), MeanPtm(rows) + 3.0);  // measured 33.0 against 28.4 dB
   const std::string table = FormatHoldoutTable(rows);
   EXPECT_NE(table.find("| mean of 8 |"), std::string::npos);
+}
+
+TEST(Holdout, FigureShowsPhotoPhongAndPtmSideBySide) {
+  testing::RtiSceneSpec spec;
+  spec.size = 32;
+  spec.cast_shadows = false;
+  const testing::RtiScene scene = testing::MakeRtiScene(spec);
+  const RtiStack stack = StackFromPhotos(scene.photos, scene.lights, scene.mask, {});
+  const ImageGrid grid = MakeImageGrid(stack.cell_mask);
+  cv::Mat fig;
+  const HoldoutRow row = EvaluateHoldout(stack, grid, 3, {}, {}, &fig);
+  ASSERT_EQ(fig.type(), CV_8UC3);
+  EXPECT_EQ(fig.cols, 3 * 32 + 8);
+  EXPECT_EQ(fig.rows, 32);
+  // Panel 1 is the photo itself; panels 2 and 3 differ from it by about the RMSEs.
+  double sse[2] = {0, 0};
+  int n = 0;
+  for (int v = 0; v < grid.NumVertices(); ++v) {
+    const int r = grid.Row(v), c = grid.Col(v);
+    const cv::Vec3b photo = fig.at<cv::Vec3b>(r, c);
+    if (photo == cv::Vec3b(0, 0, 0)) continue;
+    EXPECT_NEAR(photo[2], 255 * stack.rgb[3][grid.cell_of_vertex[v]].x(), 0.51);
+    for (int p = 0; p < 2; ++p)
+      for (int ch = 0; ch < 3; ++ch) {
+        const double d = (fig.at<cv::Vec3b>(r, c + (p + 1) * 36)[ch] - photo[ch]) / 255.0;
+        sse[p] += d * d;
+      }
+    n += 3;
+  }
+  ASSERT_GT(n, 0);
+  EXPECT_LT(std::abs(std::sqrt(sse[0] / n) - row.phong_rmse), 0.01);
+  EXPECT_LT(std::abs(std::sqrt(sse[1] / n) - row.ptm_rmse), 0.01);
 }
 
 TEST(Holdout, BadIndexIsAnInputError) {

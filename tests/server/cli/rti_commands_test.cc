@@ -86,6 +86,12 @@ TEST_F(RtiCommands, EvaluatePrintsTheHoldoutTableAndNormalError) {
   std::ostringstream out1;
   ASSERT_EQ(RunEvaluate({"--rti", lp_, "--mask", mask_, "--holdout", "3"}, out1, err), 0);
   EXPECT_NE(out1.str().find("| 3 |"), std::string::npos) << out1.str();
+  std::ostringstream out2;
+  ASSERT_EQ(RunEvaluate({"--rti", lp_, "--holdout", "5", "--figure", tmp_.File("fig.png")}, out2, err), 0);
+  const cv::Mat fig = cv::imread(tmp_.File("fig.png"));
+  EXPECT_EQ(fig.cols, 3 * 40 + 8);
+  EXPECT_EQ(fig.rows, 40);
+  EXPECT_THROW(RunEvaluate({"--rti", lp_, "--holdout", "all", "--figure", tmp_.File("f2.png")}, out2, err), InputError);
 }
 
 TEST_F(RtiCommands, BadArgumentsAreInputErrors) {
