@@ -73,6 +73,26 @@ TEST_F(RtiCommands, FitWithAGivenNormalMapAndBlocks) {
   EXPECT_EQ(cv::imread(tmp_.File("o2/albedo.png"), cv::IMREAD_UNCHANGED).cols, 20);
 }
 
+TEST_F(RtiCommands, FitFromADepthMapUsesItsNormalsAndHeights) {
+  // A tilted plane, height = 0.5 px per column: normal (-0.5, 0, 1) / |.| everywhere.
+  cv::Mat depth(40, 40, CV_16U);
+  for (int y = 0; y < 40; ++y)
+    for (int x = 0; x < 40; ++x) depth.at<uint16_t>(y, x) = static_cast<uint16_t>(100 + 5 * x);
+  cv::imwrite(tmp_.File("depth.png"), depth);
+  std::ostringstream out, err;
+  ASSERT_EQ(RunFitRti({"--rti", lp_, "--mask", mask_, "--depth", tmp_.File("depth.png"), "--depth-scale", "0.1",
+                       "--out", tmp_.File("od")},
+                      out, err),
+            0);
+  const ImageGrid grid = MakeImageGrid(scene_.mask);
+  const std::vector<Eigen::Vector3d> n =
+      NormalsFromImage(ReadNormalMapImage(tmp_.File("od/normal.png"), 40, 40), grid, 1);
+  const Eigen::Vector3d want = Eigen::Vector3d(-0.5, 0, 1).normalized();
+  for (int v = 0; v < grid.NumVertices(); v += 17) EXPECT_LT((n[v] - want).norm(), 1e-3) << v;
+  const ModelFile model = ReadModelPly(tmp_.File("od/model.ply"));
+  EXPECT_NEAR(model.mesh.positions[1].z() - model.mesh.positions[0].z(), 0.5, 1e-4);
+}
+
 TEST_F(RtiCommands, EvaluatePrintsTheHoldoutTableAndNormalError) {
   std::ostringstream out, err;
   const ImageGrid grid = MakeImageGrid(scene_.mask);
