@@ -21,7 +21,7 @@ endif()
 
 find_package(Threads REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs mcc)  # mcc: core/calib's ColorChecker
 find_package(OpenMesh REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Ceres REQUIRED)  # only the bench-ceres comparison links it

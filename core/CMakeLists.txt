@@ -64,3 +64,11 @@ glint_add_library(glint_gpu
   SRCS gpu/gl_context.cc gpu/gl_fitter.cc gpu/gl_backend.cc ${GLINT_SHADERS_CC}
   PUBLIC_DEPS glint_fit glint_util
   PRIVATE_DEPS PkgConfig::EPOXY)
+
+# core/calib: light directions from chrome spheres, colour correction from a ColorChecker
+# (OpenCV imgproc and contrib's mcc: the chart detector and the ccm reference model).
+glint_add_library(glint_calib
+  SRCS calib/color_space.cc calib/ciede2000.cc calib/chrome_sphere.cc calib/highlight.cc calib/light_direction.cc
+       calib/light_calibration.cc calib/color_reference.cc calib/color_chart.cc calib/color_correction.cc
+  PUBLIC_DEPS Eigen3::Eigen glint_camera glint_photo glint_lights glint_util
+  PRIVATE_DEPS opencv_imgproc opencv_mcc)
