@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/calib/color_reference.h"
+#include "core/util/color.h"
 #include "core/util/error.h"
 
 namespace glint {
@@ -160,11 +161,20 @@ ChartReading ReadColorChart(const cv::Mat& image, const Photo& photo, const Colo
   if (o.corners_px) {
     r.corners_px = *o.corners_px;
   } else {
-    // mcc wants 8-bit BGR.
+    // mcc wants 8-bit BGR: 8-bit files as stored; deeper (linear) files through the sRGB
+    // curve of their decoded values, so dark patches keep enough levels to be found.
     cv::Mat bgr8;
-    if (image.depth() == CV_16U) image.convertTo(bgr8, CV_8U, 1.0 / 257);
-    else if (image.depth() == CV_32F) image.convertTo(bgr8, CV_8U, 255.0);
-    else bgr8 = image;
+    if (image.depth() == CV_8U) {
+      bgr8 = image;
+    } else {
+      bgr8.create(photo.rgb.size(), CV_8UC3);
+      for (int y = 0; y < photo.rgb.rows; ++y)
+        for (int x = 0; x < photo.rgb.cols; ++x) {
+          const cv::Vec3f v = photo.rgb.at<cv::Vec3f>(y, x);
+          auto code = [](float c) { return cv::saturate_cast<uint8_t>(255.0 * LinearToSrgb(std::isfinite(c) ? c : 0.0)); };
+          bgr8.at<cv::Vec3b>(y, x) = cv::Vec3b(code(v[2]), code(v[1]), code(v[0]));
+        }
+    }
     if (bgr8.channels() == 1) cv::cvtColor(bgr8, bgr8, cv::COLOR_GRAY2BGR);
     else if (bgr8.channels() == 4) cv::cvtColor(bgr8, bgr8, cv::COLOR_BGRA2BGR);
     cv::Ptr<cv::mcc::CCheckerDetector> detector = cv::mcc::CCheckerDetector::create();

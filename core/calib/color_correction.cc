@@ -53,8 +53,14 @@ Eigen::Vector3d ApplyColorCorrection(const ColorCorrection& c, const Eigen::Vect
   return c.srgb_from_camera.leftCols<3>() * LinearizeForCorrection(c, v, enc) + c.srgb_from_camera.col(3);
 }
 
-void ApplyColorCorrection(const ColorCorrection& c, Photo* photo) {
+void ApplyColorCorrection(const ColorCorrection& c, Photo* photo, const std::string& what) {
   c.Check();
+  if (c.photo_encoding)
+    GLINT_CHECK_INPUT(*c.photo_encoding == photo->encoding,
+                      what << ": decoded as " << (photo->encoding == PhotoEncoding::kSrgb ? "sRGB" : "linear")
+                           << " but the colour correction was fitted on a chart photo decoded as "
+                           << (*c.photo_encoding == PhotoEncoding::kSrgb ? "sRGB" : "linear")
+                           << " (give the same --encoding to both)");
   for (int y = 0; y < photo->rgb.rows; ++y) {
     auto* row = photo->rgb.ptr<cv::Vec3f>(y);
     for (int x = 0; x < photo->rgb.cols; ++x) {
@@ -94,6 +100,7 @@ ColorCorrection FitColorCorrection(const ChartReading& chart, PhotoEncoding enc,
   o.Check();
   ColorCorrection c;
   c.method = o.method;
+  c.photo_encoding = enc;
   c.linearization = o.linearization;
   c.gamma = o.gamma;
   std::vector<int> used;

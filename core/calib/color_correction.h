@@ -4,6 +4,7 @@
 // report the residual as CIEDE2000 against the reference (Lab D50).
 #include <Eigen/Core>
 #include <array>
+#include <optional>
 #include <string>
 
 #include "core/calib/color_chart.h"
@@ -38,6 +39,10 @@ struct ColorCorrection {
   ColorLinearization linearization = ColorLinearization::kPhoto;
   double gamma = 2.2;
   Eigen::Matrix<double, 3, 4> srgb_from_camera = Eigen::Matrix<double, 3, 4>::Identity();
+  // How the chart photo was decoded (kLinear or kSrgb; nullopt: unknown). Photos
+  // corrected with it must be decoded the same way, or kPhoto linearisation means
+  // something else for them.
+  std::optional<PhotoEncoding> photo_encoding;
   void Check() const;  // InputError when non-finite or singular
 };
 
@@ -64,8 +69,9 @@ Eigen::Vector3d LinearizeForCorrection(const ColorCorrection& c, const Eigen::Ve
                                        PhotoEncoding encoding);
 Eigen::Vector3d ApplyColorCorrection(const ColorCorrection& c, const Eigen::Vector3d& photo_linear,
                                      PhotoEncoding encoding);
-// Corrects a photo in place (flags kept; NaN pixels stay NaN).
-void ApplyColorCorrection(const ColorCorrection& c, Photo* photo);
+// Corrects a photo in place (flags kept; NaN pixels stay NaN). InputError naming `what`
+// when the photo was decoded differently from the chart (see photo_encoding).
+void ApplyColorCorrection(const ColorCorrection& c, Photo* photo, const std::string& what = "photo");
 
 // CIEDE2000 of the corrected patches against the reference.
 ColorResidual EvaluateColorCorrection(const ColorCorrection& c, const ChartReading& chart, PhotoEncoding encoding,

@@ -7,6 +7,7 @@
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <mutex>
+#include <optional>
 #include <sstream>
 
 #include "core/eval/compare.h"
@@ -23,6 +24,7 @@
 #include "core/sim/simulator.h"
 #include "core/util/error.h"
 #include "proto/camera_json.h"
+#include "proto/color_correction_json.h"
 #include "proto/lights_json.h"
 #include "proto/model_json.h"
 #include "proto/scene_json.h"
@@ -115,7 +117,8 @@ struct FitRun {
 
 FitRun FitFromFiles(const std::string& mesh_path, const std::string& camera_path, const std::string& lights_path,
                     const FitterOptions& options, const PhotoOptions& photo_options, bool incremental,
-                    bool skip_bad_photos, std::ostream& err, Backend backend = Backend::kCpu) {
+                    bool skip_bad_photos, std::ostream& err, Backend backend = Backend::kCpu,
+                    const ColorCorrection* color = nullptr) {
   MeshReport report;
   Mesh mesh = ReadMesh(mesh_path, &report);
   err << "mesh: " << mesh_path << ": " << mesh.NumVertices() << " vertices, " << mesh.NumFaces() << " faces\n";
@@ -140,7 +143,8 @@ FitRun FitFromFiles(const std::string& mesh_path, const std::string& camera_path
   });
   for (std::size_t i = 0; i < lights.size(); ++i) {
     try {
-      const Photo photo = LoadPhoto(lights[i].photo_path, photo_options);
+      Photo photo = LoadPhoto(lights[i].photo_path, photo_options);
+      if (color) ApplyColorCorrection(*color, &photo, lights[i].photo_path);
       if (incremental) fitter.AddPhoto(photo, lights[i]);
       else fitter.AddSamples(fitter.SamplePhotoOnly(photo, lights[i]));
       ++run.photos;
@@ -385,7 +389,8 @@ int RunSimulate(const std::vector<std::string>& argv, std::ostream& out, std::os
 
 int RunFit(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   Args args(argv,
-            {"mesh", "camera", "lights", "out", "json", "method", "cycles", "encoding", "loss", "loss-scale", "backend"},
+            {"mesh", "camera", "lights", "out", "json", "method", "cycles", "encoding", "loss", "loss-scale", "backend",
+             "color"},
             {"incremental", "skip-bad-photos", "no-shadows"});
   FitterOptions options;
   options.fit.method = ParseMethod(args.Get("method", "robust"));
@@ -395,10 +400,16 @@ int RunFit(const std::vector<std::string>& argv, std::ostream& out, std::ostream
   options.sampler.cast_shadows = !args.Has("no-shadows");
   PhotoOptions photo_options;
   photo_options.encoding = ParseEncoding(args.Get("encoding", "auto"));
+  std::optional<proto::ColorCorrectionFile> color;
+  if (args.Has("color")) {
+    color = proto::ReadColorCorrectionFile(args.Get("color"));
+    err << "color: correcting every photo with " << args.Get("color") << " ("
+        << ColorCorrectionMethodName(color->correction.method) << ")\n";
+  }
   Stopwatch sw;
   const FitRun run = FitFromFiles(args.Get("mesh"), args.Get("camera"), args.Get("lights"), options, photo_options,
                                   args.Has("incremental"), args.Has("skip-bad-photos"), err,
-                                  ParseBackend(args.Get("backend", "cpu")));
+                                  ParseBackend(args.Get("backend", "cpu")), color ? &color->correction : nullptr);
   const std::string out_path = args.Get("out");
   WriteModelPly(out_path, run.mesh(), run.model());
   if (args.Has("json")) proto::WriteJsonFile(args.Get("json"), proto::ModelToJson(run.model()));

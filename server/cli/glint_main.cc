@@ -17,7 +17,13 @@ const char* kUsage = R"(usage: glint COMMAND [options]
   fit --mesh M --camera C.json --lights L.lp|L.json --out R.ply [--json R.json]
       [--method seed|robust] [--cycles N] [--encoding auto|linear|srgb]
       [--loss cauchy|huber|none] [--loss-scale S] [--incremental] [--backend cpu|gl|auto]
-      [--skip-bad-photos] [--no-shadows]
+      [--skip-bad-photos] [--no-shadows] [--color COLOR.json]
+  calibrate-lights --photos P1,P2,...|DIR [PHOTO...] --out L.lp [--camera C.json] [--view perspective|orthographic]
+      [--circle x,y,r[;x,y,r]] [--region x,y,w,h] [--max-spheres N] [--keep-flagged] [--reference L.txt|L.lp]
+      light directions from the chrome sphere(s) in the photos; prints the per-photo table and flags
+  calibrate-color CHART.png --out COLOR.json [--method per_channel|matrix3x3|affine3x4|opencv_ccm]
+      [--encoding auto|linear|srgb] [--reference CHART.cie] [--corners x,y;x,y;x,y;x,y] [--compare-methods]
+      colour correction from a 24-patch ColorChecker; prints CIEDE2000 per patch
   relight --fit R.ply --camera C.json --light x,y,z --out IMG.png
       [--intensity I] [--no-shadows] [--linear16]
   compare --truth T.ply --fit R.ply
@@ -51,7 +57,8 @@ int main(int argc, char** argv) {
       {"suggest", &glint::cli::RunSuggest},   {"plan-eval", &glint::cli::RunPlanEval},
       {"bench", &glint::cli::RunBench},       {"bench-latency", &glint::cli::RunBenchLatency},
       {"bench-ceres", &glint::cli::RunBenchCeres},   {"bench-accuracy", &glint::cli::RunBenchAccuracy},
-      {"demo", &glint::cli::RunDemo}};
+      {"demo", &glint::cli::RunDemo},
+      {"calibrate-lights", &glint::cli::RunCalibrateLights}, {"calibrate-color", &glint::cli::RunCalibrateColor}};
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
     std::cout << kUsage;
     return argc < 2 ? 2 : 0;

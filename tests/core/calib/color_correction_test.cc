@@ -148,6 +148,17 @@ TEST(ColorCorrection, ApplyToAPhotoAndGammaLinearisation) {
   const cv::Vec3f v = p.rgb.at<cv::Vec3f>(0, 0);
   EXPECT_NEAR(v[0], std::pow(192 / 255.0, 2.2), 1e-5);  // R was 192
   EXPECT_NEAR(v[2], std::pow(64 / 255.0, 2.2), 1e-5);
+  // A correction fitted on a linear chart refuses an sRGB-decoded photo.
+  ColorCorrection lin = c;
+  lin.photo_encoding = PhotoEncoding::kLinear;
+  Photo srgb = PhotoFromImage(cv::Mat(2, 2, CV_8UC3, cv::Scalar(64, 128, 192)), PhotoOptions{}, "x");
+  try {
+    ApplyColorCorrection(lin, &srgb, "photos/0003.png");
+    ADD_FAILURE() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("photos/0003.png"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--encoding"), std::string::npos) << e.what();
+  }
   ColorCorrection singular;
   singular.srgb_from_camera.setZero();
   EXPECT_THROW(singular.Check(), InputError);

@@ -31,7 +31,7 @@ TEST(ColorSpace, SrgbRedHasItsPublishedLab) {
 }
 
 TEST(ColorSpace, RoundTripsIncludingDarkColours) {
-  for (const Eigen::Vector3d rgb : {Eigen::Vector3d(0.2, 0.5, 0.9), Eigen::Vector3d(0.001, 0.002, 0.0005),
+  for (const Eigen::Vector3d& rgb : {Eigen::Vector3d(0.2, 0.5, 0.9), Eigen::Vector3d(0.001, 0.002, 0.0005),
                                     Eigen::Vector3d(0.9, 0.1, 0.05)}) {
     EXPECT_LT((LinearSrgbFromLabD50(LabD50FromLinearSrgb(rgb)) - rgb).norm(), 1e-9);
     EXPECT_LT((LinearSrgbFromXyzD65(XyzD65FromLinearSrgb(rgb)) - rgb).norm(), 1e-9);

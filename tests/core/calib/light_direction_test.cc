@@ -49,7 +49,7 @@ TEST(LightDirection, PerspectiveInvertsARayTracedMirrorOffAxis) {
   }
   const auto outline = FitCircle(rim);
   ASSERT_TRUE(outline);
-  for (const Eigen::Vector3d l_rti : {Eigen::Vector3d(0.3, 0.5, 0.8), Eigen::Vector3d(-0.9, 0.1, 0.15)}) {
+  for (const Eigen::Vector3d& l_rti : {Eigen::Vector3d(0.3, 0.5, 0.8), Eigen::Vector3d(-0.9, 0.1, 0.15)}) {
     const Eigen::Vector3d l_cam = Eigen::Vector3d(l_rti.x(), -l_rti.y(), -l_rti.z()).normalized();
     // The mirror point: normal bisects the view (towards the camera) and the light;
     // solve by fixed-point iteration on the point's view direction.
