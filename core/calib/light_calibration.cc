@@ -130,6 +130,26 @@ std::optional<LightCalibration> CalibrateLights(const std::vector<Photo>& photos
   return out;
 }
 
+void OverrideLightDirection(LightCalibration* cal, const std::string& photo, const Eigen::Vector3d& dir) {
+  const Eigen::Vector3d d = ValidateLightDir(dir, "direction for " + photo);
+  PhotoLightResult* hit = nullptr;
+  int matches = 0;
+  for (auto& p : cal->photos) {
+    const std::size_t slash = p.photo.find_last_of('/');
+    const std::string base = slash == std::string::npos ? p.photo : p.photo.substr(slash + 1);
+    if (p.photo == photo || base == photo) {
+      hit = &p;
+      ++matches;
+    }
+  }
+  GLINT_CHECK_INPUT(matches == 1, "direction for " << photo << ": " << (matches ? "several photos" : "no photo")
+                                                   << " of that name in the calibration");
+  hit->light_dir_rti = d;
+  hit->usable = true;
+  hit->disagreement_deg = 0;
+  hit->flags = hit->flags.empty() ? "given" : "given (was: " + hit->flags + ")";
+}
+
 std::vector<Eigen::Vector3d> ReadDirectionList(const std::string& path) {
   std::vector<Eigen::Vector3d> out;
   if (path.size() > 3 && path.substr(path.size() - 3) == ".lp") {

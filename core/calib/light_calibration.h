@@ -58,6 +58,13 @@ PhotoLightResult LightFromPhoto(const Photo& photo, const std::string& name, con
 
 // A table (markdown) of the per-photo results: photo, direction, azimuth/elevation,
 // sphere disagreement, flags; with `reference` (same order) the angular error too.
+// The user types a photo's direction (a flagged photo, or one the sphere got wrong):
+// it replaces the detected one and the photo becomes usable, flagged "given". The photo
+// is matched by its name or the name's last path component; InputError when none or
+// several match, or the direction is not a unit-able vector above the horizon.
+void OverrideLightDirection(LightCalibration* calibration, const std::string& photo,
+                            const Eigen::Vector3d& light_dir_rti);
+
 // Reads reference directions: an RTI .lp file (by extension) or a plain list (first
 // line N, then N lines `x y z`, as photometric-stereo data sets ship them). Directions
 // are normalised; InputError names the file and line at fault.

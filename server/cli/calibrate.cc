@@ -110,7 +110,8 @@ PhotoEncoding Encoding(const std::string& s) {
 }  // namespace
 
 int RunCalibrateLights(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
-  Args args(argv, {"photos", "camera", "circle", "region", "out", "view", "encoding", "reference", "max-spheres"},
+  Args args(argv,
+            {"photos", "camera", "circle", "region", "out", "view", "encoding", "reference", "max-spheres", "direction"},
             {"keep-flagged"}, 100000);
   const std::vector<std::string> names = PhotoList(args);
   const std::string out_path = args.Get("out");
@@ -141,10 +142,19 @@ int RunCalibrateLights(const std::vector<std::string>& argv, std::ostream& out, 
   std::vector<Photo> photos;
   for (const auto& n : names) photos.push_back(LoadPhoto(n, photo_options));
   std::string failure;
-  const auto cal = CalibrateLights(photos, names, camera ? &*camera : nullptr, options, &failure);
+  auto cal = CalibrateLights(photos, names, camera ? &*camera : nullptr, options, &failure);
   if (!cal) {
     err << "calibrate-lights: " << failure << "; give the sphere with --circle x,y,r or narrow the search with --region\n";
     return 1;
+  }
+  if (args.Has("direction")) {
+    for (const auto& item : Split(args.Get("direction"), ';')) {
+      const std::size_t eq = item.find('=');
+      GLINT_CHECK_INPUT(eq != std::string::npos && eq > 0,
+                        "--direction: expected PHOTO=x,y,z[;PHOTO=x,y,z] (got '" << item << "')");
+      const auto v = ParseNumbers(item.substr(eq + 1), "--direction " + item.substr(0, eq), 3);
+      OverrideLightDirection(&*cal, item.substr(0, eq), Eigen::Vector3d(v[0], v[1], v[2]));
+    }
   }
   std::vector<Eigen::Vector3d> reference;
   if (args.Has("reference")) {

@@ -20,6 +20,7 @@ const char* kUsage = R"(usage: glint COMMAND [options]
       [--skip-bad-photos] [--no-shadows] [--color COLOR.json]
   calibrate-lights --photos P1,P2,...|DIR [PHOTO...] --out L.lp [--camera C.json] [--view perspective|orthographic]
       [--circle x,y,r[;x,y,r]] [--region x,y,w,h] [--max-spheres N] [--keep-flagged] [--reference L.txt|L.lp]
+      [--direction PHOTO=x,y,z[;...]]
       light directions from the chrome sphere(s) in the photos; prints the per-photo table and flags
   calibrate-color CHART.png --out COLOR.json [--method per_channel|matrix3x3|affine3x4|opencv_ccm]
       [--encoding auto|linear|srgb] [--reference CHART.cie] [--corners x,y;x,y;x,y;x,y] [--compare-methods]

@@ -263,6 +263,22 @@ TEST(LightCalibration, BadInputIsNamed) {
   EXPECT_THROW(o.Check(), InputError);
 }
 
+TEST(LightCalibration, OverrideTypesADirectionIn) {
+  LightCalibration cal;
+  PhotoLightResult p;
+  p.photo = "dir/a.png";
+  p.flags = "several_highlights";
+  cal.photos = {p};
+  OverrideLightDirection(&cal, "a.png", Eigen::Vector3d(0, 3, 4));
+  ASSERT_TRUE(cal.photos[0].light_dir_rti);
+  EXPECT_LT((*cal.photos[0].light_dir_rti - Eigen::Vector3d(0, 0.6, 0.8)).norm(), 1e-12);
+  EXPECT_TRUE(cal.photos[0].usable);
+  EXPECT_EQ(cal.photos[0].flags, "given (was: several_highlights)");
+  EXPECT_THROW(OverrideLightDirection(&cal, "b.png", Eigen::Vector3d(0, 0, 1)), InputError);
+  EXPECT_THROW(OverrideLightDirection(&cal, "a.png", Eigen::Vector3d(0, 0, -1)), InputError);
+  EXPECT_THROW(OverrideLightDirection(&cal, "a.png", Eigen::Vector3d(NAN, 0, 1)), InputError);
+}
+
 TEST(LightCalibration, ReadDirectionListChecksItsInput) {
   glint::testing::TempDir tmp;
   glint::testing::WriteTextFile(tmp.File("ok.txt"), "2\n0 0 2\n1 0 0\n");

@@ -202,6 +202,24 @@ TEST(CalibrateReal, UwChromeThroughTheCommand) {
   EXPECT_NE(s.out.str().find("median"), std::string::npos) << s.out.str();
   EXPECT_NE(s.out.str().find("chrome.11.png"), std::string::npos);
   EXPECT_EQ(ReadLpFile(tmp.File("uw.lp")).size(), 12u) << s.out.str();
+  // A direction typed in for one photo replaces the detected one.
+  Streams d;
+  ASSERT_EQ(RunCalibrateLights({"--photos", dir, "--direction", "chrome.1.png=0,0,2", "--out", tmp.File("uw2.lp")},
+                               d.out, d.err),
+            0);
+  EXPECT_NE(d.out.str().find("| given |"), std::string::npos) << d.out.str();
+  const auto lights2 = ReadLpFile(tmp.File("uw2.lp"));
+  ASSERT_EQ(lights2.size(), 12u);
+  EXPECT_LT((lights2[1].dir_rti - Eigen::Vector3d(0, 0, 1)).norm(), 1e-6);
+  Streams e;
+  std::string msg = InputErrorOf([&] {
+    RunCalibrateLights({"--photos", dir, "--direction", "chrome.99.png=0,0,1", "--out", tmp.File("x.lp")}, e.out, e.err);
+  });
+  EXPECT_NE(msg.find("chrome.99.png"), std::string::npos) << msg;
+  msg = InputErrorOf([&] {
+    RunCalibrateLights({"--photos", dir, "--direction", "chrome.1.png=0,0,-1", "--out", tmp.File("x.lp")}, e.out, e.err);
+  });
+  EXPECT_NE(msg.find("chrome.1.png"), std::string::npos) << msg;
 }
 
 }  // namespace
