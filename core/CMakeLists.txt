@@ -76,3 +76,10 @@ glint_add_library(glint_rti
   SRCS rti/rti_stack.cc rti/image_grid.cc rti/normal_maps.cc rti/photometric_stereo.cc rti/image_fit.cc
        rti/ptm.cc rti/holdout.cc rti/maps_io.cc
   PUBLIC_DEPS glint_fit glint_photo glint_lights glint_camera glint_mesh glint_model glint_util)
+# core/calib: light directions from chrome spheres, colour correction from a ColorChecker
+# (OpenCV imgproc and contrib's mcc: the chart detector and the ccm reference model).
+glint_add_library(glint_calib
+  SRCS calib/color_space.cc calib/ciede2000.cc calib/chrome_sphere.cc calib/highlight.cc calib/light_direction.cc
+       calib/light_calibration.cc calib/color_reference.cc calib/color_chart.cc calib/color_correction.cc
+  PUBLIC_DEPS Eigen3::Eigen glint_camera glint_photo glint_lights glint_util
+  PRIVATE_DEPS opencv_imgproc opencv_mcc)
