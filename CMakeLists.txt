@@ -21,7 +21,8 @@ endif()
 
 find_package(Threads REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(ZLIB REQUIRED)  # reading .npz depth maps (core/sim/depth_relief)
 find_package(OpenMesh REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Ceres REQUIRED)  # only the bench-ceres comparison links it

@@ -38,16 +38,24 @@ glint_add_library(glint_fit
 
 glint_add_library(glint_sim
   SRCS sim/scene.cc sim/builtin_meshes.cc sim/materials.cc sim/simulator.cc sim/effects.cc sim/synthetic_samples.cc
-  PUBLIC_DEPS glint_mesh glint_camera glint_lights glint_model glint_render glint_photo glint_fit glint_util)
+       sim/depth_relief.cc
+  PUBLIC_DEPS glint_mesh glint_camera glint_lights glint_model glint_render glint_photo glint_fit glint_util
+  PRIVATE_DEPS ZLIB::ZLIB)
 
 
 glint_add_library(glint_plan
   SRCS plan/coverage.cc plan/next_light.cc
   PUBLIC_DEPS glint_fit glint_mesh glint_camera glint_render glint_util)
 
+# core/align: the camera from clicked pairs, refined by Mutual Correspondences.
+glint_add_library(glint_align
+  SRCS align/correspondences.cc align/mutual_information.cc align/align_render.cc align/nelder_mead.cc
+       align/refine.cc align/overlay.cc align/align.cc
+  PUBLIC_DEPS glint_mesh glint_camera glint_photo glint_render glint_util ${OpenCV_LIBS})
+
 glint_add_library(glint_eval
-  SRCS eval/compare.cc eval/plan_eval.cc
-  PUBLIC_DEPS glint_fit glint_mesh glint_plan glint_sim)
+  SRCS eval/compare.cc eval/plan_eval.cc eval/align_eval.cc
+  PUBLIC_DEPS glint_fit glint_mesh glint_plan glint_sim glint_align)
 
 # core/gpu: headless OpenGL 4.5 through EGL (libepoxy). The only place GL appears.
 find_package(PkgConfig REQUIRED)
@@ -61,8 +69,8 @@ add_custom_command(OUTPUT ${GLINT_SHADERS_CC}
   DEPENDS ${GLINT_SHADERS} ${CMAKE_CURRENT_SOURCE_DIR}/gpu/embed_shaders.cmake
   COMMENT "Embedding core/gpu/shaders" VERBATIM)
 glint_add_library(glint_gpu
-  SRCS gpu/gl_context.cc gpu/gl_fitter.cc gpu/gl_backend.cc ${GLINT_SHADERS_CC}
-  PUBLIC_DEPS glint_fit glint_util
+  SRCS gpu/gl_context.cc gpu/gl_fitter.cc gpu/gl_backend.cc gpu/gl_align_renderer.cc ${GLINT_SHADERS_CC}
+  PUBLIC_DEPS glint_fit glint_align glint_util
   PRIVATE_DEPS PkgConfig::EPOXY)
 
 # core/live: the capture session's fit on one worker thread, with versioned snapshots.

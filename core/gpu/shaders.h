@@ -4,4 +4,6 @@ namespace glint::gpu::shaders {
 extern const char* const kShader_phong_glsl;
 extern const char* const kShader_phong_eval_comp;
 extern const char* const kShader_robust_fit_comp;
+extern const char* const kShader_align_render_vert;
+extern const char* const kShader_align_render_frag;
 }  // namespace glint::gpu::shaders

@@ -18,6 +18,8 @@ int RunBench(const std::vector<std::string>& args, std::ostream& out, std::ostre
 int RunBenchLatency(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunBenchCeres(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunBenchAccuracy(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int RunAlign(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int RunBenchAlign(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunDemo(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 
 // The built-in demo scene (JSON text), also used by glintd's simulated camera.

@@ -37,6 +37,13 @@ const char* kUsage = R"(usage: glint COMMAND [options]
       the same per-vertex problem in Ceres: time and final cost against Glint's minimiser
   bench-accuracy [--photos 8,16,32,64] [--cycles 1,2,4,8,40] [--out DIR]
       error of each parameter and relighting error on held-out lights against fit time
+  align --mesh M --photo P --pairs pairs.json [--camera initial.json] --out C.json [--overlay O.png]
+      [--report R.json] [--refine none|mi|mc] [--feature normals|occlusion|combined] [--renderer cpu|gl|auto]
+      [--fix-focal] [--weight W] [--click-sigma PX] [--levels N] [--evaluations N] [--max-width PX]
+      the camera from clicked pairs (mesh vertex or 3-D point + pixel), refined by Mutual Correspondences
+  bench-align [--scenes bunny,relief] [--seeds 5] [--clicks 8] [--click-noise 3] [--wrong-clicks 0]
+      [--width 320] [--height 240] [--renderer cpu|gl|auto] [--feature normals] [--relief bear]
+      rotation, centre, focal and held-out reprojection errors: clicks only against MI refinement
   demo [--out DIR]
       simulate the built-in demo scene, fit it with both methods, print the tables
 )";
@@ -51,6 +58,7 @@ int main(int argc, char** argv) {
       {"suggest", &glint::cli::RunSuggest},   {"plan-eval", &glint::cli::RunPlanEval},
       {"bench", &glint::cli::RunBench},       {"bench-latency", &glint::cli::RunBenchLatency},
       {"bench-ceres", &glint::cli::RunBenchCeres},   {"bench-accuracy", &glint::cli::RunBenchAccuracy},
+      {"align", &glint::cli::RunAlign},       {"bench-align", &glint::cli::RunBenchAlign},
       {"demo", &glint::cli::RunDemo}};
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
     std::cout << kUsage;

@@ -4,3 +4,4 @@ glint_add_test(commands_test SRCS commands_test.cc DEPS glint_cli glint_proto gl
 glint_add_test(svg_plot_test SRCS svg_plot_test.cc DEPS glint_cli)
 glint_add_test(bench_test SRCS bench_test.cc DEPS glint_cli)
 glint_add_test(bench_ceres_test SRCS bench_ceres_test.cc DEPS glint_cli)
+glint_add_test(align_command_test SRCS align_test.cc DEPS glint_cli glint_proto glint_eval glint_sim)

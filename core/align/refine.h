@@ -1,0 +1,75 @@
+#pragma once
+// Refinement of a camera by Mutual Correspondences (Sottile, Dellepiane, Cignoni,
+// Scopigno 2010, building on Corsini et al. 2009): maximise the mutual information
+// between the photo and renders of the mesh while keeping the clicked pairs'
+// reprojection error small, over the 6 pose parameters and the focal length, with
+// Nelder-Mead on a coarse-to-fine image pyramid.
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "core/align/align_render.h"
+#include "core/align/mutual_information.h"
+#include "core/align/nelder_mead.h"
+#include "core/camera/camera.h"
+
+namespace glint {
+
+enum class AlignRefinement {
+  kNone,                   // the camera from the clicks only
+  kMutualInformation,      // MI alone from the clicks' camera (Corsini et al.)
+  kMutualCorrespondences,  // MI plus the clicks' reprojection error (default)
+};
+
+struct RefineOptions {
+  AlignRefinement method = AlignRefinement::kMutualCorrespondences;  // default: MI + correspondences
+  MiOptions mi;                        // the MI's features and bins (defaults in MiOptions)
+  int levels = 3;                      // pyramid levels, coarse to fine, halving the size (default 3)
+  int max_working_width = 480;         // the finest level's width; larger photos are reduced (default 480 px)
+  int min_level_width = 48;            // coarser levels below this width are skipped (default 48 px)
+  int supersample = 2;                 // render samples per photo pixel per side (default 2)
+  double correspondence_weight = 0.02; // weight of the mean Cauchy loss of the pairs against MI in nats (default 0.02)
+  double click_sigma_px = 3.0;         // expected click error, photo pixels, the Cauchy scale (default 3 px)
+  int evaluations_per_level = 150;     // Nelder-Mead budget per level and restart (default 150)
+  int restarts = 1;                    // Nelder-Mead restarts per level from its best point (default 1)
+  double rotation_step_deg = 2.0;      // initial simplex step of the rotation at the coarsest level (default 2 deg)
+  double translation_step = 0.01;      // ... of the translation, x and y, fraction of the object's distance (default 1%)
+  double depth_step = 0.03;            // ... of the translation along the view axis, fraction of the distance (default 3%)
+  double focal_step = 0.03;            // ... of log focal length (default 0.03: 3%)
+  bool refine_focal = true;            // include the focal length (default true; false: 6 pose parameters)
+  void Check() const;
+};
+
+struct RefineLevel {
+  int width = 0, height = 0;           // photo size at this level
+  double mi_start = 0, mi_end = 0;     // mutual information at this level before and after
+  int evaluations = 0;
+};
+
+struct RefineResult {
+  Camera camera;                       // refined (full-resolution photo's camera)
+  double mi_initial = 0;               // MI at the finest level, initial camera
+  double mi_final = 0;                 // MI at the finest level, refined camera
+  int evaluations = 0;                 // renders made
+  std::vector<RefineLevel> levels;
+};
+
+// The Mutual Correspondences objective's inputs: the photo and the pairs.
+struct RefineInput {
+  cv::Mat photo_rgb;                   // CV_32FC3 linear RGB, full resolution (the camera's size)
+  cv::Mat unusable;                    // CV_8U, non-zero = leave out (saturated, non-finite); may be empty
+  std::vector<Eigen::Vector3d> pair_points_world;
+  std::vector<Eigen::Vector2d> pair_pixels;
+  std::vector<uint8_t> pair_use;       // 1: pair enters the correspondence term (outliers 0); empty: all
+  Eigen::Vector3d object_center_world = Eigen::Vector3d::Zero();  // rotations pivot here
+};
+
+// Refines `initial` (pinhole, the photo's size). `renderer` renders the mesh.
+RefineResult RefineCamera(AlignRenderer& renderer, const Camera& initial, const RefineInput& input,
+                          const RefineOptions& options);
+
+// The MI of the photo (full resolution, reduced to max_working_width) and a render at `camera`.
+double MutualInformationAt(AlignRenderer& renderer, const Camera& camera, const RefineInput& input,
+                           const RefineOptions& options);
+
+}  // namespace glint

@@ -1,0 +1,92 @@
+#include "proto/align_json.h"
+
+#include <cmath>
+
+#include "core/util/error.h"
+#include "proto/camera_json.h"
+
+namespace glint::proto {
+namespace {
+
+Json Finite(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
+
+}  // namespace
+
+std::vector<ClickedPair> PairsFromJson(const Json& j, const std::string& what) {
+  ObjectReader r(j, what);
+  const int version = r.Int("version");
+  GLINT_CHECK_INPUT(version == 1, r.Path("version") << ": unsupported version " << version << " (expected 1)");
+  const Json& arr = r.Raw("pairs");
+  GLINT_CHECK_INPUT(arr.is_array(), r.Path("pairs") << ": expected an array");
+  std::vector<ClickedPair> out;
+  for (std::size_t i = 0; i < arr.size(); ++i) {
+    const std::string p = r.Path("pairs") + "[" + std::to_string(i) + "]";
+    ObjectReader pr(arr[i], p);
+    ClickedPair c;
+    const bool has_vertex = pr.Has("vertex"), has_point = pr.Has("point");
+    GLINT_CHECK_INPUT(has_vertex != has_point, p << ": give exactly one of \"vertex\" and \"point\"");
+    if (has_vertex) {
+      const Json& v = pr.Raw("vertex");
+      GLINT_CHECK_INPUT(v.is_number_integer() && v.get<long long>() >= 0 && v.get<long long>() <= 2147483647LL,
+                        p << ".vertex: expected a non-negative integer index");
+      c.vertex = static_cast<int>(v.get<long long>());
+    } else {
+      c.point_world = pr.Vec3("point");
+      GLINT_CHECK_INPUT(c.point_world.allFinite(), p << ".point: not finite");
+    }
+    const std::vector<double> px = pr.Numbers("pixel");
+    GLINT_CHECK_INPUT(px.size() == 2 && std::isfinite(px[0]) && std::isfinite(px[1]),
+                      p << ".pixel: expected 2 finite numbers [x, y]");
+    c.pixel = Eigen::Vector2d(px[0], px[1]);
+    pr.Finish();
+    out.push_back(c);
+  }
+  r.Finish();
+  return out;
+}
+
+Json PairsToJson(const std::vector<ClickedPair>& pairs) {
+  Json arr = Json::array();
+  for (const auto& c : pairs) {
+    Json e;
+    if (c.vertex >= 0) e["vertex"] = c.vertex;
+    else e["point"] = {c.point_world.x(), c.point_world.y(), c.point_world.z()};
+    e["pixel"] = {c.pixel.x(), c.pixel.y()};
+    arr.push_back(e);
+  }
+  return Json{{"version", 1}, {"pairs", arr}};
+}
+
+std::vector<ClickedPair> ReadPairsFile(const std::string& path) { return PairsFromJson(ReadJsonFile(path), path); }
+
+void WritePairsFile(const std::string& path, const std::vector<ClickedPair>& pairs) {
+  WriteJsonFile(path, PairsToJson(pairs));
+}
+
+Json AlignResultToJson(const AlignResult& r) {
+  Json pairs = Json::array();
+  for (std::size_t i = 0; i < r.init.pairs.size(); ++i) {
+    const PairResidual& p = r.init.pairs[i];
+    pairs.push_back({{"residual_clicks_px", Finite(p.residual_px)},
+                     {"loo_residual_px", Finite(p.loo_residual_px)},
+                     {"residual_final_px", Finite(i < r.residual_final_px.size() ? r.residual_final_px[i] : NAN)},
+                     {"outlier", p.outlier}});
+  }
+  Json levels = Json::array();
+  for (const auto& l : r.levels)
+    levels.push_back({{"width", l.width}, {"height", l.height}, {"mi_start", l.mi_start}, {"mi_end", l.mi_end},
+                      {"evaluations", l.evaluations}});
+  return Json{{"version", 1},
+              {"camera", CameraToJson(r.camera)},
+              {"camera_from_clicks", CameraToJson(r.init.camera)},
+              {"focal_estimated", r.init.focal_estimated},
+              {"mutual_information", {{"clicks", r.mi_init}, {"final", r.mi_final}}},
+              {"reprojection_rms_px", {{"clicks", Finite(r.reprojection_rms_init_px)}, {"final", Finite(r.reprojection_rms_final_px)}}},
+              {"pairs_used", r.init.pairs_used},
+              {"pairs", pairs},
+              {"renderer", r.renderer},
+              {"evaluations", r.evaluations},
+              {"levels", levels}};
+}
+
+}  // namespace glint::proto
