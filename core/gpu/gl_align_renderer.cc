@@ -217,6 +217,13 @@ std::unique_ptr<AlignRenderer> CreateAlignRenderer(Backend backend, const Mesh& 
   if (backend == Backend::kCpu) return MakeCpuAlignRenderer(mesh, vertex_occlusion);
   std::string why;
   auto r = CreateGlAlignRenderer(mesh, vertex_occlusion, &why);
+  if (r && backend == Backend::kAuto &&
+      (r->Name().find("llvmpipe") != std::string::npos || r->Name().find("softpipe") != std::string::npos)) {
+    // Measured (glint bench-align, README): Mesa's software GL is several times slower
+    // than the CPU rasteriser here, so auto takes GL only on hardware.
+    if (note) *note = "GL is software (" + r->Name() + "): rendering on the CPU, which is faster there";
+    return MakeCpuAlignRenderer(mesh, vertex_occlusion);
+  }
   if (r) return r;
   if (backend == Backend::kGl) GLINT_THROW_INPUT("--renderer gl: no OpenGL 4.5 context through EGL: " << why);
   if (note) *note = "no OpenGL 4.5 context (" + why + "): rendering on the CPU";

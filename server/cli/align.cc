@@ -101,7 +101,7 @@ int RunAlign(const std::vector<std::string>& argv, std::ostream& out, std::ostre
   const std::vector<ClickedPair> pairs = proto::ReadPairsFile(args.Get("pairs"));
   std::optional<Camera> initial;
   if (args.Has("camera")) initial = proto::ReadCameraFile(args.Get("camera"));
-  RendererSetup rs = MakeRenderer(mesh, options.refine.mi.feature, ParseRenderBackend(args.Get("renderer", "cpu")), err);
+  RendererSetup rs = MakeRenderer(mesh, options.refine.mi.feature, ParseRenderBackend(args.Get("renderer", "auto")), err);
   const auto t0 = std::chrono::steady_clock::now();
   const AlignResult r = AlignMeshToPhoto(mesh, photo, pairs, initial, *rs.renderer, options);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

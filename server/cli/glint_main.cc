@@ -38,7 +38,7 @@ const char* kUsage = R"(usage: glint COMMAND [options]
   bench-accuracy [--photos 8,16,32,64] [--cycles 1,2,4,8,40] [--out DIR]
       error of each parameter and relighting error on held-out lights against fit time
   align --mesh M --photo P --pairs pairs.json [--camera initial.json] --out C.json [--overlay O.png]
-      [--report R.json] [--refine none|mi|mc] [--feature normals|occlusion|combined] [--renderer cpu|gl|auto]
+      [--report R.json] [--refine none|mi|mc] [--feature normals|occlusion|combined] [--renderer auto|cpu|gl]
       [--fix-focal] [--weight W] [--click-sigma PX] [--levels N] [--evaluations N] [--max-width PX]
       the camera from clicked pairs (mesh vertex or 3-D point + pixel), refined by Mutual Correspondences
   bench-align [--scenes bunny,relief] [--seeds 5] [--clicks 8] [--click-noise 3] [--wrong-clicks 0]

@@ -93,7 +93,9 @@ TEST(CreateAlignRenderer, CpuAlwaysAndAutoFallsBack) {
   EXPECT_EQ(CreateAlignRenderer(Backend::kCpu, mesh, ao, &note)->Name(), "cpu");
   auto a = CreateAlignRenderer(Backend::kAuto, mesh, ao, &note);
   ASSERT_TRUE(a);
-  if (a->Name() == "cpu") EXPECT_NE(note.find("no OpenGL"), std::string::npos);
+  // Auto takes hardware GL only: software GL (llvmpipe) and no context both give the CPU, saying why.
+  if (a->Name() == "cpu") EXPECT_TRUE(note.find("no OpenGL") != std::string::npos || note.find("software") != std::string::npos) << note;
+  else EXPECT_EQ(a->Name().find("llvmpipe"), std::string::npos);
 }
 
 }  // namespace
