@@ -46,8 +46,7 @@ struct MiOptions {
 };
 
 // The photo as grey levels in [0, 1] for the histogram: luminance of linear RGB,
-// divided by its 99.5th percentile (clipped), CV_32F; `unusable` (CV_8U, non-zero =
-// skip) marks pixels left out.
+// divided by its 99.5th percentile and clipped, CV_32F; non-finite pixels become 0.
 cv::Mat PhotoGreyForMi(const cv::Mat& rgb_linear);
 
 // MI between `grey` (CV_32F in [0, 1], the photo at the render's photo resolution)
