@@ -20,6 +20,8 @@ int RunBenchCeres(const std::vector<std::string>& args, std::ostream& out, std::
 int RunBenchAccuracy(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunCalibrateLights(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunCalibrateColor(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int RunAlign(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int RunBenchAlign(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunDemo(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 
 // The built-in demo scene (JSON text), also used by glintd's simulated camera.

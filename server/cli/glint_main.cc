@@ -53,6 +53,13 @@ const char* kUsage = R"(usage: glint COMMAND [options]
   evaluate --rti ... [same options] [--holdout K|all] [--stride N] [--reference-normals F.dat|F.png]
       [--figure F.png (with --holdout K: photo | Phong | PTM side by side)]
       leave-one-out PSNR/RMSE of the Phong fit against the classic PTM; normal error
+  align --mesh M --photo P --pairs pairs.json [--camera initial.json] --out C.json [--overlay O.png]
+      [--report R.json] [--refine none|mi|mc] [--feature normals|occlusion|combined] [--renderer auto|cpu|gl]
+      [--fix-focal] [--weight W] [--click-sigma PX] [--levels N] [--evaluations N] [--max-width PX]
+      the camera from clicked pairs (mesh vertex or 3-D point + pixel), refined by Mutual Correspondences
+  bench-align [--scenes bunny,relief] [--seeds 5] [--clicks 8] [--click-noise 3] [--wrong-clicks 0]
+      [--width 320] [--height 240] [--renderer cpu|gl|auto] [--feature normals] [--relief bear]
+      rotation, centre, focal and held-out reprojection errors: clicks only against MI refinement
   demo [--out DIR]
       simulate the built-in demo scene, fit it with both methods, print the tables
 )";
@@ -67,6 +74,7 @@ int main(int argc, char** argv) {
       {"suggest", &glint::cli::RunSuggest},   {"plan-eval", &glint::cli::RunPlanEval},
       {"bench", &glint::cli::RunBench},       {"bench-latency", &glint::cli::RunBenchLatency},
       {"bench-ceres", &glint::cli::RunBenchCeres},   {"bench-accuracy", &glint::cli::RunBenchAccuracy},
+      {"align", &glint::cli::RunAlign},       {"bench-align", &glint::cli::RunBenchAlign},
       {"demo", &glint::cli::RunDemo},
       {"evaluate", &glint::cli::RunEvaluate},
       {"calibrate-lights", &glint::cli::RunCalibrateLights}, {"calibrate-color", &glint::cli::RunCalibrateColor}};
