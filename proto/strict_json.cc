@@ -14,7 +14,7 @@ Json ParseJson(const std::string& text, const std::string& what) {
   try {
     return Json::parse(text);
   } catch (const Json::exception& e) {  // parse_error, and out_of_range for numbers like 1e999
-    GLINT_THROW_INPUT(what << ": malformed JSON: " << e.what());
+    throw CodedInputError("malformed_json", what + ": malformed JSON: " + e.what());
   }
 }
 
@@ -46,7 +46,7 @@ void ObjectReader::Finish() const {
   for (auto it = j_.begin(); it != j_.end(); ++it) {
     if (!read_.count(it.key())) unknown += (unknown.empty() ? "" : ", ") + Path(it.key());
   }
-  GLINT_CHECK_INPUT(unknown.empty(), "unknown key(s): " << unknown);
+  if (!unknown.empty()) throw CodedInputError("unknown_key", "unknown key(s): " + unknown);
 }
 
 bool ObjectReader::Has(const std::string& key) const { return j_.contains(key); }

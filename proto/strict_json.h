@@ -9,11 +9,25 @@
 #include <string>
 #include <vector>
 
+#include "core/util/error.h"
+
 namespace glint::proto {
 
 using Json = nlohmann::json;
 
-// Parses text (InputError naming `what` and the parser's position on failure).
+// An InputError with a stable machine-readable code, so the daemon can answer
+// {"error": {"code": "unknown_key", ...}}: "malformed_json" (ParseJson), "unknown_key"
+// (ObjectReader::Finish), or a code the caller names.
+class CodedInputError : public InputError {
+ public:
+  CodedInputError(std::string code, const std::string& message) : InputError(message), code_(std::move(code)) {}
+  const std::string& code() const { return code_; }
+
+ private:
+  std::string code_;
+};
+
+// Parses text (CodedInputError "malformed_json" naming `what` and the parser's position on failure).
 Json ParseJson(const std::string& text, const std::string& what);
 Json ReadJsonFile(const std::string& path);
 // Writes with a trailing newline via a temporary file and rename.
@@ -23,7 +37,7 @@ class ObjectReader {
  public:
   // Throws InputError when `j` is not an object.
   ObjectReader(const Json& j, std::string path);
-  // Throws InputError listing the keys nobody read.
+  // Throws CodedInputError("unknown_key") listing the keys nobody read.
   void Finish() const;
 
   bool Has(const std::string& key) const;

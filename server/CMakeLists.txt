@@ -6,3 +6,16 @@ glint_add_library(glint_cli
 
 add_executable(glint cli/glint_main.cc)
 target_link_libraries(glint PRIVATE glint_cli)
+
+# glintd: the capture daemon (server/glintd): HTTP with cpp-httplib (a compiled library in
+# Debian, found through pkg-config), SHA-256 and constant-time compares from OpenSSL.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
+find_package(OpenSSL REQUIRED)
+glint_add_library(glint_glintd
+  SRCS glintd/options.cc glintd/auth.cc glintd/store.cc glintd/events.cc glintd/metrics.cc
+       glintd/capture_service.cc glintd/session.cc glintd/server.cc
+  PUBLIC_DEPS glint_proto glint_live glint_camera_device glint_plan glint_photo
+  PRIVATE_DEPS glint_cli glint_render glint_fit glint_sim glint_mesh PkgConfig::HTTPLIB OpenSSL::Crypto)
+add_executable(glintd glintd/glintd_main.cc)
+target_link_libraries(glintd PRIVATE glint_glintd)

@@ -1,0 +1,298 @@
+#include "proto/api_json.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "core/lights/lights.h"
+#include "core/util/error.h"
+#include "proto/camera_json.h"
+
+namespace glint::proto {
+
+namespace {
+
+Json Vec3Json(const Eigen::Vector3d& v) { return Json{v.x(), v.y(), v.z()}; }
+
+// Runs f, turning a plain InputError into CodedInputError(code) (a coded one passes).
+template <typename F>
+auto WithCode(const std::string& code, F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const CodedInputError&) {
+    throw;
+  } catch (const InputError& e) {
+    throw CodedInputError(code, e.what());
+  }
+}
+
+Eigen::Vector3d CheckedLightDir(const Eigen::Vector3d& v, const std::string& what) {
+  return WithCode("invalid_light_direction", [&] { return ValidateLightDir(v, what); });
+}
+
+}  // namespace
+
+const char* SessionSourceName(SessionSource s) {
+  switch (s) {
+    case SessionSource::kDemo: return "demo";
+    case SessionSource::kUpload: return "upload";
+  }
+  return "?";
+}
+
+const char* PhotoSourceName(PhotoSource s) {
+  switch (s) {
+    case PhotoSource::kUpload: return "upload";
+    case PhotoSource::kCamera: return "camera";
+  }
+  return "?";
+}
+
+bool IsValidSessionId(const std::string& id) {
+  if (id.empty() || id.size() > 64) return false;
+  for (std::size_t i = 0; i < id.size(); ++i) {
+    const char c = id[i];
+    const bool alnum = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9');
+    if (!alnum && (i == 0 || (c != '-' && c != '_'))) return false;
+  }
+  return true;
+}
+
+namespace {
+
+SessionSource ParseSessionSource(const std::string& s, const std::string& what) {
+  if (s == "demo") return SessionSource::kDemo;
+  if (s == "upload") return SessionSource::kUpload;
+  GLINT_THROW_INPUT(what << ": must be \"demo\" or \"upload\" (got \"" << s << "\")");
+}
+
+PhotoSource ParsePhotoSource(const std::string& s, const std::string& what) {
+  if (s == "upload") return PhotoSource::kUpload;
+  if (s == "camera") return PhotoSource::kCamera;
+  GLINT_THROW_INPUT(what << ": must be \"upload\" or \"camera\" (got \"" << s << "\")");
+}
+
+std::string CheckedSessionId(const std::string& id, const std::string& what) {
+  if (!IsValidSessionId(id))
+    throw CodedInputError("invalid_session_id",
+                          what + ": \"" + id.substr(0, 80) +
+                              "\" is not a session id (1-64 of A-Z a-z 0-9 _ -, starting with a letter or digit)");
+  return id;
+}
+
+}  // namespace
+
+CreateSessionRequest CreateSessionRequestFromJson(const Json& j, const std::string& what) {
+  ObjectReader r(j, what);
+  CreateSessionRequest out;
+  if (r.Has("id")) out.id = CheckedSessionId(r.String("id"), r.Path("id"));
+  out.name = r.String("name", "");
+  GLINT_CHECK_INPUT(out.name.size() <= 200, r.Path("name") << ": at most 200 characters (got " << out.name.size() << ")");
+  out.source = ParseSessionSource(r.String("source"), r.Path("source"));
+  if (r.Has("camera")) out.camera = CameraFromJson(r.Raw("camera"), r.Path("camera"));
+  r.Finish();
+  GLINT_CHECK_INPUT(out.source != SessionSource::kUpload || out.camera,
+                    r.Path("camera") << ": required when source is \"upload\"");
+  GLINT_CHECK_INPUT(out.source != SessionSource::kDemo || !out.camera,
+                    r.Path("camera") << ": not allowed when source is \"demo\" (the demo scene has its own camera)");
+  return out;
+}
+
+Json CreateSessionRequestToJson(const CreateSessionRequest& r) {
+  Json j{{"name", r.name}, {"source", SessionSourceName(r.source)}};
+  if (r.id) j["id"] = *r.id;
+  if (r.camera) j["camera"] = CameraToJson(*r.camera);
+  return j;
+}
+
+Json SessionRecordToJson(const SessionRecord& r) {
+  return Json{{"format", "glint-session"}, {"version", 1},           {"id", r.id},
+              {"name", r.name},            {"source", SessionSourceName(r.source)},
+              {"created_utc", r.created_utc}, {"mesh_file", r.mesh_file}};
+}
+
+SessionRecord SessionRecordFromJson(const Json& j, const std::string& what) {
+  ObjectReader r(j, what);
+  GLINT_CHECK_INPUT(r.String("format") == "glint-session", r.Path("format") << ": must be \"glint-session\"");
+  GLINT_CHECK_INPUT(r.Int("version") == 1, r.Path("version") << ": only version 1 is known");
+  SessionRecord out;
+  out.id = CheckedSessionId(r.String("id"), r.Path("id"));
+  out.name = r.String("name", "");
+  out.source = ParseSessionSource(r.String("source"), r.Path("source"));
+  out.created_utc = r.String("created_utc", "");
+  out.mesh_file = r.String("mesh_file", "");
+  GLINT_CHECK_INPUT(out.mesh_file.empty() || out.mesh_file == "mesh.ply" || out.mesh_file == "mesh.obj",
+                    r.Path("mesh_file") << ": must be mesh.ply or mesh.obj");
+  r.Finish();
+  return out;
+}
+
+Json PhotoRecordToJson(const PhotoRecord& p) {
+  Json j{{"format", "glint-photo"},
+         {"version", 1},
+         {"number", p.number},
+         {"file", p.file},
+         {"source", PhotoSourceName(p.source)},
+         {"light_dir_rti", Vec3Json(p.light_dir_rti)},
+         {"intensity", p.intensity},
+         {"color", Vec3Json(p.color)},
+         {"width", p.width},
+         {"height", p.height},
+         {"channels", p.channels},
+         {"bit_depth", p.bit_depth},
+         {"bytes", p.bytes},
+         {"sha256", p.sha256},
+         {"received_utc", p.received_utc}};
+  if (p.frame)
+    j["frame"] = Json{{"frame_id", p.frame->frame_id},
+                      {"timestamp_ns", p.frame->timestamp_ns},
+                      {"exposure_us", p.frame->exposure_us},
+                      {"gain_db", p.frame->gain_db}};
+  return j;
+}
+
+PhotoRecord PhotoRecordFromJson(const Json& j, const std::string& what) {
+  ObjectReader r(j, what);
+  GLINT_CHECK_INPUT(r.String("format") == "glint-photo", r.Path("format") << ": must be \"glint-photo\"");
+  GLINT_CHECK_INPUT(r.Int("version") == 1, r.Path("version") << ": only version 1 is known");
+  PhotoRecord p;
+  p.number = r.Int("number");
+  GLINT_CHECK_INPUT(p.number >= 0, r.Path("number") << ": must be >= 0");
+  p.file = r.String("file");
+  GLINT_CHECK_INPUT(!p.file.empty() && p.file.find('/') == std::string::npos && p.file.find("..") == std::string::npos,
+                    r.Path("file") << ": must be a plain file name");
+  p.source = ParsePhotoSource(r.String("source"), r.Path("source"));
+  p.light_dir_rti = CheckedLightDir(r.Vec3("light_dir_rti"), r.Path("light_dir_rti"));
+  p.intensity = r.Number("intensity", 1.0);
+  p.color = r.Vec3("color", Eigen::Vector3d::Ones());
+  p.width = r.Int("width");
+  p.height = r.Int("height");
+  p.channels = r.Int("channels");
+  p.bit_depth = r.Int("bit_depth");
+  const Json& bytes = r.Raw("bytes");
+  GLINT_CHECK_INPUT(bytes.is_number_unsigned() || (bytes.is_number_integer() && bytes.get<int64_t>() >= 0),
+                    r.Path("bytes") << ": expected a non-negative integer");
+  p.bytes = bytes.get<uint64_t>();
+  p.sha256 = r.String("sha256", "");
+  p.received_utc = r.String("received_utc", "");
+  if (r.Has("frame")) {
+    ObjectReader f(r.Raw("frame"), r.Path("frame"));
+    FrameInfo fi;
+    const Json& id = f.Raw("frame_id");
+    GLINT_CHECK_INPUT(id.is_number_unsigned() || (id.is_number_integer() && id.get<int64_t>() >= 0),
+                      f.Path("frame_id") << ": expected a non-negative integer");
+    fi.frame_id = id.get<uint64_t>();
+    const Json& ts = f.Raw("timestamp_ns");
+    GLINT_CHECK_INPUT(ts.is_number_integer(), f.Path("timestamp_ns") << ": expected an integer");
+    fi.timestamp_ns = ts.get<int64_t>();
+    fi.exposure_us = f.Number("exposure_us", 0);
+    fi.gain_db = f.Number("gain_db", 0);
+    f.Finish();
+    p.frame = fi;
+  }
+  r.Finish();
+  LightSpec spec;
+  spec.dir_rti = p.light_dir_rti;
+  spec.intensity = p.intensity;
+  spec.color = p.color;
+  ValidateLightSpec(spec, what);
+  return p;
+}
+
+LightRequest LightRequestFromJson(const Json& j, const std::string& what, bool require_direction) {
+  ObjectReader r(j, what);
+  LightRequest out;
+  if (r.Has("light_dir_rti") || require_direction) {
+    const Json& raw = r.Raw("light_dir_rti");
+    const std::string path = r.Path("light_dir_rti");
+    // nlohmann reads a literal NaN as null: name it as a bad direction, not a type error.
+    out.light_dir_rti = WithCode("invalid_light_direction", [&] {
+      return ValidateLightDir(AsVec3(raw, path), path);
+    });
+  }
+  out.intensity = r.Number("intensity", 1.0);
+  out.color = r.Vec3("color", Eigen::Vector3d::Ones());
+  r.Finish();
+  LightSpec spec;
+  spec.intensity = out.intensity;
+  spec.color = out.color;
+  ValidateLightSpec(spec, what);
+  return out;
+}
+
+Json LightRequestToJson(const LightRequest& r) {
+  Json j{{"intensity", r.intensity}, {"color", Vec3Json(r.color)}};
+  if (r.light_dir_rti) j["light_dir_rti"] = Vec3Json(*r.light_dir_rti);
+  return j;
+}
+
+Eigen::Vector3d ParseLightDirText(const std::string& text, const std::string& what) {
+  std::stringstream ss(text);
+  std::string part;
+  std::vector<double> v;
+  while (std::getline(ss, part, ',')) {
+    std::size_t used = 0;
+    double x = 0;
+    try {
+      x = std::stod(part, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != part.size())
+      throw CodedInputError("invalid_light_direction", what + ": \"" + part + "\" is not a number (expected x,y,z)");
+    v.push_back(x);
+  }
+  if (v.size() != 3)
+    throw CodedInputError("invalid_light_direction", what + ": expected three numbers x,y,z (got \"" + text + "\")");
+  return CheckedLightDir(Eigen::Vector3d(v[0], v[1], v[2]), what);
+}
+
+const char* CoverageName(Coverage c) {
+  switch (c) {
+    case Coverage::kNone: return "none";
+    case Coverage::kDiffuse: return "diffuse";
+    case Coverage::kSpecular: return "specular";
+    case Coverage::kWellDetermined: return "well_determined";
+  }
+  return "?";
+}
+
+Json CoverageSummaryToJson(const CoverageSummary& s) {
+  Json frac = Json::object(), verts = Json::object();
+  for (int c = 0; c < 4; ++c) {
+    frac[CoverageName(static_cast<Coverage>(c))] = s.area_fraction[c];
+    verts[CoverageName(static_cast<Coverage>(c))] = s.vertices[c];
+  }
+  return Json{{"visible_area", s.visible_area},
+              {"area_fraction", frac},
+              {"vertices", verts},
+              {"mean_uncertainty", s.mean_uncertainty}};
+}
+
+Json VertexCoverageToJson(const std::vector<VertexModel>& model, const FitOptions& options) {
+  Json cov = Json::array(), unc = Json::array(), ns = Json::array(), nspec = Json::array();
+  for (const auto& m : model) {
+    cov.push_back(CoverageName(m.coverage));
+    unc.push_back(UncertaintyScore(m, options));
+    ns.push_back(m.num_usable);
+    nspec.push_back(m.num_specular);
+  }
+  return Json{{"num_vertices", model.size()}, {"coverage", cov}, {"uncertainty", unc},
+              {"num_samples", ns},            {"num_specular", nspec}};
+}
+
+Json PlanResultToJson(const PlanResult& plan) {
+  Json list = Json::array();
+  for (const auto& s : plan.suggestions)
+    list.push_back(Json{{"light_dir_rti", Vec3Json(s.dir_rti)},
+                        {"azimuth_deg", s.azel.azimuth_deg},
+                        {"elevation_deg", s.azel.elevation_deg},
+                        {"expected_gain", s.expected_gain},
+                        {"gain_fraction", s.gain_fraction}});
+  return Json{{"suggestions", list}, {"stop", plan.stop}, {"reason", plan.reason}};
+}
+
+Json ErrorToJson(const std::string& code, const std::string& message) {
+  return Json{{"error", Json{{"code", code}, {"message", message}}}};
+}
+
+}  // namespace glint::proto

@@ -1,0 +1,124 @@
+#pragma once
+// glintd's API messages (under /api/v1) and the records it stores beside the photos,
+// with strict JSON both ways: unknown keys are errors (CodedInputError "unknown_key"),
+// a bad light direction is CodedInputError "invalid_light_direction", and every
+// message names the field at fault. proto/openapi.json documents the same shapes.
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/camera/camera.h"
+#include "core/fit/vertex_model.h"
+#include "core/plan/coverage.h"
+#include "core/plan/next_light.h"
+#include "proto/strict_json.h"
+
+namespace glint::proto {
+
+// --- Sessions --------------------------------------------------------------
+
+enum class SessionSource {
+  kDemo,    // mesh and camera of the daemon's demo scene (the simulated camera renders it)
+  kUpload,  // a camera JSON in the request, the mesh uploaded with PUT .../mesh
+};
+const char* SessionSourceName(SessionSource s);  // "demo", "upload"
+
+// A session id: 1-64 characters of [A-Za-z0-9_-], starting with a letter or digit, so
+// it is always one safe directory name (no ".", "..", "/", "\" or NUL).
+bool IsValidSessionId(const std::string& id);
+
+// POST /api/v1/sessions: {"id"?: "...", "name"?: "...", "source": "demo" | "upload",
+// "camera"?: {camera.json}}; "camera" is required for "upload" and refused for "demo".
+struct CreateSessionRequest {
+  std::optional<std::string> id;   // unset: the daemon makes one (s-YYYYMMDD-HHMMSS-xxxx)
+  std::string name;                // free text for people (at most 200 characters)
+  SessionSource source = SessionSource::kDemo;
+  std::optional<Camera> camera;    // kUpload only
+};
+CreateSessionRequest CreateSessionRequestFromJson(const Json& j, const std::string& what = "request");
+Json CreateSessionRequestToJson(const CreateSessionRequest& r);
+
+// session.json in the session's folder.
+struct SessionRecord {
+  std::string id;
+  std::string name;
+  SessionSource source = SessionSource::kDemo;
+  std::string created_utc;   // ISO 8601, e.g. 2026-12-13T21:04:05Z
+  std::string mesh_file;     // "mesh.ply" / "mesh.obj" once a mesh is stored; empty before
+};
+Json SessionRecordToJson(const SessionRecord& r);
+SessionRecord SessionRecordFromJson(const Json& j, const std::string& what);
+
+// --- Photos ----------------------------------------------------------------
+
+enum class PhotoSource {
+  kUpload,  // POST .../photos (a rig that knows its light)
+  kCamera,  // POST .../capture (the daemon's camera)
+};
+const char* PhotoSourceName(PhotoSource s);  // "upload", "camera"
+
+struct FrameInfo {
+  uint64_t frame_id = 0;      // the device's frame id
+  int64_t timestamp_ns = 0;   // the device's timestamp (0: none)
+  double exposure_us = 0;
+  double gain_db = 0;
+};
+
+// photos/NNNN.json beside photos/NNNN.<ext>: the record that commits a photo (it is
+// written last), and the photo object of the API.
+struct PhotoRecord {
+  int number = 0;                     // the photo's id in its session, never reused
+  std::string file;                   // image file name in photos/ ("0003.png")
+  PhotoSource source = PhotoSource::kUpload;
+  Eigen::Vector3d light_dir_rti = Eigen::Vector3d::UnitZ();  // unit, RTI frame
+  double intensity = 1.0;
+  Eigen::Vector3d color = Eigen::Vector3d::Ones();
+  int width = 0, height = 0;          // pixels
+  int channels = 0;                   // 1 or 3 (4 for RGBA uploads)
+  int bit_depth = 0;                  // 8, 16 or 32 (float)
+  uint64_t bytes = 0;                 // size of the image file
+  std::string sha256;                 // of the image file, hex
+  std::string received_utc;           // ISO 8601
+  std::optional<FrameInfo> frame;     // kCamera
+};
+Json PhotoRecordToJson(const PhotoRecord& r);
+PhotoRecord PhotoRecordFromJson(const Json& j, const std::string& what);
+
+// The light of a photo upload ("meta" part) or of a capture request:
+// {"light_dir_rti": [x, y, z], "intensity"?: 1, "color"?: [r, g, b]}.
+// The direction is validated (CodedInputError "invalid_light_direction": zero, NaN,
+// below the horizon) and normalised; intensity and colour as ValidateLightSpec.
+struct LightRequest {
+  std::optional<Eigen::Vector3d> light_dir_rti;  // unit once parsed
+  double intensity = 1.0;
+  Eigen::Vector3d color = Eigen::Vector3d::Ones();
+};
+LightRequest LightRequestFromJson(const Json& j, const std::string& what, bool require_direction);
+Json LightRequestToJson(const LightRequest& r);
+
+// "x,y,z" (a query parameter) as a validated unit RTI direction.
+Eigen::Vector3d ParseLightDirText(const std::string& text, const std::string& what);
+
+// --- Fit results -----------------------------------------------------------
+
+const char* CoverageName(Coverage c);  // "none", "diffuse", "specular", "well_determined"
+
+// {"visible_area", "area_fraction": {"none", "diffuse", "specular", "well_determined"},
+//  "vertices": {...same keys...}, "mean_uncertainty"}
+Json CoverageSummaryToJson(const CoverageSummary& s);
+// Per vertex: {"num_vertices", "coverage": [class names], "uncertainty": [0..1],
+//  "num_samples": [...], "num_specular": [...]}.
+Json VertexCoverageToJson(const std::vector<VertexModel>& model, const FitOptions& options);
+// {"suggestions": [{"light_dir_rti", "azimuth_deg", "elevation_deg", "expected_gain",
+//  "gain_fraction"}], "stop", "reason"}
+Json PlanResultToJson(const PlanResult& plan);
+
+// {"error": {"code": "...", "message": "..."}}
+Json ErrorToJson(const std::string& code, const std::string& message);
+
+// The OpenAPI 3 document of the API (proto/openapi.json, compiled in).
+const std::string& OpenApiDocument();
+
+}  // namespace glint::proto

@@ -1,0 +1,228 @@
+#include "server/glintd/options.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "core/util/error.h"
+#include "server/cli/args.h"
+
+namespace glint::glintd {
+
+const char* RoleName(Role r) {
+  switch (r) {
+    case Role::kViewer: return "viewer";
+    case Role::kOperator: return "operator";
+    case Role::kAdmin: return "admin";
+  }
+  return "?";
+}
+
+std::optional<Role> ParseRole(const std::string& s) {
+  if (s == "viewer") return Role::kViewer;
+  if (s == "operator") return Role::kOperator;
+  if (s == "admin") return Role::kAdmin;
+  return std::nullopt;
+}
+
+void AuthOptions::Check() const {
+  for (std::size_t i = 0; i < tokens.size(); ++i) {
+    const std::string what = "tokens[" + std::to_string(i) + "]";
+    GLINT_CHECK_INPUT(tokens[i].token.size() >= 16,
+                      what << ".token: at least 16 characters (got " << tokens[i].token.size() << ")");
+    for (char c : tokens[i].token)
+      GLINT_CHECK_INPUT(c > 32 && c < 127 && c != ',', what << ".token: printable ASCII without spaces or commas");
+    for (std::size_t k = 0; k < i; ++k)
+      GLINT_CHECK_INPUT(tokens[k].token != tokens[i].token, what << ".token: the same token is listed twice");
+  }
+}
+
+void GlintdOptions::Check() const {
+  GLINT_CHECK_INPUT(!bind_address.empty(), "bind_address: required");
+  GLINT_CHECK_INPUT(port >= 0 && port <= 65535, "port: must be 0-65535 (got " << port << ")");
+  GLINT_CHECK_INPUT(!data_dir.empty(), "data_dir: required");
+  GLINT_CHECK_INPUT(max_photo_bytes >= 1024, "max_photo_mb: too small");
+  GLINT_CHECK_INPUT(max_mesh_bytes >= 1024, "max_mesh_mb: too small");
+  GLINT_CHECK_INPUT(http_threads >= 4 && http_threads <= 1024, "http_threads: must be 4-1024 (got " << http_threads << ")");
+  GLINT_CHECK_INPUT(planner_candidates >= 8, "planner_candidates: at least 8 (got " << planner_candidates << ")");
+  GLINT_CHECK_INPUT(min_elevation_deg >= 0 && min_elevation_deg < max_elevation_deg && max_elevation_deg <= 90,
+                    "min_elevation_deg/max_elevation_deg: need 0 <= min < max <= 90");
+  GLINT_CHECK_INPUT(event_keepalive_ms >= 100, "event_keepalive_ms: at least 100");
+  auth.Check();
+}
+
+std::vector<TokenEntry> ParseTokenList(const std::string& text, const std::string& what) {
+  std::vector<TokenEntry> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (item.empty()) continue;
+    const std::size_t a = item.find(':');
+    GLINT_CHECK_INPUT(a != std::string::npos, what << ": \"" << item.substr(0, 12) << "...\" is not role:token[:name]");
+    const std::size_t b = item.find(':', a + 1);
+    TokenEntry t;
+    const auto role = ParseRole(item.substr(0, a));
+    GLINT_CHECK_INPUT(role, what << ": role \"" << item.substr(0, a) << "\" is not viewer, operator or admin");
+    t.role = *role;
+    t.token = item.substr(a + 1, b == std::string::npos ? std::string::npos : b - a - 1);
+    if (b != std::string::npos) t.name = item.substr(b + 1);
+    out.push_back(t);
+  }
+  return out;
+}
+
+namespace {
+
+uint64_t Megabytes(double mb, const std::string& what) {
+  GLINT_CHECK_INPUT(std::isfinite(mb) && mb >= 0 && mb < 1e7, what << ": must be 0-1e7 MiB (got " << mb << ")");
+  return static_cast<uint64_t>(mb * (1 << 20));
+}
+
+PlannerMethod ParsePlanner(const std::string& s, const std::string& what) {
+  if (s == "uncertainty") return PlannerMethod::kUncertainty;
+  if (s == "seed-bins") return PlannerMethod::kSeedBins;
+  GLINT_THROW_INPUT(what << ": must be uncertainty or seed-bins (got \"" << s << "\")");
+}
+
+CameraDriver Driver(const std::string& s, const std::string& what) {
+  const auto d = ParseCameraDriver(s);
+  GLINT_CHECK_INPUT(d, what << ": must be sim, aravis or v4l2 (got \"" << s << "\")");
+  return *d;
+}
+
+PixelFormat Format(const std::string& s, const std::string& what) {
+  const auto f = ParsePixelFormat(s);
+  GLINT_CHECK_INPUT(f, what << ": unknown pixel format \"" << s << "\" (auto, Mono8, Mono16, RGB8, BayerRG8, ...)");
+  return *f;
+}
+
+}  // namespace
+
+GlintdOptions OptionsFromJson(const proto::Json& j, const std::string& what, GlintdOptions o) {
+  proto::ObjectReader r(j, what);
+  o.bind_address = r.String("bind_address", o.bind_address);
+  o.port = r.Int("port", o.port);
+  o.data_dir = r.String("data_dir", o.data_dir);
+  o.demo_scene_file = r.String("demo_scene", o.demo_scene_file);
+  o.web_dir = r.String("web_dir", o.web_dir);
+  o.http_threads = r.Int("http_threads", o.http_threads);
+  if (r.Has("planner")) o.planner = ParsePlanner(r.String("planner"), r.Path("planner"));
+  o.planner_candidates = r.Int("planner_candidates", o.planner_candidates);
+  o.min_elevation_deg = r.Number("min_elevation_deg", o.min_elevation_deg);
+  o.max_elevation_deg = r.Number("max_elevation_deg", o.max_elevation_deg);
+  o.background_converge = r.Bool("background_converge", o.background_converge);
+  o.event_keepalive_ms = r.Int("event_keepalive_ms", o.event_keepalive_ms);
+  if (r.Has("limits")) {
+    proto::ObjectReader l(r.Raw("limits"), r.Path("limits"));
+    if (l.Has("max_photo_mb")) o.max_photo_bytes = Megabytes(l.Number("max_photo_mb"), l.Path("max_photo_mb"));
+    if (l.Has("max_mesh_mb")) o.max_mesh_bytes = Megabytes(l.Number("max_mesh_mb"), l.Path("max_mesh_mb"));
+    if (l.Has("min_free_mb")) o.min_free_bytes = Megabytes(l.Number("min_free_mb"), l.Path("min_free_mb"));
+    l.Finish();
+  }
+  if (r.Has("camera")) {
+    proto::ObjectReader c(r.Raw("camera"), r.Path("camera"));
+    if (c.Has("driver")) o.camera.driver = Driver(c.String("driver"), c.Path("driver"));
+    o.camera.device_id = c.String("device_id", o.camera.device_id);
+    if (c.Has("pixel_format")) o.camera.pixel_format = Format(c.String("pixel_format"), c.Path("pixel_format"));
+    o.camera.exposure_us = c.Number("exposure_us", o.camera.exposure_us);
+    o.camera.gain_db = c.Number("gain_db", o.camera.gain_db);
+    o.camera.frame_timeout_ms = c.Int("frame_timeout_ms", o.camera.frame_timeout_ms);
+    o.camera.packet_resend = c.Bool("packet_resend", o.camera.packet_resend);
+    o.camera.reconnect_attempts = c.Int("reconnect_attempts", o.camera.reconnect_attempts);
+    c.Finish();
+  }
+  if (r.Has("auth")) {
+    proto::ObjectReader a(r.Raw("auth"), r.Path("auth"));
+    o.auth.read_requires_token = a.Bool("read_requires_token", o.auth.read_requires_token);
+    if (a.Has("tokens")) {
+      const proto::Json& list = a.Raw("tokens");
+      GLINT_CHECK_INPUT(list.is_array(), a.Path("tokens") << ": expected an array");
+      for (std::size_t i = 0; i < list.size(); ++i) {
+        proto::ObjectReader t(list[i], a.Path("tokens") + "[" + std::to_string(i) + "]");
+        TokenEntry e;
+        e.token = t.String("token");
+        const std::string role = t.String("role");
+        const auto parsed = ParseRole(role);
+        GLINT_CHECK_INPUT(parsed, t.Path("role") << ": must be viewer, operator or admin (got \"" << role << "\")");
+        e.role = *parsed;
+        e.name = t.String("name", "");
+        t.Finish();
+        o.auth.tokens.push_back(e);
+      }
+    }
+    a.Finish();
+  }
+  r.Finish();
+  return o;
+}
+
+const char* GlintdUsage() {
+  return R"(usage: glintd [options]
+
+The Glint capture daemon: sessions, photos, the live fit and the camera over HTTP
+(API under /api/v1, OpenAPI document at /api/v1/openapi.json, Prometheus at /metrics).
+
+  --config FILE          JSON configuration (README "glintd configuration"); flags override it
+  --bind ADDRESS         listen address (default 127.0.0.1; anything else is reachable from the network)
+  --port N               TCP port (default 8321; 0: an ephemeral port, printed as "listening on")
+  --data-dir DIR         where sessions are stored (default ./glintd-data)
+  --demo-scene FILE      scene JSON for demo sessions and the simulated camera (default: built-in)
+  --web-dir DIR          serve the web page from DIR at /
+  --camera sim|aravis|v4l2   camera driver (default sim: renders the demo scene)
+  --camera-id ID         Aravis device id or V4L2 path (default: the first found)
+  --pixel-format F       auto, Mono8, Mono16, RGB8, BayerRG8, ... (default auto)
+  --exposure-us US       initial exposure (default 20000)
+  --gain-db DB           initial gain (default 0)
+  --max-photo-mb MB      largest photo upload (default 256)
+  --max-mesh-mb MB       largest mesh upload (default 1024)
+  --min-free-mb MB       refuse photos (507) when less disk would stay free (default 64)
+  --planner uncertainty|seed-bins   next-light method (default uncertainty)
+  --planner-candidates N candidate directions of the uncertainty planner (default 160)
+  --no-background-converge   fit only the bounded steps after each photo
+  --http-threads N       request threads (default 24; each open event stream holds one)
+  --tokens LIST          role:token[:name],... (also GLINTD_TOKENS); roles viewer, operator, admin
+  --read-requires-token  GETs need a token too (default: reads are open, changes need one)
+  --help                 this text
+
+Without any token the daemon is read-only: no token, no change.
+)";
+}
+
+GlintdOptions ParseGlintdArgs(const std::vector<std::string>& argv, const char* env_tokens, bool* help) {
+  cli::Args args(argv,
+                 {"config", "bind", "port", "data-dir", "demo-scene", "web-dir", "camera", "camera-id", "pixel-format",
+                  "exposure-us", "gain-db", "max-photo-mb", "max-mesh-mb", "min-free-mb", "planner",
+                  "planner-candidates", "http-threads", "tokens"},
+                 {"help", "no-background-converge", "read-requires-token"});
+  *help = args.Has("help");
+  GlintdOptions o;
+  if (args.Has("config")) {
+    const std::string path = args.Get("config");
+    o = OptionsFromJson(proto::ReadJsonFile(path), path, o);
+  }
+  o.bind_address = args.Get("bind", o.bind_address);
+  o.port = args.GetInt("port", o.port);
+  o.data_dir = args.Get("data-dir", o.data_dir);
+  o.demo_scene_file = args.Get("demo-scene", o.demo_scene_file);
+  o.web_dir = args.Get("web-dir", o.web_dir);
+  if (args.Has("camera")) o.camera.driver = Driver(args.Get("camera"), "--camera");
+  o.camera.device_id = args.Get("camera-id", o.camera.device_id);
+  if (args.Has("pixel-format")) o.camera.pixel_format = Format(args.Get("pixel-format"), "--pixel-format");
+  o.camera.exposure_us = args.GetDouble("exposure-us", o.camera.exposure_us);
+  o.camera.gain_db = args.GetDouble("gain-db", o.camera.gain_db);
+  if (args.Has("max-photo-mb")) o.max_photo_bytes = Megabytes(args.GetDouble("max-photo-mb", 0), "--max-photo-mb");
+  if (args.Has("max-mesh-mb")) o.max_mesh_bytes = Megabytes(args.GetDouble("max-mesh-mb", 0), "--max-mesh-mb");
+  if (args.Has("min-free-mb")) o.min_free_bytes = Megabytes(args.GetDouble("min-free-mb", 0), "--min-free-mb");
+  if (args.Has("planner")) o.planner = ParsePlanner(args.Get("planner"), "--planner");
+  o.planner_candidates = args.GetInt("planner-candidates", o.planner_candidates);
+  o.http_threads = args.GetInt("http-threads", o.http_threads);
+  if (args.Has("no-background-converge")) o.background_converge = false;
+  if (args.Has("read-requires-token")) o.auth.read_requires_token = true;
+  if (args.Has("tokens"))
+    for (auto& t : ParseTokenList(args.Get("tokens"), "--tokens")) o.auth.tokens.push_back(t);
+  if (env_tokens && *env_tokens)
+    for (auto& t : ParseTokenList(env_tokens, "GLINTD_TOKENS")) o.auth.tokens.push_back(t);
+  o.Check();
+  return o;
+}
+
+}  // namespace glint::glintd

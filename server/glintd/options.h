@@ -1,0 +1,67 @@
+#pragma once
+// glintd's configuration: a JSON file (--config, strict: unknown keys are errors),
+// then flags, then GLINTD_TOKENS from the environment. `glintd --help` lists it all.
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/plan/next_light.h"
+#include "proto/strict_json.h"
+#include "server/camera/camera_device.h"
+
+namespace glint::glintd {
+
+enum class Role {
+  kViewer = 0,    // read-only
+  kOperator = 1,  // + capture, upload photos, mesh and camera, create sessions, remove photos
+  kAdmin = 2,     // + delete sessions, camera settings
+};
+const char* RoleName(Role r);  // "viewer", "operator", "admin"
+std::optional<Role> ParseRole(const std::string& s);
+
+struct TokenEntry {
+  std::string token;  // the bearer token (at least 16 characters)
+  Role role = Role::kViewer;
+  std::string name;   // who holds it (logs only)
+};
+
+struct AuthOptions {
+  std::vector<TokenEntry> tokens;   // empty: nobody can change anything (reads stay open)
+  bool read_requires_token = false; // false: GETs need no token (remote observers, issue 6)
+  void Check() const;
+};
+
+struct GlintdOptions {
+  std::string bind_address = "127.0.0.1";  // listen address; another one exposes the daemon to that network
+  int port = 8321;                         // TCP port; 0: an ephemeral one (printed on stdout)
+  std::string data_dir = "glintd-data";    // sessions live here (created when missing)
+  std::string demo_scene_file;             // scene JSON for "source": "demo" and the simulated camera; empty: built-in
+  std::string web_dir;                     // static files served at / (the web page); empty: none
+  CameraOptions camera;                    // camera.sim_scene is filled from the demo scene
+  uint64_t max_photo_bytes = 256ull << 20; // largest photo upload
+  uint64_t max_mesh_bytes = 1024ull << 20; // largest mesh upload
+  uint64_t min_free_bytes = 64ull << 20;   // photos are refused (507) when less would stay free
+  int http_threads = 24;                   // request threads (each open event stream holds one)
+  PlannerMethod planner = PlannerMethod::kUncertainty;  // next-light method
+  int planner_candidates = 160;            // uncertainty planner: candidate directions
+  double min_elevation_deg = 10;           // rig limits of the suggestions
+  double max_elevation_deg = 90;
+  bool background_converge = true;         // converge the fit between photos
+  int event_keepalive_ms = 15000;          // an event stream sends a comment this often when idle
+  AuthOptions auth;
+  void Check() const;                      // InputError naming the bad field
+};
+
+// Reads a config file (JSON; see README "glintd configuration") over `base`.
+GlintdOptions OptionsFromJson(const proto::Json& j, const std::string& what, GlintdOptions base = {});
+// Parses `glintd` flags: --config FILE first, then every other flag over it, then
+// GLINTD_TOKENS (role:token[:name],...) from `env_tokens`. InputError naming the flag.
+// Sets *help when --help was given.
+GlintdOptions ParseGlintdArgs(const std::vector<std::string>& argv, const char* env_tokens, bool* help);
+const char* GlintdUsage();
+
+// "role:token[:name],..." (GLINTD_TOKENS).
+std::vector<TokenEntry> ParseTokenList(const std::string& text, const std::string& what);
+
+}  // namespace glint::glintd

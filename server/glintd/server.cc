@@ -1,0 +1,869 @@
+#include "server/glintd/server.h"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <opencv2/imgcodecs.hpp>
+#include <random>
+#include <sstream>
+
+#include "core/fit/model_io.h"
+#include "core/mesh/mesh_io.h"
+#include "core/plan/coverage.h"
+#include "core/render/renderer.h"
+#include "core/sim/simulator.h"
+#include "core/util/color.h"
+#include "core/util/error.h"
+#include "proto/api_json.h"
+#include "proto/camera_json.h"
+#include "proto/demo_scene.h"
+#include "proto/model_json.h"
+#include "proto/scene_json.h"
+// Last: httplib.h pulls in <resolv.h>, whose _res macro breaks Eigen's headers.
+#include <httplib.h>
+
+namespace glint::glintd {
+
+namespace fs = std::filesystem;
+using proto::Json;
+
+namespace {
+
+constexpr const char* kVersion = "glintd 0.1 (api v1)";
+
+// An error answer decided by a handler.
+struct ApiError : std::runtime_error {
+  ApiError(int status, std::string code, const std::string& message)
+      : std::runtime_error(message), status(status), code(std::move(code)) {}
+  int status;
+  std::string code;
+};
+
+int StatusForCode(const std::string& code) {
+  static const std::map<std::string, int> kStatus = {
+      {"session_exists", 409},     {"session_has_photos", 409}, {"session_not_ready", 409},
+      {"image_size_mismatch", 422}, {"payload_too_large", 413}, {"unsupported_media_type", 415}};
+  auto it = kStatus.find(code);
+  return it == kStatus.end() ? 400 : it->second;
+}
+
+void SendJson(httplib::Response& res, int status, const Json& j) {
+  res.status = status;
+  res.set_content(j.dump(2) + "\n", "application/json");
+}
+
+void SendError(httplib::Response& res, int status, const std::string& code, const std::string& message) {
+  SendJson(res, status, proto::ErrorToJson(code, message));
+}
+
+std::string ImageExt(const std::string& bytes) {
+  auto starts = [&](const char* magic, std::size_t n) { return bytes.size() >= n && bytes.compare(0, n, magic, n) == 0; };
+  if (starts("\x89PNG\r\n\x1a\n", 8)) return "png";
+  if (starts("II*\0", 4) || starts("MM\0*", 4)) return "tif";
+  if (starts("\xff\xd8\xff", 3)) return "jpg";
+  return "";
+}
+
+uint32_t BigEndian32(const std::string& b, std::size_t at) {
+  return (uint32_t(uint8_t(b[at])) << 24) | (uint32_t(uint8_t(b[at + 1])) << 16) | (uint32_t(uint8_t(b[at + 2])) << 8) |
+         uint32_t(uint8_t(b[at + 3]));
+}
+
+std::string EncodePng(const cv::Mat& image) {
+  std::vector<uchar> buf;
+  GLINT_CHECK_INPUT(cv::imencode(".png", image, buf, {cv::IMWRITE_PNG_COMPRESSION, 3}), "image: cannot encode as PNG");
+  return std::string(buf.begin(), buf.end());
+}
+
+// Linear RGB (CV_32FC3) as an 8-bit sRGB PNG.
+std::string SrgbPng(const cv::Mat& rgb_linear) {
+  cv::Mat out(rgb_linear.rows, rgb_linear.cols, CV_8UC3);
+  for (int y = 0; y < rgb_linear.rows; ++y) {
+    const auto* in = rgb_linear.ptr<cv::Vec3f>(y);
+    auto* o = out.ptr<cv::Vec3b>(y);
+    for (int x = 0; x < rgb_linear.cols; ++x)
+      for (int c = 0; c < 3; ++c) {
+        float v = in[x][2 - c];
+        if (!std::isfinite(v)) v = 0;
+        o[x][c] = static_cast<uint8_t>(std::lround(255.0 * LinearToSrgb(std::clamp(v, 0.f, 1.f))));
+      }
+  }
+  return EncodePng(out);
+}
+
+std::string NewSessionId() {
+  std::string stamp = UtcNow();  // 2026-12-13T21:04:05Z
+  std::string digits;
+  for (char c : stamp)
+    if (std::isdigit(static_cast<unsigned char>(c))) digits += c;
+  static std::mt19937_64 rng{std::random_device{}()};
+  static std::mutex mu;
+  std::lock_guard<std::mutex> lock(mu);
+  const char* hex = "0123456789abcdef";
+  std::string tail;
+  for (int i = 0; i < 4; ++i) tail += hex[rng() % 16];
+  return "s-" + digits.substr(0, 8) + "-" + digits.substr(8, 6) + "-" + tail;
+}
+
+Json CameraStatusJson(const CameraStatus& s) {
+  return Json{{"driver", CameraDriverName(s.info.driver)},
+              {"open", s.open},
+              {"connected", s.info.connected},
+              {"id", s.info.id},
+              {"vendor", s.info.vendor},
+              {"model", s.info.model},
+              {"serial", s.info.serial},
+              {"width", s.info.width},
+              {"height", s.info.height},
+              {"pixel_format", PixelFormatName(s.info.pixel_format)},
+              {"exposure_us", s.exposure_us},
+              {"gain_db", s.gain_db},
+              {"frames", s.stats.frames},
+              {"errors", s.stats.errors},
+              {"reconnects", s.stats.reconnects},
+              {"last_error", s.last_error.empty() ? s.stats.last_error : s.last_error}};
+}
+
+CameraSettings CameraSettingsFromJson(const Json& j) {
+  proto::ObjectReader r(j, "settings");
+  CameraSettings s;
+  if (r.Has("exposure_us")) s.exposure_us = r.Number("exposure_us");
+  if (r.Has("gain_db")) s.gain_db = r.Number("gain_db");
+  r.Finish();
+  GLINT_CHECK_INPUT(!s.exposure_us || *s.exposure_us > 0, "settings.exposure_us: must be > 0");
+  return s;
+}
+
+// A camera frame as a photo to store: 16-bit frames whose significant bits are
+// fewer (Mono12 in 16-bit containers) are scaled up by a bit shift (lossless, and
+// the saturation test then sees full scale).
+cv::Mat NormaliseFrame(const Frame& f) {
+  cv::Mat img = f.image;
+  if (img.depth() == CV_16U && f.bit_depth > 8 && f.bit_depth < 16) {
+    cv::Mat shifted;
+    img.convertTo(shifted, CV_16U, double(1 << (16 - f.bit_depth)));
+    return shifted;
+  }
+  return img;
+}
+
+}  // namespace
+
+struct GlintdServer::Impl {
+  GlintdOptions options;
+  ServerHooks hooks;
+  Metrics metrics;
+  std::unique_ptr<SessionStore> store;
+  std::unique_ptr<Authenticator> auth;
+  std::unique_ptr<CaptureService> camera;
+  httplib::Server http;
+  Scene demo_scene;
+  std::string demo_scene_text;
+  std::once_flag demo_once;
+  std::unique_ptr<SimulatedCapture> demo_base;  // mesh and camera of the demo scene
+  SessionConfig session_config;
+
+  std::mutex sessions_mu;
+  std::map<std::string, std::shared_ptr<Session>> sessions;
+  std::vector<std::string> broken_sessions;  // stored sessions that could not be opened, with why
+  std::atomic<bool> stopping{false};
+
+  // --- helpers -------------------------------------------------------------
+
+  std::shared_ptr<Session> FindSession(const std::string& id) {
+    if (!proto::IsValidSessionId(id))
+      throw ApiError(400, "invalid_session_id", "session id \"" + id.substr(0, 80) + "\" is not valid");
+    std::lock_guard<std::mutex> lock(sessions_mu);
+    auto it = sessions.find(id);
+    if (it == sessions.end()) throw ApiError(404, "session_not_found", "no session \"" + id + "\"");
+    return it->second;
+  }
+
+  std::shared_ptr<const FitSnapshot> RequireSnapshot(const Session& s) {
+    auto snap = s.Snapshot();
+    if (!snap)
+      throw ApiError(409, "session_not_ready",
+                     "session " + s.Id() + " has no fit yet (state " + SessionStateName(s.State()) + ")");
+    return snap;
+  }
+
+  Json ParseBody(const httplib::Request& req, const std::string& what) {
+    if (req.body.empty()) throw ApiError(400, "malformed_json", what + ": empty body (expected a JSON object)");
+    return proto::ParseJson(req.body, what);
+  }
+
+  void OpenStoredSessions() {
+    for (const std::string& id : store->ListSessions()) {
+      try {
+        auto s = std::make_shared<Session>(store.get(), id, session_config, &metrics);
+        std::lock_guard<std::mutex> lock(sessions_mu);
+        sessions[id] = s;
+        std::cerr << "glintd: session " << id << ": replaying its stored photos\n";
+      } catch (const std::exception& e) {
+        broken_sessions.push_back(id + ": " + e.what());
+        std::cerr << "glintd: session " << id << " cannot be opened (its files are kept): " << e.what() << "\n";
+      }
+    }
+  }
+
+  const SimulatedCapture& DemoBase() {
+    std::call_once(demo_once, [&] { demo_base = std::make_unique<SimulatedCapture>(CaptureRenderer(demo_scene).Capture()); });
+    return *demo_base;
+  }
+
+  void PublishCameraError(const std::string& message) {
+    std::vector<std::shared_ptr<Session>> all;
+    {
+      std::lock_guard<std::mutex> lock(sessions_mu);
+      for (auto& [id, s] : sessions) all.push_back(s);
+    }
+    for (auto& s : all) s->Events().Publish("camera_error", Json{{"message", message}});
+  }
+
+  // Waits for the fit when the request asks (?wait=fit) and adds its snapshot.
+  void MaybeWaitForFit(const httplib::Request& req, Session& s, Json* out) {
+    if (!req.has_param("wait")) return;
+    const std::string w = req.get_param_value("wait");
+    if (w != "fit") throw ApiError(400, "invalid_parameter", "wait: the only value is \"fit\" (got \"" + w + "\")");
+    if (!s.WaitForFit(std::chrono::seconds(120)))
+      throw ApiError(504, "fit_timeout", "the photo is stored, but the fit did not take it within 120 s");
+    (*out)["session"] = s.ToJson();
+  }
+
+  // Decodes an uploaded image and checks it against the session's camera.
+  IncomingPhoto DecodeUpload(const std::string& bytes, const Session& s) {
+    if (bytes.empty()) throw ApiError(400, "missing_image", "image: empty (upload the photo file)");
+    if (bytes.size() > options.max_photo_bytes)
+      throw ApiError(413, "payload_too_large", "image: " + std::to_string(bytes.size()) + " bytes, above the limit of " +
+                                                   std::to_string(options.max_photo_bytes) + " (max_photo_mb)");
+    IncomingPhoto in;
+    in.ext = ImageExt(bytes);
+    if (in.ext.empty())
+      throw ApiError(415, "unsupported_media_type", "image: not a PNG, TIFF or JPEG file (by its first bytes)");
+    const auto cam = s.GetCamera();
+    if (!cam) throw ApiError(409, "session_not_ready", "session " + s.Id() + " has no camera yet");
+    if (in.ext == "png") {  // the size from the header, before decoding anything
+      if (bytes.size() < 33 || bytes.compare(12, 4, "IHDR") != 0)
+        throw ApiError(400, "corrupt_image", "image: PNG without an IHDR header (truncated or corrupt)");
+      const uint32_t w = BigEndian32(bytes, 16), h = BigEndian32(bytes, 20);
+      if (int64_t(w) != cam->width || int64_t(h) != cam->height)
+        throw ApiError(422, "image_size_mismatch", "image: " + std::to_string(w) + "x" + std::to_string(h) +
+                                                       " pixels, but the camera is " + std::to_string(cam->width) + "x" +
+                                                       std::to_string(cam->height));
+    }
+    cv::Mat decoded;
+    try {
+      decoded = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data())),
+                             cv::IMREAD_UNCHANGED);
+    } catch (const cv::Exception& e) {
+      throw ApiError(400, "corrupt_image", std::string("image: cannot be decoded: ") + e.what());
+    }
+    if (decoded.empty())
+      throw ApiError(400, "corrupt_image", "image: cannot be decoded (truncated or corrupt " + in.ext + ")");
+    switch (decoded.depth()) {
+      case CV_8U: in.bit_depth = 8; break;
+      case CV_16U: in.bit_depth = 16; break;
+      case CV_32F: in.bit_depth = 32; break;
+      default: throw ApiError(415, "unsupported_media_type", "image: only 8-bit, 16-bit and float images are accepted");
+    }
+    in.image = decoded;
+    in.bytes = bytes;
+    return in;
+  }
+
+  // --- routes ------------------------------------------------------------
+
+  using Handler = std::function<void(const httplib::Request&, httplib::Response&)>;
+
+  std::vector<RouteInfo> routes;
+
+  // `path` in OpenAPI form (/api/v1/sessions/{id}/photos/{number}); `role` nullopt: public.
+  void Route(const std::string& method, const std::string& path, std::optional<Role> needed, Handler h) {
+    routes.push_back(RouteInfo{method, path, needed});
+    std::string pattern;
+    for (std::size_t i = 0; i < path.size();) {
+      if (path.compare(i, 4, "{id}") == 0) {
+        pattern += "([^/]+)";
+        i += 4;
+      } else if (path.compare(i, 8, "{number}") == 0) {
+        pattern += "(\\d+)";
+        i += 8;
+      } else {
+        if (path[i] == '.') pattern += '\\';
+        pattern += path[i++];
+      }
+    }
+    auto wrapped = [this, needed, h](const httplib::Request& req, httplib::Response& res) {
+      std::optional<Role> have;
+      const Role role = needed.value_or(Role::kViewer);
+      const AuthOutcome outcome =
+          needed ? auth->Check(req.get_header_value("Authorization"), role, &have) : AuthOutcome::kAllowed;
+      switch (outcome) {
+        case AuthOutcome::kAllowed: break;
+        case AuthOutcome::kNoToken:
+          res.set_header("WWW-Authenticate", "Bearer");
+          return SendError(res, 401, "unauthorized",
+                           std::string("Authorization: a bearer token with role ") + RoleName(role) +
+                               " is needed for " + req.method + " " + req.path);
+        case AuthOutcome::kBadToken:
+          res.set_header("WWW-Authenticate", "Bearer error=\"invalid_token\"");
+          return SendError(res, 401, "invalid_token", "Authorization: the bearer token is not valid");
+        case AuthOutcome::kInsufficientRole:
+          return SendError(res, 403, "forbidden",
+                           std::string("Authorization: role ") + RoleName(*have) + " may not " + req.method + " " +
+                               req.path + " (needs " + RoleName(role) + ")");
+      }
+      try {
+        h(req, res);
+      } catch (const ApiError& e) {
+        SendError(res, e.status, e.code, e.what());
+      } catch (const StorageFullError& e) {
+        ++metrics.storage_full;
+        SendError(res, 507, "insufficient_storage", e.what());
+      } catch (const CameraError& e) {
+        SendError(res, 503, "camera_error", e.what());
+      } catch (const proto::CodedInputError& e) {
+        SendError(res, StatusForCode(e.code()), e.code(), e.what());
+      } catch (const InputError& e) {
+        SendError(res, 400, "invalid_input", e.what());
+      }
+      // Anything else reaches the exception handler: 500 with the message.
+    };
+    if (method == "GET") http.Get(pattern, wrapped);
+    else if (method == "POST") http.Post(pattern, wrapped);
+    else if (method == "PUT") http.Put(pattern, wrapped);
+    else if (method == "DELETE") http.Delete(pattern, wrapped);
+    else assert(false);
+  }
+
+  void InstallRoutes() {
+    const std::string S = "/api/v1/sessions/{id}";
+
+    Route("GET", "/api/v1/health", std::nullopt, [this](const auto& req, auto& res) {
+      const CameraStatus cs = camera->Status();
+      Json j{{"status", "ok"},
+             {"version", kVersion},
+             {"data_dir", options.data_dir},
+             {"data_free_bytes", store->FreeBytes()},
+             {"camera", Json{{"driver", CameraDriverName(options.camera.driver)}, {"open", cs.open},
+                             {"last_error", cs.last_error}}},
+             {"auth", Json{{"tokens_configured", auth->HasTokens()},
+                           {"read_requires_token", options.auth.read_requires_token}}}};
+      std::lock_guard<std::mutex> lock(sessions_mu);
+      j["sessions"] = sessions.size();
+      j["broken_sessions"] = broken_sessions;
+      SendJson(res, 200, j);
+    });
+
+    Route("GET", "/api/v1/openapi.json", std::nullopt, [](const auto& req, auto& res) {
+      res.set_content(proto::OpenApiDocument(), "application/json");
+    });
+
+    Route("GET", "/metrics", Role::kViewer, [this](const auto& req, auto& res) {
+      MetricsGauges g;
+      {
+        std::lock_guard<std::mutex> lock(sessions_mu);
+        g.sessions = static_cast<int>(sessions.size());
+        for (auto& [id, s] : sessions) g.fit_queue_depth += s->FitQueueDepth();
+      }
+      g.camera_queue_depth = camera->QueueDepth();
+      g.camera_connected = camera->Status().open;
+      g.data_free_bytes = store->FreeBytes();
+      res.set_content(metrics.Render(g), "text/plain; version=0.0.4");
+    });
+
+    Route("GET", "/api/v1/sessions", Role::kViewer, [this](const auto& req, auto& res) {
+      std::vector<std::shared_ptr<Session>> all;
+      {
+        std::lock_guard<std::mutex> lock(sessions_mu);
+        for (auto& [id, s] : sessions) all.push_back(s);
+      }
+      Json list = Json::array();
+      for (auto& s : all) list.push_back(s->ToJson());
+      SendJson(res, 200, Json{{"sessions", list}});
+    });
+
+    Route("POST", "/api/v1/sessions", Role::kOperator, [this](const auto& req, auto& res) {
+      const auto request = proto::CreateSessionRequestFromJson(ParseBody(req, "request"), "request");
+      proto::SessionRecord rec;
+      rec.id = request.id ? *request.id : NewSessionId();
+      rec.name = request.name;
+      rec.source = request.source;
+      rec.created_utc = UtcNow();
+      {
+        std::lock_guard<std::mutex> lock(sessions_mu);
+        if (sessions.count(rec.id))
+          throw ApiError(409, "session_exists", "id: a session \"" + rec.id + "\" already exists");
+      }
+      store->BeginSession(rec.id);
+      if (request.source == proto::SessionSource::kDemo) {
+        const SimulatedCapture& base = DemoBase();
+        store->WriteCamera(rec.id, base.camera);
+        store->WriteSessionFile(rec.id, "scene.json", demo_scene_text);
+        const std::string tmp = options.data_dir + "/tmp-" + rec.id + ".ply";
+        WritePly(tmp, base.mesh, PlyVertexProperties{});
+        const std::string bytes = ReadFileBytes(tmp);
+        fs::remove(tmp);
+        store->WriteSessionFile(rec.id, "mesh.ply", bytes);
+        rec.mesh_file = "mesh.ply";
+      } else {
+        store->WriteCamera(rec.id, *request.camera);
+      }
+      store->WriteSessionRecord(rec);  // the commit
+      auto s = std::make_shared<Session>(store.get(), rec.id, session_config, &metrics);
+      {
+        std::lock_guard<std::mutex> lock(sessions_mu);
+        sessions[rec.id] = s;
+      }
+      res.set_header("Location", "/api/v1/sessions/" + rec.id);
+      SendJson(res, 201, s->ToJson());
+    });
+
+    Route("GET", S, Role::kViewer, [this](const auto& req, auto& res) {
+      SendJson(res, 200, FindSession(req.matches[1])->ToJson());
+    });
+
+    Route("DELETE", S, Role::kAdmin, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      {
+        std::lock_guard<std::mutex> lock(sessions_mu);
+        sessions.erase(s->Id());
+      }
+      s->Events().Publish("session_deleted", Json{{"session", s->Id()}});
+      s->Close();
+      store->DeleteSession(s->Id());
+      SendJson(res, 200, Json{{"deleted", s->Id()}, {"moved_to", "trash/"}});
+    });
+
+    Route("PUT", S + "/mesh", Role::kOperator, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      if (req.body.size() > options.max_mesh_bytes)
+        throw ApiError(413, "payload_too_large", "mesh: " + std::to_string(req.body.size()) +
+                                                     " bytes, above the limit of " +
+                                                     std::to_string(options.max_mesh_bytes) + " (max_mesh_mb)");
+      if (req.body.empty()) throw ApiError(400, "missing_mesh", "mesh: empty body (upload a PLY or OBJ file)");
+      std::string format = req.has_param("format") ? req.get_param_value("format") : "";
+      if (format.empty()) format = req.body.compare(0, 3, "ply") == 0 ? "ply" : "obj";
+      if (format != "ply" && format != "obj")
+        throw ApiError(400, "invalid_parameter", "format: must be ply or obj (got \"" + format + "\")");
+      const MeshReport report = s->SetMesh(req.body, format);
+      Json j = s->ToJson();
+      j["mesh_report"] = report.Messages();
+      SendJson(res, 200, j);
+    });
+
+    Route("GET", S + "/mesh", Role::kViewer, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      const auto rec = s->Record();
+      if (rec.mesh_file.empty()) throw ApiError(404, "mesh_not_found", "session " + s->Id() + " has no mesh yet");
+      res.set_content(ReadFileBytes(store->SessionDir(s->Id()) + "/" + rec.mesh_file), "application/octet-stream");
+    });
+
+    Route("GET", S + "/camera", Role::kViewer, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      const auto cam = s->GetCamera();
+      if (!cam) throw ApiError(404, "camera_not_found", "session " + s->Id() + " has no camera yet");
+      SendJson(res, 200, proto::CameraToJson(*cam));
+    });
+
+    Route("PUT", S + "/camera", Role::kOperator, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      s->SetCamera(proto::CameraFromJson(ParseBody(req, "camera"), "camera"));
+      SendJson(res, 200, proto::CameraToJson(*s->GetCamera()));
+    });
+
+    Route("GET", S + "/photos", Role::kViewer, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      Json list = Json::array();
+      for (const auto& p : s->Photos()) list.push_back(proto::PhotoRecordToJson(p.record));
+      SendJson(res, 200, Json{{"photos", list}});
+    });
+
+    Route("POST", S + "/photos", Role::kOperator, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      std::string bytes;
+      proto::LightRequest light;
+      if (req.is_multipart_form_data()) {
+        for (const auto& [name, part] : req.files)
+          if (name != "image" && name != "meta")
+            throw proto::CodedInputError("unknown_key", "form part \"" + name + "\" is not known (image, meta)");
+        if (!req.has_file("image")) throw ApiError(400, "missing_image", "image: the form has no \"image\" part");
+        if (!req.has_file("meta"))
+          throw ApiError(400, "missing_light", "meta: the form has no \"meta\" part ({\"light_dir_rti\": [x, y, z]})");
+        bytes = req.get_file_value("image").content;
+        light = proto::LightRequestFromJson(proto::ParseJson(req.get_file_value("meta").content, "meta"), "meta", true);
+      } else {
+        if (!req.has_param("light"))
+          throw ApiError(400, "missing_light",
+                         "light: give ?light=x,y,z with the raw image body, or a multipart form with image and meta");
+        light.light_dir_rti = proto::ParseLightDirText(req.get_param_value("light"), "light");
+        bytes = req.body;
+      }
+      IncomingPhoto in;
+      try {
+        in = DecodeUpload(bytes, *s);
+      } catch (...) {
+        ++metrics.photos_rejected;
+        throw;
+      }
+      in.light = light;
+      in.source = proto::PhotoSource::kUpload;
+      const proto::PhotoRecord rec = s->AddPhoto(in);
+      Json j{{"photo", proto::PhotoRecordToJson(rec)}};
+      MaybeWaitForFit(req, *s, &j);
+      res.set_header("Location", "/api/v1/sessions/" + s->Id() + "/photos/" + std::to_string(rec.number));
+      SendJson(res, 201, j);
+    });
+
+    Route("GET", S + "/photos/{number}", Role::kViewer, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      const auto p = s->FindPhoto(std::stoi(req.matches[2]));
+      if (!p) throw ApiError(404, "photo_not_found", "session " + s->Id() + " has no photo " + std::string(req.matches[2]));
+      SendJson(res, 200, proto::PhotoRecordToJson(p->record));
+    });
+
+    Route("GET", S + "/photos/{number}/image", Role::kViewer, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      const auto p = s->FindPhoto(std::stoi(req.matches[2]));
+      if (!p) throw ApiError(404, "photo_not_found", "session " + s->Id() + " has no photo " + std::string(req.matches[2]));
+      const std::string ext = fs::path(p->image_path).extension().string();
+      res.set_content(ReadFileBytes(p->image_path),
+                      ext == ".png" ? "image/png" : ext == ".jpg" ? "image/jpeg" : "image/tiff");
+    });
+
+    Route("DELETE", S + "/photos/{number}", Role::kOperator, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      const int number = std::stoi(req.matches[2]);
+      if (!s->RemovePhoto(number))
+        throw ApiError(404, "photo_not_found", "session " + s->Id() + " has no photo " + std::to_string(number));
+      Json j{{"removed", number}, {"moved_to", "removed/"}};
+      MaybeWaitForFit(req, *s, &j);
+      SendJson(res, 200, j);
+    });
+
+    Route("POST", S + "/capture", Role::kOperator, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      const Json body = req.body.empty() ? Json::object() : proto::ParseJson(req.body, "request");
+      const auto light = proto::LightRequestFromJson(body, "request", false);
+      if (!light.light_dir_rti)
+        throw ApiError(400, "missing_light",
+                       "request.light_dir_rti: required (detecting the light from the chrome sphere needs the "
+                       "calibration, which this daemon does not have yet)");
+      if (!s->GetCamera() || !s->GetMesh())
+        throw ApiError(409, "session_not_ready", "session " + s->Id() + " needs a camera and a mesh before capture");
+      CaptureRequest cr;
+      cr.light_dir_rti = light.light_dir_rti;
+      auto future = camera->Capture(cr);
+      const int wait_ms = options.camera.frame_timeout_ms * (1 + std::max(0, options.camera.reconnect_attempts)) + 10000;
+      if (future.wait_for(std::chrono::milliseconds(wait_ms)) != std::future_status::ready)
+        throw ApiError(504, "camera_timeout", "the camera did not deliver a frame within " + std::to_string(wait_ms) + " ms");
+      Frame frame;
+      try {
+        frame = future.get();
+      } catch (const std::future_error&) {
+        throw ApiError(503, "camera_error", "the camera thread stopped before the capture");
+      }
+      IncomingPhoto in;
+      in.image = NormaliseFrame(frame);
+      in.bit_depth = in.image.depth() == CV_16U ? 16 : 8;
+      in.bytes = EncodePng(in.image);
+      in.ext = "png";
+      in.light = light;
+      in.source = proto::PhotoSource::kCamera;
+      in.frame = proto::FrameInfo{frame.frame_id, frame.timestamp_ns, frame.exposure_us, frame.gain_db};
+      const proto::PhotoRecord rec = s->AddPhoto(in);
+      Json j{{"photo", proto::PhotoRecordToJson(rec)}};
+      MaybeWaitForFit(req, *s, &j);
+      res.set_header("Location", "/api/v1/sessions/" + s->Id() + "/photos/" + std::to_string(rec.number));
+      SendJson(res, 201, j);
+    });
+
+    Route("GET", S + "/lights", Role::kViewer, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      Json list = Json::array();
+      for (const auto& p : s->Photos()) {
+        const AzEl ae = AzElFromRti(p.record.light_dir_rti);
+        list.push_back(Json{{"number", p.record.number},
+                            {"light_dir_rti", {p.record.light_dir_rti.x(), p.record.light_dir_rti.y(),
+                                               p.record.light_dir_rti.z()}},
+                            {"azimuth_deg", ae.azimuth_deg},
+                            {"elevation_deg", ae.elevation_deg},
+                            {"intensity", p.record.intensity},
+                            {"source", proto::PhotoSourceName(p.record.source)}});
+      }
+      SendJson(res, 200, Json{{"lights", list}});
+    });
+
+    Route("GET", S + "/coverage", Role::kViewer, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      auto snap = RequireSnapshot(*s);
+      Json j = proto::CoverageSummaryToJson(snap->coverage);
+      j["version"] = snap->version;
+      j["num_photos"] = snap->num_photos;
+      SendJson(res, 200, j);
+    });
+
+    Route("GET", S + "/coverage/vertices", Role::kViewer, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      auto snap = RequireSnapshot(*s);
+      Json j = proto::VertexCoverageToJson(snap->model, s->Config().live.fitter.fit);
+      j["version"] = snap->version;
+      SendJson(res, 200, j);
+    });
+
+    Route("GET", S + "/coverage.png", Role::kViewer, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      auto snap = RequireSnapshot(*s);
+      const std::string kind = req.has_param("kind") ? req.get_param_value("kind") : "class";
+      if (kind != "class" && kind != "uncertainty")
+        throw ApiError(400, "invalid_parameter", "kind: must be class or uncertainty (got \"" + kind + "\")");
+      const cv::Mat img = RenderCoverageMap(*s->GetMesh(), snap->model, *s->GetCamera(),
+                                            kind == "class" ? CoverageMapKind::kClass : CoverageMapKind::kUncertainty,
+                                            s->Config().live.fitter.fit);
+      res.set_header("X-Glint-Fit-Version", std::to_string(snap->version));
+      res.set_content(EncodePng(img), "image/png");
+    });
+
+    Route("GET", S + "/suggestions", Role::kViewer, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      auto snap = RequireSnapshot(*s);
+      Json j = proto::PlanResultToJson(snap->plan);
+      j["version"] = snap->version;
+      j["plan_version"] = snap->plan_version;
+      j["num_photos"] = snap->num_photos;
+      SendJson(res, 200, j);
+    });
+
+    Route("GET", S + "/model.json", Role::kViewer, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      auto snap = RequireSnapshot(*s);
+      Json j = proto::ModelToJson(snap->model);
+      j["fit_version"] = snap->version;
+      j["num_photos"] = snap->num_photos;
+      res.set_content(j.dump() + "\n", "application/json");
+    });
+
+    Route("GET", S + "/model.ply", Role::kViewer, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      auto snap = RequireSnapshot(*s);
+      static std::atomic<int> counter{0};
+      const std::string tmp = options.data_dir + "/tmp-model-" + std::to_string(::getpid()) + "-" +
+                              std::to_string(counter++) + ".ply";
+      WriteModelPly(tmp, *s->GetMesh(), snap->model);
+      const std::string bytes = ReadFileBytes(tmp);
+      fs::remove(tmp);
+      res.set_header("Content-Disposition", "attachment; filename=\"" + s->Id() + ".ply\"");
+      res.set_header("X-Glint-Fit-Version", std::to_string(snap->version));
+      res.set_content(bytes, "application/octet-stream");
+    });
+
+    Route("GET", S + "/relight.png", Role::kViewer, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      auto snap = RequireSnapshot(*s);
+      if (!req.has_param("light"))
+        throw ApiError(400, "missing_light", "light: give ?light=x,y,z (RTI frame, towards the light)");
+      LightSpec light;
+      light.dir_rti = proto::ParseLightDirText(req.get_param_value("light"), "light");
+      if (req.has_param("intensity")) {
+        const std::string v = req.get_param_value("intensity");
+        char* end = nullptr;
+        light.intensity = std::strtod(v.c_str(), &end);
+        if (end == v.c_str() || *end || !std::isfinite(light.intensity) || light.intensity <= 0)
+          throw ApiError(400, "invalid_parameter", "intensity: must be a finite number > 0 (got \"" + v + "\")");
+      }
+      std::vector<PhongParams> params;
+      params.reserve(snap->model.size());
+      for (const auto& m : snap->model) params.push_back(m.params);
+      RenderOptions ro;
+      const cv::Mat img = RenderPhong(*s->GetMesh(), params, *s->GetCamera(), light, ro);
+      res.set_header("X-Glint-Fit-Version", std::to_string(snap->version));
+      res.set_content(SrgbPng(img), "image/png");
+    });
+
+    Route("GET", S + "/events", Role::kViewer, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      uint64_t after = s->Events().LastId();
+      const std::string last = req.get_header_value("Last-Event-ID");
+      if (!last.empty()) after = std::strtoull(last.c_str(), nullptr, 10);
+      if (req.has_param("since")) after = std::strtoull(req.get_param_value("since").c_str(), nullptr, 10);
+      res.set_header("Cache-Control", "no-cache");
+      res.set_header("X-Accel-Buffering", "no");
+      auto state = std::make_shared<std::pair<uint64_t, std::chrono::steady_clock::time_point>>(
+          after, std::chrono::steady_clock::now() - std::chrono::hours(1));
+      const int keepalive = options.event_keepalive_ms;
+      res.set_chunked_content_provider("text/event-stream", [this, s, state, keepalive](size_t, httplib::DataSink& sink) {
+        if (stopping || s->Events().Closed()) {
+          sink.done();
+          return true;
+        }
+        std::string out;
+        const auto now = std::chrono::steady_clock::now();
+        if (now - state->second > std::chrono::milliseconds(keepalive)) {
+          out = ": keep-alive\nretry: 2000\n\n";
+          state->second = now;
+        } else {
+          for (const Event& e : s->Events().WaitAfter(state->first, std::chrono::milliseconds(250))) {
+            out += FormatSse(e);
+            state->first = e.id;
+          }
+        }
+        if (!out.empty() && !sink.write(out.data(), out.size())) return false;
+        return true;
+      });
+    });
+
+    Route("GET", "/api/v1/camera", Role::kViewer, [this](const auto& req, auto& res) {
+      SendJson(res, 200, CameraStatusJson(camera->Status()));
+    });
+
+    Route("PUT", "/api/v1/camera/settings", Role::kAdmin, [this](const auto& req, auto& res) {
+      const CameraSettings settings = CameraSettingsFromJson(ParseBody(req, "settings"));
+      auto f = camera->Apply(settings);
+      if (f.wait_for(std::chrono::seconds(30)) != std::future_status::ready)
+        throw ApiError(504, "camera_timeout", "the camera did not apply the settings within 30 s");
+      f.get();
+      SendJson(res, 200, CameraStatusJson(camera->Status()));
+    });
+  }
+
+  void InstallHandlers() {
+    http.new_task_queue = [n = options.http_threads] { return new httplib::ThreadPool(n); };
+    http.set_payload_max_length(std::max(options.max_photo_bytes, options.max_mesh_bytes) + (1 << 20));
+    http.set_read_timeout(60, 0);
+    http.set_write_timeout(60, 0);
+    http.set_keep_alive_max_count(1000);
+    http.set_pre_routing_handler([](const httplib::Request& req, httplib::Response& res) {
+      // Every session id is checked before any route sees it (req.path is URL-decoded,
+      // so %2e%2e%2f arrives as ../).
+      static const std::string kPrefix = "/api/v1/sessions/";
+      if (req.path.compare(0, kPrefix.size(), kPrefix) == 0) {
+        const std::string rest = req.path.substr(kPrefix.size());
+        const std::string id = rest.substr(0, rest.find('/'));
+        if (!proto::IsValidSessionId(id)) {
+          SendError(res, 400, "invalid_session_id",
+                    "session id \"" + id.substr(0, 80) +
+                        "\" is not valid (1-64 of A-Z a-z 0-9 _ -, starting with a letter or digit)");
+          return httplib::Server::HandlerResponse::Handled;
+        }
+      }
+      return httplib::Server::HandlerResponse::Unhandled;
+    });
+    http.set_exception_handler([this](const httplib::Request& req, httplib::Response& res, std::exception_ptr ep) {
+      ++metrics.handler_exceptions;
+      std::string what = "unknown exception";
+      std::string code = "internal_error";
+      try {
+        std::rethrow_exception(ep);
+      } catch (const StorageError& e) {
+        what = e.what();
+        code = "storage_error";
+      } catch (const std::exception& e) {
+        what = e.what();
+      } catch (...) {
+      }
+      std::cerr << "glintd: " << req.method << " " << req.path << ": " << code << ": " << what << "\n";
+      SendError(res, 500, code, what);
+    });
+    http.set_error_handler(httplib::Server::HandlerWithResponse([this](const httplib::Request& req,
+                                                                        httplib::Response& res) {
+      if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+      switch (res.status) {
+        case 404: SendError(res, 404, "not_found", "no route " + req.method + " " + req.path); break;
+        case 413:
+          SendError(res, 413, "payload_too_large",
+                    "request body above the limit of " +
+                        std::to_string(std::max(options.max_photo_bytes, options.max_mesh_bytes)) + " bytes");
+          break;
+        case 400: SendError(res, 400, "bad_request", "the HTTP request could not be parsed"); break;
+        default:
+          SendError(res, res.status, "http_" + std::to_string(res.status), "HTTP error " + std::to_string(res.status));
+      }
+      return httplib::Server::HandlerResponse::Handled;
+    }));
+    http.set_logger([this](const httplib::Request& req, const httplib::Response& res) {
+      metrics.CountResponse(res.status);
+    });
+    if (!options.web_dir.empty() && !http.set_mount_point("/", options.web_dir))
+      GLINT_THROW_INPUT("web_dir: " << options.web_dir << " is not a folder");
+  }
+};
+
+GlintdServer::GlintdServer(GlintdOptions options, ServerHooks hooks) : impl_(std::make_unique<Impl>()) {
+  options.Check();
+  impl_->options = std::move(options);
+  impl_->hooks = std::move(hooks);
+}
+
+GlintdServer::~GlintdServer() { Stop(); }
+
+int GlintdServer::Start() {
+  Impl& m = *impl_;
+  GlintdOptions& o = m.options;
+  m.demo_scene_text = o.demo_scene_file.empty() ? proto::DemoSceneJson() : ReadFileBytes(o.demo_scene_file);
+  const std::string base_dir = o.demo_scene_file.empty() ? "" : fs::path(o.demo_scene_file).parent_path().string();
+  m.demo_scene = proto::SceneFromJson(proto::ParseJson(m.demo_scene_text, "demo scene"), base_dir,
+                                      o.demo_scene_file.empty() ? "demo scene" : o.demo_scene_file);
+  if (o.camera.driver == CameraDriver::kSimulated) o.camera.sim_scene = m.demo_scene;
+
+  StoreOptions so;
+  so.data_dir = o.data_dir;
+  so.min_free_bytes = o.min_free_bytes;
+  so.write = m.hooks.write;
+  m.store = std::make_unique<SessionStore>(so);
+  m.auth = std::make_unique<Authenticator>(o.auth);
+
+  m.session_config.live.planner.method = o.planner;
+  m.session_config.live.planner.num_candidates = o.planner_candidates;
+  m.session_config.live.planner.limits.min_elevation_deg = o.min_elevation_deg;
+  m.session_config.live.planner.limits.max_elevation_deg = o.max_elevation_deg;
+  m.session_config.live.background_converge = o.background_converge;
+
+  m.camera = std::make_unique<CaptureService>(o.camera, &m.metrics,
+                                              [impl = impl_.get()](const std::string& msg) { impl->PublishCameraError(msg); });
+  m.OpenStoredSessions();
+  m.InstallHandlers();
+  m.InstallRoutes();
+  if (o.port == 0) {
+    port_ = m.http.bind_to_any_port(o.bind_address);
+  } else {
+    port_ = m.http.bind_to_port(o.bind_address, o.port) ? o.port : -1;
+  }
+  if (port_ <= 0)
+    throw std::runtime_error("cannot listen on " + o.bind_address + ":" + std::to_string(o.port) +
+                             " (address in use, or not an address of this machine)");
+  return port_;
+}
+
+void GlintdServer::Run() { impl_->http.listen_after_bind(); }
+
+int GlintdServer::StartInBackground() {
+  const int port = Start();
+  thread_ = std::thread([this] { Run(); });
+  // The socket listens since Start(); connections queue until the accept loop runs.
+  for (int i = 0; i < 2000 && !impl_->http.is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  return port;
+}
+
+void GlintdServer::Stop() {
+  if (!impl_) return;
+  impl_->stopping = true;
+  {
+    std::lock_guard<std::mutex> lock(impl_->sessions_mu);
+    for (auto& [id, s] : impl_->sessions) s->Close();
+  }
+  impl_->http.stop();
+  if (thread_.joinable()) thread_.join();
+  std::map<std::string, std::shared_ptr<Session>> sessions;
+  {
+    std::lock_guard<std::mutex> lock(impl_->sessions_mu);
+    sessions.swap(impl_->sessions);
+  }
+  sessions.clear();  // joins every session's replay and fit threads
+  impl_->camera.reset();
+}
+
+std::vector<RouteInfo> GlintdServer::Routes() const { return impl_->routes; }
+
+}  // namespace glint::glintd

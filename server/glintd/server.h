@@ -1,0 +1,69 @@
+#pragma once
+// glintd's HTTP server: the /api/v1 routes (proto/openapi.json documents them), the
+// event streams, /metrics, and the sessions it owns. Handlers turn proto messages
+// into Session / CaptureService calls and read fit snapshots; they never fit or touch
+// the camera themselves.
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/sim/scene.h"
+#include "server/glintd/auth.h"
+#include "server/glintd/capture_service.h"
+#include "server/glintd/metrics.h"
+#include "server/glintd/options.h"
+#include "server/glintd/session.h"
+#include "server/glintd/store.h"
+
+namespace httplib {
+class Server;
+}
+
+namespace glint::glintd {
+
+// Test seams; empty in the daemon.
+struct ServerHooks {
+  WriteFn write;  // replaces write(2) for every stored file (tests inject ENOSPC / EIO)
+};
+
+// One route of the API, for the OpenAPI cross-check and the role table.
+struct RouteInfo {
+  std::string method;   // GET, POST, PUT, DELETE
+  std::string path;     // OpenAPI form: /api/v1/sessions/{id}/photos/{number}
+  std::optional<Role> role;  // needed; nullopt: public (health, the OpenAPI document). Viewer
+                             // routes are open too unless read_requires_token
+};
+
+class GlintdServer {
+ public:
+  explicit GlintdServer(GlintdOptions options, ServerHooks hooks = {});
+  ~GlintdServer();  // stops
+  GlintdServer(const GlintdServer&) = delete;
+  GlintdServer& operator=(const GlintdServer&) = delete;
+
+  // Opens the stored sessions (each replays its photos in the background), starts the
+  // camera thread and binds. Returns the port (the ephemeral one for port 0).
+  // InputError for bad options, std::runtime_error when the address cannot be bound.
+  int Start();
+  // Serves until Stop(). Call after Start(), typically on its own thread.
+  void Run();
+  void Stop();
+  // Start() then Run() on a background thread; returns the port.
+  int StartInBackground();
+
+  // Every route, as registered (after Start()).
+  std::vector<RouteInfo> Routes() const;
+  int Port() const { return port_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  int port_ = 0;
+  std::thread thread_;
+};
+
+}  // namespace glint::glintd

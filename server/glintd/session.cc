@@ -1,0 +1,364 @@
+#include "server/glintd/session.h"
+
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/mesh/mesh_io.h"
+#include "core/util/error.h"
+#include "proto/camera_json.h"
+
+namespace glint::glintd {
+
+namespace fs = std::filesystem;
+
+const char* SessionStateName(SessionState s) {
+  switch (s) {
+    case SessionState::kAwaitingCamera: return "awaiting_camera";
+    case SessionState::kAwaitingMesh: return "awaiting_mesh";
+    case SessionState::kReplaying: return "replaying";
+    case SessionState::kReady: return "ready";
+  }
+  return "?";
+}
+
+namespace {
+
+const char* StageName(SnapshotStage s) {
+  switch (s) {
+    case SnapshotStage::kEmpty: return "empty";
+    case SnapshotStage::kIncremental: return "incremental";
+    case SnapshotStage::kConverging: return "converging";
+    case SnapshotStage::kConverged: return "converged";
+  }
+  return "?";
+}
+
+proto::Json FitJson(const FitSnapshot& s) {
+  return proto::Json{{"version", s.version},           {"stage", StageName(s.stage)},
+                     {"num_photos", s.num_photos},     {"rms_residual", s.rms_residual},
+                     {"last_photo_ms", s.last_photo_ms}, {"plan_version", s.plan_version}};
+}
+
+}  // namespace
+
+Session::Session(SessionStore* store, std::string id, SessionConfig config, Metrics* metrics)
+    : store_(store), id_(std::move(id)), config_(std::move(config)), metrics_(metrics) {
+  config_.live.Check();
+  record_ = store_->ReadSessionRecord(id_);
+  camera_ = store_->ReadCamera(id_);
+  next_number_ = store_->NextPhotoNumber(id_);
+  if (!record_.mesh_file.empty()) {
+    MeshReport report;
+    mesh_ = std::make_shared<const Mesh>(ReadMesh(store_->SessionDir(id_) + "/" + record_.mesh_file, &report));
+  }
+  std::vector<SessionStore::StoredPhoto> stored = store_->ReadPhotos(id_, &replay_problems_);
+  std::lock_guard<std::mutex> lock(mu_);
+  if (mesh_ && camera_) {
+    StartFitLocked();
+    replay_total_ = static_cast<int>(stored.size());
+    replay_thread_ = std::thread([this, stored] { Replay(stored); });
+  } else {
+    photos_ = stored;  // kept and listed, fitted once the session is complete
+  }
+}
+
+Session::~Session() {
+  Close();
+  if (replay_thread_.joinable()) replay_thread_.join();
+  fit_.reset();
+}
+
+void Session::Close() {
+  stop_ = true;
+  events_.Close();
+}
+
+void Session::StartFitLocked() {
+  fit_ = std::make_unique<LiveFit>(*mesh_, *camera_, config_.live);
+  fit_->SetListener([this](const FitSnapshot& s) { OnSnapshot(s); });
+}
+
+Photo Session::DecodeForFit(const cv::Mat& image, int bit_depth, const std::string& what) const {
+  return PhotoFromImage(image, config_.photo, what);
+}
+
+void Session::Replay(std::vector<SessionStore::StoredPhoto> photos) {
+  for (auto& sp : photos) {
+    if (stop_) return;
+    const std::string what = sp.image_path;
+    try {
+      cv::Mat image = cv::imread(sp.image_path, cv::IMREAD_UNCHANGED);
+      GLINT_CHECK_INPUT(!image.empty(), what << ": cannot be decoded");
+      GLINT_CHECK_INPUT(image.cols == camera_->width && image.rows == camera_->height,
+                        what << ": " << image.cols << "x" << image.rows << " but the camera is " << camera_->width
+                             << "x" << camera_->height);
+      Photo photo = DecodeForFit(image, sp.record.bit_depth, what);
+      LightSpec light;
+      light.photo_path = sp.image_path;
+      light.dir_rti = sp.record.light_dir_rti;
+      light.intensity = sp.record.intensity;
+      light.color = sp.record.color;
+      std::shared_future<int> f;
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        f = fit_->AddPhoto(std::move(photo), light).share();
+        photos_.push_back(sp);
+        std::sort(photos_.begin(), photos_.end(), [](const auto& a, const auto& b) {
+          return a.record.number < b.record.number;
+        });
+        fit_order_.push_back(sp.record.number);
+        pending_adds_.push_back(f);
+      }
+      // One photo at a time: decoded photos are large, the fit takes them in order anyway.
+      f.wait();
+      try {
+        f.get();
+        ++metrics_->photos_replayed;
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(mu_);
+        replay_problems_.push_back(what + ": the fit refused it: " + e.what());
+        fit_order_.erase(std::find(fit_order_.begin(), fit_order_.end(), sp.record.number));
+      }
+    } catch (const std::exception& e) {
+      std::lock_guard<std::mutex> lock(mu_);
+      replay_problems_.push_back(what + ": " + e.what() + " (kept on disk, not fitted)");
+      photos_.push_back(sp);
+      std::sort(photos_.begin(), photos_.end(), [](const auto& a, const auto& b) {
+        return a.record.number < b.record.number;
+      });
+    }
+    ++replay_done_;
+  }
+}
+
+void Session::OnSnapshot(const FitSnapshot& s) {
+  events_.Publish("fit_updated", FitJson(s));
+  if (s.stage == SnapshotStage::kIncremental && metrics_) metrics_->ObserveFitSeconds(s.last_photo_ms / 1000.0);
+  bool changed = false;
+  for (int c = 0; c < 4; ++c) changed |= std::abs(s.coverage.area_fraction[c] - last_coverage_[c]) > 1e-9;
+  if (changed) {
+    for (int c = 0; c < 4; ++c) last_coverage_[c] = s.coverage.area_fraction[c];
+    proto::Json j = proto::CoverageSummaryToJson(s.coverage);
+    j["version"] = s.version;
+    j["num_photos"] = s.num_photos;
+    events_.Publish("coverage_changed", j);
+  }
+}
+
+proto::SessionRecord Session::Record() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return record_;
+}
+
+SessionState Session::State() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (!camera_) return SessionState::kAwaitingCamera;
+  if (!mesh_) return SessionState::kAwaitingMesh;
+  if (replay_done_ < replay_total_) return SessionState::kReplaying;
+  return SessionState::kReady;
+}
+
+std::optional<Camera> Session::GetCamera() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return camera_;
+}
+
+std::shared_ptr<const Mesh> Session::GetMesh() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return mesh_;
+}
+
+void Session::SetCamera(const Camera& camera) {
+  camera.Check();
+  std::lock_guard<std::mutex> lock(mu_);
+  if (!photos_.empty() || fit_)
+    throw proto::CodedInputError("session_has_photos",
+                                 "camera: session " + id_ + " already has " + (fit_ ? "a fit" : "photos") +
+                                     "; the camera is fixed once capture starts (create a new session)");
+  store_->WriteCamera(id_, camera);
+  camera_ = camera;
+  if (mesh_) StartFitLocked();
+}
+
+MeshReport Session::SetMesh(const std::string& bytes, const std::string& ext) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (!photos_.empty() || (fit_ && fit_->Snapshot()->num_photos > 0))
+    throw proto::CodedInputError("session_has_photos",
+                                 "mesh: session " + id_ + " already has photos; the mesh is fixed once capture starts");
+  const std::string name = "mesh." + ext;
+  const std::string tmp_name = "mesh.upload." + ext;
+  const std::string path = store_->WriteSessionFile(id_, tmp_name, bytes);
+  MeshReport report;
+  std::shared_ptr<const Mesh> mesh;
+  try {
+    mesh = std::make_shared<const Mesh>(ReadMesh(path, &report));
+    int valid = 0;
+    for (uint8_t v : mesh->valid) valid += v != 0;
+    GLINT_CHECK_INPUT(mesh->NumFaces() > 0 && valid > 0,
+                      "mesh: no usable face or vertex after cleaning (" << mesh->NumVertices() << " vertices, "
+                                                                       << mesh->NumFaces() << " faces)");
+  } catch (...) {
+    store_->RemoveSessionFile(id_, tmp_name);
+    throw;
+  }
+  // Commit: the checked file under its final name, then the record naming it.
+  if (std::rename(path.c_str(), (store_->SessionDir(id_) + "/" + name).c_str()) != 0)
+    throw StorageError(path + ": cannot rename to " + name);
+  SyncDirectory(store_->SessionDir(id_));
+  if (!record_.mesh_file.empty() && record_.mesh_file != name) store_->RemoveSessionFile(id_, record_.mesh_file);
+  record_.mesh_file = name;
+  store_->WriteSessionRecord(record_);
+  mesh_ = mesh;
+  fit_.reset();
+  if (camera_) StartFitLocked();
+  return report;
+}
+
+proto::PhotoRecord Session::AddPhoto(const IncomingPhoto& in, std::shared_future<int>* fit_future) {
+  assert(in.light.light_dir_rti);
+  std::lock_guard<std::mutex> lock(mu_);
+  if (!camera_ || !mesh_ || !fit_)
+    throw proto::CodedInputError("session_not_ready",
+                                 "session " + id_ + " has no " + (camera_ ? "mesh" : "camera") +
+                                     " yet: upload it before photos (PUT .../" + (camera_ ? "mesh" : "camera") + ")");
+  if (in.image.cols != camera_->width || in.image.rows != camera_->height)
+    throw proto::CodedInputError("image_size_mismatch", "image: " + std::to_string(in.image.cols) + "x" +
+                                                            std::to_string(in.image.rows) + " pixels, but the camera is " +
+                                                            std::to_string(camera_->width) + "x" +
+                                                            std::to_string(camera_->height));
+  proto::PhotoRecord rec;
+  rec.number = next_number_;
+  rec.source = in.source;
+  rec.light_dir_rti = *in.light.light_dir_rti;
+  rec.intensity = in.light.intensity;
+  rec.color = in.light.color;
+  rec.width = in.image.cols;
+  rec.height = in.image.rows;
+  rec.channels = in.image.channels();
+  rec.bit_depth = in.bit_depth;
+  rec.received_utc = UtcNow();
+  rec.frame = in.frame;
+  // Decode for the fit before storing, so a photo the fit cannot read is refused whole.
+  Photo photo = DecodeForFit(in.image, in.bit_depth, "image");
+  const std::string image_path = store_->StorePhoto(id_, in.bytes, in.ext, &rec);
+  ++next_number_;
+  photos_.push_back(SessionStore::StoredPhoto{rec, image_path});
+  ++metrics_->photos_stored;
+  proto::Json ev = proto::PhotoRecordToJson(rec);
+  ev["session"] = id_;
+  events_.Publish("photo_stored", ev);
+  LightSpec light;
+  light.photo_path = image_path;
+  light.dir_rti = rec.light_dir_rti;
+  light.intensity = rec.intensity;
+  light.color = rec.color;
+  std::shared_future<int> f = fit_->AddPhoto(std::move(photo), light).share();
+  fit_order_.push_back(rec.number);
+  pending_adds_.push_back(f);
+  if (fit_future) *fit_future = f;
+  return rec;
+}
+
+bool Session::RemovePhoto(int number, std::shared_future<void>* fit_future) {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = std::find_if(photos_.begin(), photos_.end(), [&](const auto& p) { return p.record.number == number; });
+  if (it == photos_.end()) return false;
+  if (!store_->RemovePhoto(id_, number)) return false;
+  photos_.erase(it);
+  ++metrics_->photos_removed;
+  auto fo = std::find(fit_order_.begin(), fit_order_.end(), number);
+  if (fo != fit_order_.end() && fit_) {
+    const int index = static_cast<int>(fo - fit_order_.begin());
+    fit_order_.erase(fo);
+    std::shared_future<void> f = fit_->RemovePhoto(index).share();
+    pending_removes_.push_back(f);
+    if (fit_future) *fit_future = f;
+  }
+  events_.Publish("photo_removed", proto::Json{{"session", id_}, {"number", number}});
+  return true;
+}
+
+std::vector<SessionStore::StoredPhoto> Session::Photos() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return photos_;
+}
+
+std::optional<SessionStore::StoredPhoto> Session::FindPhoto(int number) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  for (const auto& p : photos_)
+    if (p.record.number == number) return p;
+  return std::nullopt;
+}
+
+std::shared_ptr<const FitSnapshot> Session::Snapshot() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return fit_ ? fit_->Snapshot() : nullptr;
+}
+
+bool Session::WaitForFit(std::chrono::milliseconds timeout) const {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (replay_done_ < replay_total_) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  std::vector<std::shared_future<int>> adds;
+  std::vector<std::shared_future<void>> removes;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    adds = pending_adds_;
+    removes = pending_removes_;
+  }
+  for (auto& f : adds)
+    if (f.wait_until(deadline) != std::future_status::ready) return false;
+  for (auto& f : removes)
+    if (f.wait_until(deadline) != std::future_status::ready) return false;
+  return true;
+}
+
+int Session::FitQueueDepth() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return fit_ ? fit_->QueueDepth() : 0;
+}
+
+std::string Session::FitBackendName() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return fit_ ? fit_->BackendName() : "";
+}
+
+std::vector<std::string> Session::ReplayProblems() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return replay_problems_;
+}
+
+proto::Json Session::ToJson() const {
+  const SessionState state = State();
+  std::lock_guard<std::mutex> lock(mu_);
+  proto::Json j{{"id", id_},
+                {"name", record_.name},
+                {"source", proto::SessionSourceName(record_.source)},
+                {"created_utc", record_.created_utc},
+                {"state", SessionStateName(state)},
+                {"num_photos", photos_.size()},
+                {"next_photo_number", next_number_}};
+  j["camera"] = camera_ ? proto::CameraToJson(*camera_) : proto::Json();
+  j["mesh"] = mesh_ ? proto::Json{{"file", record_.mesh_file},
+                                  {"vertices", mesh_->NumVertices()},
+                                  {"faces", mesh_->NumFaces()}}
+                    : proto::Json();
+  j["replay"] = proto::Json{{"done", replay_done_.load()}, {"total", replay_total_.load()},
+                            {"problems", replay_problems_}};
+  if (fit_) {
+    const auto s = fit_->Snapshot();
+    proto::Json fit = FitJson(*s);
+    fit["queue_depth"] = fit_->QueueDepth();
+    fit["backend"] = fit_->BackendName();
+    j["fit"] = fit;
+    j["coverage"] = proto::CoverageSummaryToJson(s->coverage);
+  } else {
+    j["fit"] = proto::Json();
+    j["coverage"] = proto::Json();
+  }
+  return j;
+}
+
+}  // namespace glint::glintd

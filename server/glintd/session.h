@@ -1,0 +1,130 @@
+#pragma once
+// One capture session in the daemon: its stored files (SessionStore), its live fit
+// (core/live LiveFit: one worker thread, immutable snapshots), its photo list and its
+// event log. Photos are acknowledged once durably stored; the fit follows.
+#include <atomic>
+#include <future>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "core/live/live_fit.h"
+#include "core/photo/photo.h"
+#include "proto/api_json.h"
+#include "server/glintd/events.h"
+#include "server/glintd/metrics.h"
+#include "server/glintd/store.h"
+
+namespace glint::glintd {
+
+struct SessionConfig {
+  LiveFitOptions live;          // the fit, the planner and the background convergence
+  PhotoOptions photo;           // decoding of stored photos
+};
+
+enum class SessionState {
+  kAwaitingCamera,  // upload session without a camera (cannot happen through the API today)
+  kAwaitingMesh,    // upload session whose mesh has not been uploaded yet
+  kReplaying,       // reopened: stored photos are being fed into the fit
+  kReady,
+};
+const char* SessionStateName(SessionState s);  // "awaiting_camera", "awaiting_mesh", "replaying", "ready"
+
+// A photo ready to be stored: the exact bytes to keep and the decoded image.
+struct IncomingPhoto {
+  std::string bytes;            // the file as it will be stored (lossless)
+  std::string ext;              // "png", "tif" or "jpg"
+  cv::Mat image;                // decoded (as cv::imdecode returns it)
+  proto::LightRequest light;    // light_dir_rti set
+  proto::PhotoSource source = proto::PhotoSource::kUpload;
+  std::optional<proto::FrameInfo> frame;
+  int bit_depth = 0;            // of the file (8, 16, 32)
+};
+
+class Session {
+ public:
+  // Reads a stored session; when it has a mesh and a camera, starts its fit and
+  // replays its stored photos into it on a background thread (state kReplaying).
+  Session(SessionStore* store, std::string id, SessionConfig config, Metrics* metrics);
+  ~Session();  // stops the replay and the fit
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+
+  const std::string& Id() const { return id_; }
+  proto::SessionRecord Record() const;
+  SessionState State() const;
+  std::optional<Camera> GetCamera() const;
+  // The mesh the fit runs on (nullptr before one is stored). Immutable once set.
+  std::shared_ptr<const Mesh> GetMesh() const;
+  const SessionConfig& Config() const { return config_; }
+
+  // Before any photo: replace the camera / the mesh (CodedInputError "session_has_photos"
+  // afterwards). The mesh is stored first, then read back (InputError for a bad mesh:
+  // the file is removed again and nothing changes).
+  void SetCamera(const Camera& camera);
+  MeshReport SetMesh(const std::string& bytes, const std::string& ext);
+
+  // Validates the photo against the camera (CodedInputError "image_size_mismatch",
+  // "session_not_ready"), stores it durably (StorageFullError / StorageError), queues
+  // it into the fit and returns its record. `fit` (optional) receives the future of
+  // its fit index.
+  proto::PhotoRecord AddPhoto(const IncomingPhoto& photo, std::shared_future<int>* fit = nullptr);
+  // Moves a photo into removed/ and refits without it. false when there is no such photo.
+  bool RemovePhoto(int number, std::shared_future<void>* fit = nullptr);
+
+  std::vector<SessionStore::StoredPhoto> Photos() const;
+  std::optional<SessionStore::StoredPhoto> FindPhoto(int number) const;
+
+  // The latest fit snapshot; nullptr while the session has no fit (no mesh or camera).
+  std::shared_ptr<const FitSnapshot> Snapshot() const;
+  // Waits until every photo queued so far is in a published snapshot (and the
+  // replay finished). false on timeout.
+  bool WaitForFit(std::chrono::milliseconds timeout) const;
+  int FitQueueDepth() const;
+  std::string FitBackendName() const;
+  std::vector<std::string> ReplayProblems() const;
+
+  EventLog& Events() { return events_; }
+  // The session object of the API: record, state, mesh and camera summary, counts,
+  // the fit's progress and error, and the coverage summary.
+  proto::Json ToJson() const;
+  // Stops the replay, closes the event log (streams end).
+  void Close();
+
+ private:
+  void StartFitLocked();  // mu_ held; mesh_ and camera_ set
+  void Replay(std::vector<SessionStore::StoredPhoto> photos);
+  void OnSnapshot(const FitSnapshot& s);
+  Photo DecodeForFit(const cv::Mat& image, int bit_depth, const std::string& what) const;
+
+  SessionStore* store_;
+  std::string id_;
+  SessionConfig config_;
+  Metrics* metrics_;
+  EventLog events_;
+
+  mutable std::mutex mu_;
+  proto::SessionRecord record_;
+  std::optional<Camera> camera_;
+  std::shared_ptr<const Mesh> mesh_;
+  std::vector<SessionStore::StoredPhoto> photos_;  // committed, in number order
+  std::vector<int> fit_order_;                     // photo numbers in the fit's index order
+  std::vector<std::shared_future<int>> pending_adds_;
+  std::vector<std::shared_future<void>> pending_removes_;
+  std::vector<std::string> replay_problems_;
+  int next_number_ = 0;
+  std::atomic<int> replay_total_{0}, replay_done_{0};
+  std::atomic<bool> stop_{false};
+  std::array<double, 4> last_coverage_{-1, -1, -1, -1};
+  uint64_t last_fit_photos_event_ = 0;
+
+  std::unique_ptr<LiveFit> fit_;  // declared after what its listener touches
+  std::thread replay_thread_;
+};
+
+}  // namespace glint::glintd

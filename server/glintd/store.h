@@ -1,0 +1,113 @@
+#pragma once
+// glintd's data directory: plain files a person can read and copy.
+//
+//   DATA/sessions/<id>/session.json        the session record (proto::SessionRecord)
+//   DATA/sessions/<id>/camera.json         camera model and pose (README "Camera")
+//   DATA/sessions/<id>/mesh.ply|mesh.obj   the mesh, as uploaded (or the demo scene's)
+//   DATA/sessions/<id>/scene.json          demo sessions: the scene the simulated camera renders
+//   DATA/sessions/<id>/photos/0007.png     a photo, lossless (the uploaded bytes, or the camera's
+//                                          frame as 8/16-bit PNG)
+//   DATA/sessions/<id>/photos/0007.json    its record (proto::PhotoRecord); written last, so a
+//                                          photo exists exactly when its .json does
+//   DATA/sessions/<id>/removed/            photos marked bad: moved here, never deleted
+//   DATA/trash/<id>.<utc>/                 deleted sessions: moved here, never deleted
+//
+// Every file is written durably before it counts: a temporary file in the same
+// folder, write, fsync, rename over the name, fsync the folder. A crash leaves either
+// the old state or the new one, plus at most a stray *.tmp that the next open removes.
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <sys/types.h>
+#include <vector>
+
+#include "core/camera/camera.h"
+#include "proto/api_json.h"
+
+namespace glint::glintd {
+
+// The disk is full (ENOSPC, EDQUOT, or less free than StoreOptions::min_free_bytes):
+// the daemon answers 507 and keeps everything already stored.
+class StorageFullError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+// Any other failure to store (EIO, permissions): answered 500 with the message.
+class StorageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// The write(2) seam: tests inject ENOSPC here. Same contract as write(2).
+using WriteFn = std::function<ssize_t(int fd, const void* data, size_t size)>;
+
+struct StoreOptions {
+  std::string data_dir;                       // required; created when missing
+  uint64_t min_free_bytes = 64ull << 20;      // refuse a new photo when less than this would stay free
+  WriteFn write;                              // empty: ::write
+  void Check() const;                         // InputError naming the bad field
+};
+
+// Writes `bytes` to `path` durably (see above). StorageFullError / StorageError.
+void WriteFileDurably(const std::string& path, const std::string& bytes, const WriteFn& write = {});
+// fsync of a folder (after a rename or a new entry in it).
+void SyncDirectory(const std::string& dir);
+std::string ReadFileBytes(const std::string& path);  // StorageError when it cannot be read
+std::string Sha256Hex(const std::string& bytes);
+std::string UtcNow();                                  // ISO 8601, seconds
+
+class SessionStore {
+ public:
+  explicit SessionStore(StoreOptions options);
+
+  const StoreOptions& Options() const { return options_; }
+  // Ids of the stored sessions (folders holding a session.json), sorted.
+  std::vector<std::string> ListSessions() const;
+  bool Exists(const std::string& id) const;
+  // The folder of a session; the id must be valid (asserted: callers validate first).
+  std::string SessionDir(const std::string& id) const;
+
+  // Creates the session's folders (removing what an interrupted creation left: a
+  // folder without session.json). CodedInputError "session_exists" when the id is
+  // taken. The session exists once WriteSessionRecord has committed its record, so
+  // write camera, mesh and scene files first.
+  void BeginSession(const std::string& id);
+  void WriteSessionRecord(const proto::SessionRecord& record);
+  proto::SessionRecord ReadSessionRecord(const std::string& id) const;
+  void WriteCamera(const std::string& id, const Camera& camera);
+  std::optional<Camera> ReadCamera(const std::string& id) const;
+  // Stores a session file (mesh.ply, scene.json, ...) durably; returns its path.
+  std::string WriteSessionFile(const std::string& id, const std::string& name, const std::string& bytes);
+  void RemoveSessionFile(const std::string& id, const std::string& name);
+
+  // The next unused photo number (over photos/ and removed/).
+  int NextPhotoNumber(const std::string& id) const;
+  // Stores the image (ext "png", "tif", "jpg") and then its record; fills file, bytes
+  // and sha256 of *record. Returns the image's path. StorageFullError when the disk
+  // has less than min_free_bytes left (checked first) or fills up while writing:
+  // then nothing of this photo remains.
+  std::string StorePhoto(const std::string& id, const std::string& image_bytes, const std::string& ext,
+                         proto::PhotoRecord* record);
+  // Committed photos in number order, each with the path of its image. Removes stray
+  // temporaries and images without a record (an interrupted store: never acknowledged);
+  // a record that cannot be read is reported in *problems and skipped, never deleted.
+  struct StoredPhoto {
+    proto::PhotoRecord record;
+    std::string image_path;
+  };
+  std::vector<StoredPhoto> ReadPhotos(const std::string& id, std::vector<std::string>* problems = nullptr) const;
+  // Moves a photo's image and record into removed/ (record first). false when absent.
+  bool RemovePhoto(const std::string& id, int number);
+  // Moves the session folder into DATA/trash/.
+  void DeleteSession(const std::string& id);
+
+  uint64_t FreeBytes() const;  // free to unprivileged users on the data folder's disk
+
+ private:
+  std::string PhotosDir(const std::string& id) const;
+  StoreOptions options_;
+};
+
+}  // namespace glint::glintd

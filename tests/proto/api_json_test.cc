@@ -1,0 +1,180 @@
+#include "proto/api_json.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "tests/proto/proto_test_util.h"
+
+namespace glint::proto {
+namespace {
+
+TEST(SessionId, AcceptsSafeNamesOnly) {
+  EXPECT_TRUE(IsValidSessionId("s-20261213-210405-ab12"));
+  EXPECT_TRUE(IsValidSessionId("vase_2"));
+  EXPECT_TRUE(IsValidSessionId(std::string(64, 'a')));
+  for (const std::string& bad : std::vector<std::string>{"", "..", ".", "../etc", "a/b", "a\\b", "-lead", "_lead", "a b", "caf\xc3\xa9",
+                                std::string(65, 'a'), std::string("a\0b", 3), "%2e%2e"})
+    EXPECT_FALSE(IsValidSessionId(bad)) << bad;
+}
+
+TEST(CreateSessionRequest, DemoAndUpload) {
+  const auto demo = CreateSessionRequestFromJson(Json{{"source", "demo"}, {"name", "vase"}});
+  EXPECT_EQ(demo.source, SessionSource::kDemo);
+  EXPECT_EQ(demo.name, "vase");
+  EXPECT_FALSE(demo.id);
+  const Json cam = Json::parse(R"({"model": "pinhole", "width": 64, "height": 48, "fx": 60, "fy": 60, "cx": 31.5,
+    "cy": 23.5, "cam_from_world": [1,0,0,0, 0,1,0,0, 0,0,1,5, 0,0,0,1]})");
+  const auto up = CreateSessionRequestFromJson(Json{{"source", "upload"}, {"id", "vase-1"}, {"camera", cam}});
+  EXPECT_EQ(up.source, SessionSource::kUpload);
+  ASSERT_TRUE(up.camera);
+  EXPECT_EQ(up.camera->width, 64);
+  EXPECT_EQ(*up.id, "vase-1");
+  const auto back = CreateSessionRequestFromJson(CreateSessionRequestToJson(up));
+  EXPECT_EQ(back.camera->height, 48);
+}
+
+TEST(CreateSessionRequest, RejectsWhatItCannotUse) {
+  EXPECT_TRUE(ThrowsInputError([] { CreateSessionRequestFromJson(Json{{"source", "demo"}, {"nmae", "x"}}); },
+                               {"unknown key", "request.nmae"}));
+  try {
+    CreateSessionRequestFromJson(Json{{"source", "demo"}, {"nmae", "x"}});
+  } catch (const CodedInputError& e) {
+    EXPECT_EQ(e.code(), "unknown_key");
+  }
+  EXPECT_TRUE(ThrowsInputError([] { CreateSessionRequestFromJson(Json{{"source", "upload"}}); },
+                               {"request.camera", "required"}));
+  EXPECT_TRUE(ThrowsInputError([] { CreateSessionRequestFromJson(Json{{"source", "scan"}}); }, {"request.source"}));
+  EXPECT_TRUE(ThrowsInputError([] { CreateSessionRequestFromJson(Json{{"source", "demo"}, {"id", "../x"}}); },
+                               {"request.id", "not a session id"}));
+  EXPECT_TRUE(ThrowsInputError([] { CreateSessionRequestFromJson(Json{{"name", "x"}}); }, {"request.source", "missing"}));
+}
+
+std::string CodeOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const CodedInputError& e) {
+    return e.code();
+  } catch (const InputError& e) {
+    return "uncoded";
+  }
+  return "none";
+}
+
+TEST(LightRequest, ValidatesTheDirection) {
+  const auto ok = LightRequestFromJson(Json{{"light_dir_rti", {0, 0, 2}}, {"intensity", 2}}, "meta", true);
+  ASSERT_TRUE(ok.light_dir_rti);
+  EXPECT_NEAR(ok.light_dir_rti->z(), 1.0, 1e-12);
+  EXPECT_EQ(ok.intensity, 2);
+  // NaN cannot be written in JSON; nlohmann reads a NaN double as null.
+  EXPECT_EQ(CodeOf([] { LightRequestFromJson(Json{{"light_dir_rti", {Json(), 0, 1}}}, "meta", true); }),
+            "invalid_light_direction");
+  EXPECT_EQ(CodeOf([] { LightRequestFromJson(Json{{"light_dir_rti", {0, 0.5, -0.2}}}, "meta", true); }),
+            "invalid_light_direction");
+  EXPECT_EQ(CodeOf([] { LightRequestFromJson(Json{{"light_dir_rti", {0, 0, 0}}}, "meta", true); }),
+            "invalid_light_direction");
+  EXPECT_EQ(CodeOf([] { LightRequestFromJson(Json{{"light_dir_rti", {0, 1}}}, "meta", true); }),
+            "invalid_light_direction");
+  EXPECT_EQ(CodeOf([] { LightRequestFromJson(Json::object(), "meta", true); }), "uncoded");
+  EXPECT_FALSE(LightRequestFromJson(Json::object(), "meta", false).light_dir_rti);
+  EXPECT_TRUE(ThrowsInputError([] { LightRequestFromJson(Json{{"light_dir_rti", {0, 0.5, -0.2}}}, "meta", true); },
+                               {"meta.light_dir_rti", "below the horizon"}));
+  EXPECT_TRUE(ThrowsInputError([] { LightRequestFromJson(Json{{"light_dir_rti", {0, 0, 1}}, {"intensity", -1}}, "meta", true); },
+                               {"meta"}));
+  EXPECT_EQ(CodeOf([] { LightRequestFromJson(Json{{"light_dir_rti", {0, 0, 1}}, {"lamp", 1}}, "meta", true); }),
+            "unknown_key");
+}
+
+TEST(LightRequest, QueryText) {
+  const Eigen::Vector3d d = ParseLightDirText("0.3,0.2,0.93", "light");
+  EXPECT_NEAR(d.norm(), 1.0, 1e-12);
+  for (const std::string& bad : std::vector<std::string>{"nan,0,1", "0,0,-1", "1,2", "a,b,c", "0,0,1,2", "0,0,1x", ""})
+    EXPECT_EQ(CodeOf([&] { ParseLightDirText(bad, "light"); }), "invalid_light_direction") << bad;
+}
+
+TEST(PhotoRecord, RoundTripsAndIsStrict) {
+  PhotoRecord p;
+  p.number = 12;
+  p.file = "0012.png";
+  p.source = PhotoSource::kCamera;
+  p.light_dir_rti = Eigen::Vector3d(0.6, 0, 0.8);
+  p.width = 96;
+  p.height = 80;
+  p.channels = 3;
+  p.bit_depth = 16;
+  p.bytes = 5000000000ull;
+  p.sha256 = "ab";
+  p.received_utc = "2026-12-13T21:00:00Z";
+  p.frame = FrameInfo{77, -5, 1000, 2.5};
+  const PhotoRecord q = PhotoRecordFromJson(PhotoRecordToJson(p), "r");
+  EXPECT_EQ(q.number, 12);
+  EXPECT_EQ(q.file, "0012.png");
+  EXPECT_EQ(q.source, PhotoSource::kCamera);
+  EXPECT_NEAR((q.light_dir_rti - p.light_dir_rti).norm(), 0, 1e-12);
+  EXPECT_EQ(q.bytes, 5000000000ull);
+  ASSERT_TRUE(q.frame);
+  EXPECT_EQ(q.frame->frame_id, 77u);
+  EXPECT_EQ(q.frame->timestamp_ns, -5);
+  Json j = PhotoRecordToJson(p);
+  j["file"] = "../../etc/passwd";
+  EXPECT_TRUE(ThrowsInputError([&] { PhotoRecordFromJson(j, "r"); }, {"r.file"}));
+  j = PhotoRecordToJson(p);
+  j["extra"] = 1;
+  EXPECT_TRUE(ThrowsInputError([&] { PhotoRecordFromJson(j, "r"); }, {"r.extra"}));
+}
+
+TEST(SessionRecord, RoundTrips) {
+  SessionRecord r{"vase-1", "the vase", SessionSource::kUpload, "2026-12-13T21:00:00Z", "mesh.obj"};
+  const SessionRecord s = SessionRecordFromJson(SessionRecordToJson(r), "session.json");
+  EXPECT_EQ(s.id, "vase-1");
+  EXPECT_EQ(s.mesh_file, "mesh.obj");
+  Json j = SessionRecordToJson(r);
+  j["mesh_file"] = "/etc/passwd";
+  EXPECT_TRUE(ThrowsInputError([&] { SessionRecordFromJson(j, "session.json"); }, {"session.json.mesh_file"}));
+}
+
+TEST(ApiJson, CoverageAndPlan) {
+  CoverageSummary c;
+  c.visible_area = 2;
+  c.area_fraction = {0.1, 0.2, 0.3, 0.4};
+  c.vertices = {1, 2, 3, 4};
+  c.mean_uncertainty = 0.5;
+  const Json j = CoverageSummaryToJson(c);
+  EXPECT_EQ(j["area_fraction"]["well_determined"], 0.4);
+  EXPECT_EQ(j["vertices"]["diffuse"], 2);
+  PlanResult plan;
+  plan.suggestions.push_back(LightSuggestion{Eigen::Vector3d(0, 0.6, 0.8), AzEl{90, 53.13}, 0.2, 0.1});
+  const Json pj = PlanResultToJson(plan);
+  ASSERT_EQ(pj["suggestions"].size(), 1u);
+  EXPECT_EQ(pj["suggestions"][0]["azimuth_deg"], 90);
+  EXPECT_EQ(pj["stop"], false);
+  const Json e = ErrorToJson("unknown_key", "request.x: unknown");
+  EXPECT_EQ(e["error"]["code"], "unknown_key");
+}
+
+TEST(OpenApi, IsAnOpenApi3Document) {
+  const Json doc = ParseJson(OpenApiDocument(), "openapi.json");
+  EXPECT_EQ(doc["openapi"].get<std::string>().substr(0, 2), "3.");
+  EXPECT_TRUE(doc["paths"].contains("/api/v1/sessions/{id}/photos"));
+  // Every $ref names a schema that exists.
+  std::function<void(const Json&)> walk = [&](const Json& j) {
+    if (j.is_object()) {
+      for (auto it = j.begin(); it != j.end(); ++it) {
+        if (it.key() == "$ref") {
+          const std::string ref = it.value();
+          const std::string prefix = "#/components/schemas/";
+          ASSERT_EQ(ref.substr(0, prefix.size()), prefix);
+          EXPECT_TRUE(doc["components"]["schemas"].contains(ref.substr(prefix.size()))) << ref;
+        } else {
+          walk(it.value());
+        }
+      }
+    } else if (j.is_array()) {
+      for (const auto& v : j) walk(v);
+    }
+  };
+  walk(doc);
+}
+
+}  // namespace
+}  // namespace glint::proto

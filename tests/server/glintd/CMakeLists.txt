@@ -1,0 +1,14 @@
+# Tests of server/glintd: one file per source file, plus the program as a subprocess.
+glint_add_test(glintd_options_test SRCS options_test.cc DEPS glint_glintd)
+target_compile_definitions(glintd_options_test PRIVATE GLINT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+glint_add_test(glintd_auth_test SRCS auth_test.cc DEPS glint_glintd)
+glint_add_test(glintd_store_test SRCS store_test.cc DEPS glint_glintd)
+glint_add_test(glintd_events_test SRCS events_test.cc DEPS glint_glintd)
+glint_add_test(glintd_metrics_test SRCS metrics_test.cc DEPS glint_glintd)
+glint_add_test(glintd_capture_service_test SRCS capture_service_test.cc DEPS glint_glintd glint_proto)
+glint_add_test(glintd_session_test SRCS session_test.cc DEPS glint_glintd glint_sim glint_mesh)
+glint_add_test(glintd_server_test SRCS server_test.cc DEPS glint_glintd glint_sim glint_fit glint_mesh PkgConfig::HTTPLIB)
+glint_add_test(glintd_main_test SRCS glintd_main_test.cc DEPS glint_glintd glint_sim glint_proto PkgConfig::HTTPLIB)
+target_compile_definitions(glintd_main_test PRIVATE GLINTD_BINARY="$<TARGET_FILE:glintd>"
+                           GLINT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(glintd_main_test glintd)

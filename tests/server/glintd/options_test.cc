@@ -1,0 +1,88 @@
+#include "server/glintd/options.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "core/util/error.h"
+
+namespace glint::glintd {
+namespace {
+
+TEST(GlintdOptions, DefaultsAreSafe) {
+  bool help = true;
+  const GlintdOptions o = ParseGlintdArgs({}, nullptr, &help);
+  EXPECT_FALSE(help);
+  EXPECT_EQ(o.bind_address, "127.0.0.1");
+  EXPECT_EQ(o.camera.driver, CameraDriver::kSimulated);
+  EXPECT_TRUE(o.auth.tokens.empty());
+  EXPECT_FALSE(o.auth.read_requires_token);
+}
+
+TEST(GlintdOptions, FileThenFlagsThenEnvironment) {
+  const std::string path = (std::filesystem::temp_directory_path() / "glintd-options-test.json").string();
+  {
+    std::ofstream out(path);
+    out << R"({"port": 9000, "data_dir": "/srv/glint", "limits": {"max_photo_mb": 8, "min_free_mb": 1},
+      "camera": {"driver": "sim", "exposure_us": 5000},
+      "auth": {"tokens": [{"token": "file-admin-0123456789", "role": "admin", "name": "lead"}]}})";
+  }
+  bool help = false;
+  const GlintdOptions o = ParseGlintdArgs({"--config", path, "--port", "0", "--tokens", "operator:flag-op-0123456789"},
+                                          "viewer:env-viewer-0123456789:obs", &help);
+  EXPECT_EQ(o.port, 0);              // the flag wins
+  EXPECT_EQ(o.data_dir, "/srv/glint");  // from the file
+  EXPECT_EQ(o.max_photo_bytes, 8ull << 20);
+  EXPECT_EQ(o.min_free_bytes, 1ull << 20);
+  EXPECT_EQ(o.camera.exposure_us, 5000);
+  ASSERT_EQ(o.auth.tokens.size(), 3u);
+  EXPECT_EQ(o.auth.tokens[0].role, Role::kAdmin);
+  EXPECT_EQ(o.auth.tokens[1].role, Role::kOperator);
+  EXPECT_EQ(o.auth.tokens[2].role, Role::kViewer);
+  EXPECT_EQ(o.auth.tokens[2].name, "obs");
+  std::filesystem::remove(path);
+}
+
+TEST(GlintdOptions, BadInputNamesTheField) {
+  bool help = false;
+  auto expect_error = [&](std::vector<std::string> argv, const char* env, const std::string& piece) {
+    try {
+      ParseGlintdArgs(argv, env, &help);
+      ADD_FAILURE() << "no error for " << piece;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(piece), std::string::npos) << e.what();
+    }
+  };
+  expect_error({"--prot", "1"}, nullptr, "prot");
+  expect_error({"--port", "70000"}, nullptr, "port");
+  expect_error({"--camera", "gopro"}, nullptr, "--camera");
+  expect_error({"--planner", "best"}, nullptr, "--planner");
+  expect_error({}, "root:abcdefghijklmnopq", "GLINTD_TOKENS");
+  expect_error({"--tokens", "admin:short"}, nullptr, "at least 16");
+  EXPECT_THROW(OptionsFromJson(proto::Json{{"prot", 1}}, "glintd.json"), InputError);
+  EXPECT_THROW(OptionsFromJson(proto::Json{{"camera", {{"drvier", "sim"}}}}, "glintd.json"), InputError);
+  EXPECT_THROW(OptionsFromJson(proto::Json{{"auth", {{"tokens", {{{"token", "0123456789abcdefg"}, {"role", "root"}}}}}}},
+                               "glintd.json"),
+               InputError);
+  ParseGlintdArgs({"--help"}, nullptr, &help);
+  EXPECT_TRUE(help);
+  EXPECT_NE(std::string(GlintdUsage()).find("--data-dir"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace glint::glintd
+
+namespace glint::glintd {
+namespace {
+
+TEST(GlintdOptions, TheExampleConfigParses) {
+  const GlintdOptions o =
+      OptionsFromJson(proto::ReadJsonFile(std::string(GLINT_SOURCE_DIR) + "/server/glintd/glintd.example.json"), "example");
+  o.Check();
+  EXPECT_EQ(o.data_dir, "/var/lib/glintd");
+  EXPECT_EQ(o.min_free_bytes, 512ull << 20);
+}
+
+}  // namespace
+}  // namespace glint::glintd

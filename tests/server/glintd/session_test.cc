@@ -1,0 +1,125 @@
+#include "server/glintd/session.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <opencv2/imgproc.hpp>
+
+#include "core/mesh/mesh_io.h"
+#include "core/sim/simulator.h"
+#include "core/util/error.h"
+#include "tests/server/glintd/glintd_test_util.h"
+
+namespace glint::glintd {
+namespace {
+
+using namespace glint::glintd::testing;
+namespace fs = std::filesystem;
+
+class SessionTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::make_unique<TempDir>(std::string("session-") +
+                                     ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    StoreOptions so;
+    so.data_dir = dir_->File("data");
+    so.min_free_bytes = 0;
+    store_ = std::make_unique<SessionStore>(so);
+    config_.live.planner.method = PlannerMethod::kSeedBins;
+    renderer_ = std::make_unique<CaptureRenderer>(SmallScene());
+    store_->BeginSession("s1");
+    store_->WriteCamera("s1", renderer_->Capture().camera);
+    store_->WriteSessionRecord(proto::SessionRecord{"s1", "", proto::SessionSource::kUpload, UtcNow(), ""});
+    WritePly(dir_->File("mesh.ply"), renderer_->Capture().mesh, PlyVertexProperties{});
+    std::ifstream in(dir_->File("mesh.ply"), std::ios::binary);
+    mesh_bytes_.assign((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  }
+  IncomingPhoto Photo(const Eigen::Vector3d& light, int index) {
+    IncomingPhoto p;
+    p.image = renderer_->Render(light, index).image;
+    p.bytes = PngBytes(p.image);
+    p.ext = "png";
+    p.bit_depth = p.image.depth() == CV_16U ? 16 : 8;
+    p.light.light_dir_rti = light.normalized();
+    return p;
+  }
+
+  std::unique_ptr<TempDir> dir_;
+  std::unique_ptr<SessionStore> store_;
+  SessionConfig config_;
+  Metrics metrics_;
+  std::unique_ptr<CaptureRenderer> renderer_;
+  std::string mesh_bytes_;
+};
+
+TEST_F(SessionTest, ABadMeshChangesNothing) {
+  Session s(store_.get(), "s1", config_, &metrics_);
+  EXPECT_EQ(s.State(), SessionState::kAwaitingMesh);
+  EXPECT_THROW(s.SetMesh("ply\nformat ascii 1.0\nelement vertex 99999999999\nend_header\n", "ply"), InputError);
+  EXPECT_EQ(s.State(), SessionState::kAwaitingMesh);
+  EXPECT_FALSE(fs::exists(store_->SessionDir("s1") + "/mesh.ply"));
+  EXPECT_FALSE(fs::exists(store_->SessionDir("s1") + "/mesh.upload.ply"));
+  EXPECT_TRUE(s.Record().mesh_file.empty());
+}
+
+TEST_F(SessionTest, PhotosAreStoredFittedRemovedAndReplayed) {
+  {
+    Session s(store_.get(), "s1", config_, &metrics_);
+    s.SetMesh(mesh_bytes_, "ply");
+    EXPECT_EQ(s.State(), SessionState::kReady);
+    EXPECT_EQ(s.GetMesh()->NumVertices(), 642);
+    IncomingPhoto wrong = Photo({0, 0, 1}, 0);
+    cv::resize(wrong.image, wrong.image, cv::Size(50, 40));
+    try {
+      s.AddPhoto(wrong);
+      FAIL() << "no error";
+    } catch (const proto::CodedInputError& e) {
+      EXPECT_EQ(e.code(), "image_size_mismatch");
+      EXPECT_NE(std::string(e.what()).find("50x40"), std::string::npos);
+    }
+    std::shared_future<int> fit;
+    for (int i = 0; i < 3; ++i) {
+      const proto::PhotoRecord r = s.AddPhoto(Photo(Eigen::Vector3d(0.3 * (i - 1), 0.2, 0.9), i), &fit);
+      EXPECT_EQ(r.number, i);
+    }
+    EXPECT_EQ(fit.get(), 2);
+    ASSERT_TRUE(s.WaitForFit(std::chrono::seconds(60)));
+    EXPECT_EQ(s.Snapshot()->num_photos, 3);
+    EXPECT_EQ(metrics_.photos_stored.load(), 3u);
+    // Mesh and camera are fixed now.
+    EXPECT_THROW(s.SetMesh(mesh_bytes_, "ply"), proto::CodedInputError);
+    EXPECT_THROW(s.SetCamera(*s.GetCamera()), proto::CodedInputError);
+    std::shared_future<void> removed;
+    EXPECT_TRUE(s.RemovePhoto(1, &removed));
+    EXPECT_FALSE(s.RemovePhoto(1));
+    removed.get();
+    ASSERT_TRUE(s.WaitForFit(std::chrono::seconds(60)));
+    EXPECT_EQ(s.Snapshot()->num_photos, 2);
+    const auto events = s.Events().WaitAfter(0, std::chrono::milliseconds(0));
+    int stored = 0, fits = 0, removed_events = 0;
+    for (const auto& e : events) {
+      stored += e.type == "photo_stored";
+      fits += e.type == "fit_updated";
+      removed_events += e.type == "photo_removed";
+    }
+    EXPECT_EQ(stored, 3);
+    EXPECT_GE(fits, 4);
+    EXPECT_EQ(removed_events, 1);
+  }
+  // Reopened: the two remaining photos are replayed, the removed one is not.
+  Session again(store_.get(), "s1", config_, &metrics_);
+  ASSERT_TRUE(again.WaitForFit(std::chrono::seconds(60)));
+  EXPECT_EQ(again.State(), SessionState::kReady);
+  EXPECT_EQ(again.Snapshot()->num_photos, 2);
+  ASSERT_EQ(again.Photos().size(), 2u);
+  EXPECT_EQ(again.Photos()[0].record.number, 0);
+  EXPECT_EQ(again.Photos()[1].record.number, 2);
+  EXPECT_EQ(metrics_.photos_replayed.load(), 2u);
+  // New photos continue the numbering past the removed one.
+  EXPECT_EQ(again.AddPhoto(Photo({0, 0.5, 0.8}, 7)).number, 3);
+}
+
+}  // namespace
+}  // namespace glint::glintd
