@@ -5,7 +5,8 @@ set -euo pipefail
 packages=(build-essential cmake pkg-config
   libopencv-dev libopencv-contrib-dev libopenmesh-dev libglm-dev nlohmann-json3-dev
   libgtest-dev libeigen3-dev libepoxy-dev libegl-dev libegl-mesa0 libgl1-mesa-dri
-  libcpp-httplib-dev libceres-dev)
+  libcpp-httplib-dev libceres-dev
+  libaravis-dev aravis-tools aravis-tools-cli libusb-1.0-0-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

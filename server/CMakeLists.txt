@@ -6,3 +6,12 @@ glint_add_library(glint_cli
 
 add_executable(glint cli/glint_main.cc)
 target_link_libraries(glint PRIVATE glint_cli)
+
+# The camera seam of glintd (server/camera): simulated, Aravis (GigE/USB3 Vision), V4L2.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET GLOBAL aravis-0.8)  # GLOBAL: tests link it too
+glint_add_library(glint_cameras
+  SRCS camera/camera_device.cc camera/frame_convert.cc camera/sim_camera.cc camera/aravis_camera.cc
+       camera/v4l2_camera.cc
+  PUBLIC_DEPS glint_sim ${OpenCV_LIBS}
+  PRIVATE_DEPS glint_util glint_lights PkgConfig::ARAVIS)

@@ -36,6 +36,7 @@ enum class PixelFormat {
   kBayerGr16,
   kBayerGb16,
   kBayerBg16,
+  kRgb16,      // 16-bit RGB (the simulated camera's native output without quantization)
 };
 
 // A sensor region; width or height 0 means the full sensor.
@@ -61,6 +62,11 @@ struct CameraOptions {
   int packet_timeout_ms = 40;            // GigE: wait this long for a missing packet before asking again
   int frame_retention_ms = 200;          // GigE: give up on an incomplete frame after this long
   int reconnect_attempts = 3;            // re-open attempts after the device disappears
+  int packet_size = 0;                   // GigE: stream packet size in bytes; 0: negotiated with the camera
+  int packet_delay_ns = 0;               // GigE: inter-packet delay (GevSCPD) when the camera has it; 0: none
+  int stream_buffers = 4;                // Aravis: buffers in the stream's pool
+  bool streaming = false;                // Aravis: free-running acquisition (the latest frame is returned)
+                                         // instead of one software trigger per Capture
   std::optional<Scene> sim_scene;        // kSimulated: the scene it renders (required there)
   void Check() const;                    // InputError naming the bad field
 };
@@ -72,12 +78,16 @@ struct CameraInfo {
   int width = 0, height = 0;             // of the frames Capture returns (after the ROI)
   PixelFormat pixel_format = PixelFormat::kAuto;  // what the device delivers
   bool connected = false;
+  std::string gain_unit = "dB";          // "dB", or "raw" where the device only has a raw gain register
 };
 
 struct CameraStats {
   uint64_t frames = 0;                   // frames delivered
   uint64_t errors = 0;                   // failed captures (timeouts, incomplete frames, disconnects)
   uint64_t reconnects = 0;               // successful re-opens
+  uint64_t incomplete_frames = 0;        // frames dropped as incomplete (lost packets not recovered)
+  uint64_t resent_packets = 0;           // GigE: packets recovered by resend requests
+  uint64_t missing_packets = 0;          // GigE: packets never received
   std::string last_error;                // empty when none
 };
 
