@@ -1,0 +1,348 @@
+// Tests of server/camera/aravis_camera.h against a real GigE Vision peer on
+// 127.0.0.1: Aravis' fake GigE camera (ArvGvFakeCamera) in this process, its
+// images filled from a known 16-bit pattern. Everything talks to 127.0.0.1 only
+// (the camera is opened and discovered by its address: no broadcast). The fake
+// binds the fixed GVCP port 3956, so these tests hold the ctest resource lock
+// "gige_fake_camera" and skip with the reason when another process holds the port.
+#include "server/camera/aravis_camera.h"
+
+#include <arv.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <memory>
+#include <string>
+
+#include "core/util/error.h"
+#include "server/camera/frame_convert.h"
+
+namespace glint {
+namespace {
+
+constexpr const char* kAddress = "127.0.0.1";
+
+// A 16-bit BGR pattern as big as the fake's sensor, distinct at every pixel and channel.
+cv::Mat SourcePattern() {
+  cv::Mat m(ARV_FAKE_CAMERA_SENSOR_HEIGHT, ARV_FAKE_CAMERA_SENSOR_WIDTH, CV_16UC3);
+  for (int y = 0; y < m.rows; ++y)
+    for (int x = 0; x < m.cols; ++x)
+      m.at<cv::Vec3w>(y, x) = cv::Vec3w(static_cast<uint16_t>((x * 131 + y * 17) & 0xffff),
+                                        static_cast<uint16_t>((x * 7 + y * 263 + 5000) & 0xffff),
+                                        static_cast<uint16_t>((x * 59 + y * 97 + 30000) & 0xffff));
+  return m;
+}
+
+const cv::Mat& Source() {
+  static const cv::Mat m = SourcePattern();
+  return m;
+}
+
+// What the fake camera sends for the region (x, y, w, h) in a format: the source
+// pattern as the sensor would deliver it (mono: its green channel; 8 bit: the high byte).
+cv::Mat Expected(PixelFormat format, int x, int y, int w, int h) {
+  const cv::Mat region = Source()(cv::Rect(x, y, w, h));
+  const bool color = format == PixelFormat::kRgb8;
+  cv::Mat out(h, w, format == PixelFormat::kMono16 ? CV_16UC1 : color ? CV_8UC3 : CV_8UC1);
+  for (int r = 0; r < h; ++r)
+    for (int c = 0; c < w; ++c) {
+      const cv::Vec3w v = region.at<cv::Vec3w>(r, c);
+      if (format == PixelFormat::kMono16) out.at<uint16_t>(r, c) = v[1];
+      else if (color) out.at<cv::Vec3b>(r, c) = cv::Vec3b(v[0] >> 8, v[1] >> 8, v[2] >> 8);
+      else out.at<uint8_t>(r, c) = v[1] >> 8;
+    }
+  return out;
+}
+
+// The fill pattern: writes the source into the buffer the fake camera is about to send.
+// (The buffer holds the fake's whole payload; arv_buffer_get_data's size is what the
+// previous fill reported, which a custom pattern cannot set, so the payload is the bound.)
+void FillFromSource(ArvBuffer* buffer, void* fake_camera, guint32 exposure_us, guint32 gain, ArvPixelFormat format) {
+  const size_t size = arv_fake_camera_get_payload(static_cast<ArvFakeCamera*>(fake_camera));
+  auto* data = static_cast<uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, nullptr)));
+  const int w = arv_buffer_get_image_width(buffer), h = arv_buffer_get_image_height(buffer);
+  const int x0 = arv_buffer_get_image_x(buffer), y0 = arv_buffer_get_image_y(buffer);
+  const cv::Mat& src = Source();
+  const int bpp = format == ARV_PIXEL_FORMAT_MONO_16 ? 2 : format == ARV_PIXEL_FORMAT_RGB_8_PACKED ? 3 : 1;
+  if (static_cast<size_t>(w) * h * bpp > size) return;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const cv::Vec3w v = src.at<cv::Vec3w>(y0 + y, x0 + x);
+      uint8_t* p = data + (static_cast<size_t>(y) * w + x) * bpp;
+      if (format == ARV_PIXEL_FORMAT_MONO_16) {
+        const uint16_t g = v[1];
+        std::memcpy(p, &g, 2);  // little-endian, as GigE Vision Mono16
+      } else if (format == ARV_PIXEL_FORMAT_RGB_8_PACKED) {
+        p[0] = v[2] >> 8;
+        p[1] = v[1] >> 8;
+        p[2] = v[0] >> 8;
+      } else {
+        p[0] = v[1] >> 8;
+      }
+    }
+}
+
+// Aravis' fake GigE Vision camera on 127.0.0.1, in this process.
+class FakeGigeCamera {
+ public:
+  explicit FakeGigeCamera(std::string serial) : serial_(std::move(serial)) {}
+  ~FakeGigeCamera() { Stop(); }
+  // False when it could not bind 127.0.0.1:3956.
+  bool Start() {
+    camera_ = arv_gv_fake_camera_new(kAddress, serial_.c_str());
+    if (!camera_ || !arv_gv_fake_camera_is_running(camera_)) {
+      Stop();
+      return false;
+    }
+    ArvFakeCamera* fake = arv_gv_fake_camera_get_fake_camera(camera_);
+    arv_fake_camera_set_fill_pattern(fake, FillFromSource, fake);
+    if (lost_ratio_ > 0) g_object_set(camera_, "gvsp-lost-ratio", lost_ratio_, nullptr);
+    return true;
+  }
+  void Stop() {
+    if (camera_) g_object_unref(camera_);
+    camera_ = nullptr;
+  }
+  void SetLostPacketRatio(double r) {
+    lost_ratio_ = r;
+    if (camera_) g_object_set(camera_, "gvsp-lost-ratio", r, nullptr);
+  }
+  const std::string& serial() const { return serial_; }
+
+ private:
+  std::string serial_;
+  ArvGvFakeCamera* camera_ = nullptr;
+  double lost_ratio_ = 0;
+};
+
+class AravisCameraTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    fake_ = std::make_unique<FakeGigeCamera>("GLINT" + std::to_string(getpid() % 100000));
+    if (!fake_->Start()) GTEST_SKIP() << "cannot run Aravis' fake GigE camera on 127.0.0.1:3956 (port in use?)";
+    // Another process' fake camera could answer on the same port: make sure it is ours.
+    const auto found = DiscoverAravisCameras({kAddress});
+    if (found.empty() || found[0].serial != fake_->serial())
+      GTEST_SKIP() << "the GigE Vision peer on 127.0.0.1 is not this test's fake camera"
+                   << (found.empty() ? " (none answered)" : " (serial " + found[0].serial + ")");
+  }
+
+  CameraOptions Options() const {
+    CameraOptions o;
+    o.driver = CameraDriver::kAravis;
+    o.device_id = kAddress;
+    o.exposure_us = 5000;
+    o.roi = {0, 0, 64, 48};  // small frames: a few packets each
+    o.frame_timeout_ms = 2000;
+    return o;
+  }
+
+  static double MaxAbsDiff(const cv::Mat& a, const cv::Mat& b) {
+    cv::Mat d;
+    cv::absdiff(a, b, d);
+    double mx = 0;
+    cv::minMaxLoc(d.reshape(1), nullptr, &mx);
+    return mx;
+  }
+
+  std::unique_ptr<FakeGigeCamera> fake_;
+};
+
+TEST_F(AravisCameraTest, DiscoveryByAddressFindsTheFakeCamera) {
+  const auto found = DiscoverAravisCameras({kAddress, "127.0.0.1"});
+  ASSERT_EQ(found.size(), 2u);
+  EXPECT_EQ(found[0].driver, CameraDriver::kAravis);
+  EXPECT_EQ(found[0].id, kAddress);
+  EXPECT_EQ(found[0].vendor, "Aravis");
+  EXPECT_EQ(found[0].serial, fake_->serial());
+  EXPECT_EQ(found[0].width, ARV_FAKE_CAMERA_WIDTH_DEFAULT);
+  EXPECT_TRUE(DiscoverAravisCameras({}).empty());
+}
+
+TEST_F(AravisCameraTest, OpensByIdAndCapturesTheFedPattern) {
+  auto cam = OpenAravisCamera(Options());
+  const CameraInfo info = cam->Info();
+  EXPECT_EQ(info.id, kAddress);
+  EXPECT_EQ(info.serial, fake_->serial());
+  EXPECT_EQ(info.width, 64);
+  EXPECT_EQ(info.height, 48);
+  EXPECT_TRUE(info.connected);
+  const Frame a = cam->Capture({});
+  ASSERT_FALSE(a.image.empty());
+  // kAuto picks the best the fake offers: 16-bit mono over 8-bit colour.
+  ASSERT_EQ(a.image.type(), CV_16UC1);
+  EXPECT_EQ(a.bit_depth, 16);
+  EXPECT_EQ(MaxAbsDiff(a.image, Expected(PixelFormat::kMono16, 0, 0, 64, 48)), 0.0);
+  const Frame b = cam->Capture({});
+  EXPECT_GT(b.frame_id, a.frame_id);
+  EXPECT_EQ(cam->Stats().frames, 2u);
+  EXPECT_EQ(cam->Stats().errors, 0u);
+}
+
+TEST_F(AravisCameraTest, PixelFormatsMono8Mono16Rgb8) {
+  for (PixelFormat f : {PixelFormat::kMono8, PixelFormat::kMono16, PixelFormat::kRgb8}) {
+    CameraOptions o = Options();
+    o.pixel_format = f;
+    auto cam = OpenAravisCamera(o);
+    EXPECT_EQ(cam->Info().pixel_format, f);
+    const Frame fr = cam->Capture({});
+    const cv::Mat want = Expected(f, 0, 0, 64, 48);
+    ASSERT_EQ(fr.image.type(), want.type()) << PixelFormatName(f);
+    EXPECT_EQ(MaxAbsDiff(fr.image, want), 0.0) << PixelFormatName(f);
+  }
+  CameraOptions o = Options();
+  o.pixel_format = PixelFormat::kBayerRg16;  // the fake offers Bayer in 8 bit only
+  try {
+    OpenAravisCamera(o);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("BayerRG16"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("Mono16"), std::string::npos) << "lists what is offered: " << e.what();
+  }
+}
+
+TEST_F(AravisCameraTest, BayerIsDemosaiced) {
+  CameraOptions o = Options();
+  o.pixel_format = PixelFormat::kBayerGr8;
+  auto cam = OpenAravisCamera(o);
+  const Frame f = cam->Capture({});
+  ASSERT_EQ(f.image.type(), CV_8UC3);
+  // The fake sends the mono pattern's bytes as the mosaic: decoding them ourselves must agree.
+  const cv::Mat mosaic = Expected(PixelFormat::kMono8, 0, 0, 64, 48);
+  const cv::Mat want = DecodeRawImage(PixelFormat::kBayerGr8, mosaic.data, mosaic.total(), 64, 48, "test");
+  EXPECT_EQ(MaxAbsDiff(f.image, want), 0.0);
+}
+
+TEST_F(AravisCameraTest, RoiSelectsTheSensorRegion) {
+  CameraOptions o = Options();
+  o.roi = {100, 40, 32, 24};
+  o.pixel_format = PixelFormat::kMono16;
+  auto cam = OpenAravisCamera(o);
+  EXPECT_EQ(cam->Info().width, 32);
+  EXPECT_EQ(cam->Info().height, 24);
+  const Frame f = cam->Capture({});
+  ASSERT_EQ(f.image.size(), cv::Size(32, 24));
+  EXPECT_EQ(MaxAbsDiff(f.image, Expected(PixelFormat::kMono16, 100, 40, 32, 24)), 0.0);
+  cam.reset();              // the camera takes one controller at a time
+  o.roi = {2040, 0, 64, 0};  // past the 2048-pixel sensor
+  EXPECT_THROW(OpenAravisCamera(o), InputError);
+}
+
+TEST_F(AravisCameraTest, ExposureAndGainAreSetAndReadBack) {
+  CameraOptions o = Options();
+  o.exposure_us = 1234;
+  o.gain_db = 3;
+  auto cam = OpenAravisCamera(o);
+  EXPECT_EQ(cam->Info().gain_unit, "raw");  // the fake has GainRaw only
+  Frame f = cam->Capture({});
+  EXPECT_DOUBLE_EQ(f.exposure_us, 1234);
+  EXPECT_DOUBLE_EQ(f.gain_db, 3);
+  cam->Apply({25000.0, 7.0});
+  f = cam->Capture({});
+  EXPECT_DOUBLE_EQ(f.exposure_us, 25000);
+  EXPECT_DOUBLE_EQ(f.gain_db, 7);
+  // Out of the camera's range: refused naming the setting and the range, nothing changed.
+  try {
+    cam->Apply({1.0, std::nullopt});
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("exposure_us"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("127.0.0.1"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(cam->Apply({30000.0, 99.0}), InputError);
+  f = cam->Capture({});
+  EXPECT_DOUBLE_EQ(f.exposure_us, 25000);
+  EXPECT_DOUBLE_EQ(f.gain_db, 7);
+  cam.reset();  // the camera takes one controller at a time
+  o.exposure_us = 5e7;
+  EXPECT_THROW(OpenAravisCamera(o), InputError);
+}
+
+TEST_F(AravisCameraTest, StreamingReturnsFreeRunningFrames) {
+  CameraOptions o = Options();
+  o.streaming = true;
+  o.pixel_format = PixelFormat::kMono8;
+  auto cam = OpenAravisCamera(o);
+  uint64_t last = 0;
+  for (int i = 0; i < 3; ++i) {
+    const Frame f = cam->Capture({});
+    EXPECT_GT(f.frame_id, last);
+    last = f.frame_id;
+    EXPECT_EQ(MaxAbsDiff(f.image, Expected(PixelFormat::kMono8, 0, 0, 64, 48)), 0.0);
+  }
+}
+
+TEST_F(AravisCameraTest, LostPacketsNeverGiveACorruptFrame) {
+  fake_->SetLostPacketRatio(0.2);  // one packet in five never sent (this fake does not resend)
+  CameraOptions o = Options();
+  o.pixel_format = PixelFormat::kMono16;
+  o.roi = {0, 0, 256, 64};  // 32 KiB: several packets per frame
+  o.packet_size = 1500;
+  o.frame_timeout_ms = 1500;
+  o.packet_timeout_ms = 10;
+  o.frame_retention_ms = 100;
+  auto cam = OpenAravisCamera(o);
+  const cv::Mat want = Expected(PixelFormat::kMono16, 0, 0, 256, 64);
+  int good = 0, failed = 0;
+  for (int i = 0; i < 8; ++i) {
+    try {
+      const Frame f = cam->Capture({});
+      EXPECT_EQ(MaxAbsDiff(f.image, want), 0.0) << "a frame was delivered with wrong pixels";
+      ++good;
+    } catch (const CameraError& e) {
+      ++failed;
+      EXPECT_FALSE(std::string(e.what()).empty());
+    }
+  }
+  const CameraStats s = cam->Stats();
+  EXPECT_EQ(s.frames, static_cast<uint64_t>(good));
+  EXPECT_EQ(s.errors, static_cast<uint64_t>(failed));
+  EXPECT_GT(failed, 0) << "with 20% of packets lost some frames must fail";
+  EXPECT_GT(s.missing_packets + s.incomplete_frames, 0u);
+  // Losses stopped: frames flow again on the same camera object.
+  fake_->SetLostPacketRatio(0);
+  EXPECT_EQ(MaxAbsDiff(cam->Capture({}).image, want), 0.0);
+}
+
+TEST_F(AravisCameraTest, ACameraThatDisappearsIsReportedAndReconnected) {
+  CameraOptions o = Options();
+  o.pixel_format = PixelFormat::kMono16;
+  o.frame_timeout_ms = 1000;
+  o.reconnect_attempts = 1;
+  auto cam = OpenAravisCamera(o);
+  ASSERT_NO_THROW(cam->Capture({}));
+  fake_->Stop();  // pulled from the network
+  EXPECT_THROW(cam->Capture({}), CameraError);
+  EXPECT_GE(cam->Stats().errors, 1u);
+  EXPECT_FALSE(cam->Info().connected);
+  EXPECT_NE(cam->Stats().last_error.find("127.0.0.1"), std::string::npos) << cam->Stats().last_error;
+  EXPECT_THROW(cam->Reconnect(), CameraError);  // still gone
+  ASSERT_TRUE(fake_->Start()) << "could not restart the fake camera";
+  cam->Reconnect();  // back, without a new CameraDevice
+  EXPECT_TRUE(cam->Info().connected);
+  EXPECT_EQ(cam->Stats().reconnects, 1u);
+  EXPECT_EQ(MaxAbsDiff(cam->Capture({}).image, Expected(PixelFormat::kMono16, 0, 0, 64, 48)), 0.0);
+  // And Capture re-opens by itself after another disappearance.
+  fake_->Stop();
+  EXPECT_THROW(cam->Capture({}), CameraError);
+  ASSERT_TRUE(fake_->Start());
+  EXPECT_NO_THROW(cam->Capture({}));
+  EXPECT_EQ(cam->Stats().reconnects, 2u);
+}
+
+TEST(AravisCamera, NoCameraAtTheAddressIsACameraError) {
+  CameraOptions o;
+  o.driver = CameraDriver::kAravis;
+  o.device_id = "127.0.0.1";
+  // Nothing listens on 127.0.0.1:3956 unless a fake runs; skip when one does.
+  if (!DiscoverAravisCameras({"127.0.0.1"}).empty()) GTEST_SKIP() << "a GigE Vision peer answers on 127.0.0.1";
+  try {
+    OpenAravisCamera(o);
+    FAIL() << "no error";
+  } catch (const CameraError& e) {
+    EXPECT_NE(std::string(e.what()).find("127.0.0.1"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace glint
