@@ -222,13 +222,19 @@ struct GlintdServer::Impl {
     for (auto& s : all) s->Events().Publish("camera_error", Json{{"message", message}});
   }
 
-  // Waits for the fit when the request asks (?wait=fit) and adds its snapshot.
-  void MaybeWaitForFit(const httplib::Request& req, Session& s, Json* out) {
-    if (!req.has_param("wait")) return;
+  // ?wait=fit, checked before anything is done.
+  bool WantsFitWait(const httplib::Request& req) {
+    if (!req.has_param("wait")) return false;
     const std::string w = req.get_param_value("wait");
     if (w != "fit") throw ApiError(400, "invalid_parameter", "wait: the only value is \"fit\" (got \"" + w + "\")");
+    return true;
+  }
+
+  // Waits for the fit (when asked) and adds the session to the answer.
+  void MaybeWaitForFit(bool wait, Session& s, Json* out) {
+    if (!wait) return;
     if (!s.WaitForFit(std::chrono::seconds(120)))
-      throw ApiError(504, "fit_timeout", "the photo is stored, but the fit did not take it within 120 s");
+      throw ApiError(504, "fit_timeout", "the change is stored, but the fit did not take it within 120 s");
     (*out)["session"] = s.ToJson();
   }
 
@@ -483,6 +489,7 @@ struct GlintdServer::Impl {
 
     Route("POST", S + "/photos", Role::kOperator, [this](const auto& req, auto& res) {
       auto s = FindSession(req.matches[1]);
+      const bool wait = WantsFitWait(req);
       std::string bytes;
       proto::LightRequest light;
       if (req.is_multipart_form_data()) {
@@ -512,7 +519,7 @@ struct GlintdServer::Impl {
       in.source = proto::PhotoSource::kUpload;
       const proto::PhotoRecord rec = s->AddPhoto(in);
       Json j{{"photo", proto::PhotoRecordToJson(rec)}};
-      MaybeWaitForFit(req, *s, &j);
+      MaybeWaitForFit(wait, *s, &j);
       res.set_header("Location", "/api/v1/sessions/" + s->Id() + "/photos/" + std::to_string(rec.number));
       SendJson(res, 201, j);
     });
@@ -535,16 +542,18 @@ struct GlintdServer::Impl {
 
     Route("DELETE", S + "/photos/{number}", Role::kOperator, [this](const auto& req, auto& res) {
       auto s = FindSession(req.matches[1]);
+      const bool wait = WantsFitWait(req);
       const int number = std::stoi(req.matches[2]);
       if (!s->RemovePhoto(number))
         throw ApiError(404, "photo_not_found", "session " + s->Id() + " has no photo " + std::to_string(number));
       Json j{{"removed", number}, {"moved_to", "removed/"}};
-      MaybeWaitForFit(req, *s, &j);
+      MaybeWaitForFit(wait, *s, &j);
       SendJson(res, 200, j);
     });
 
     Route("POST", S + "/capture", Role::kOperator, [this](const auto& req, auto& res) {
       auto s = FindSession(req.matches[1]);
+      const bool wait = WantsFitWait(req);
       const Json body = req.body.empty() ? Json::object() : proto::ParseJson(req.body, "request");
       const auto light = proto::LightRequestFromJson(body, "request", false);
       if (!light.light_dir_rti)
@@ -575,7 +584,7 @@ struct GlintdServer::Impl {
       in.frame = proto::FrameInfo{frame.frame_id, frame.timestamp_ns, frame.exposure_us, frame.gain_db};
       const proto::PhotoRecord rec = s->AddPhoto(in);
       Json j{{"photo", proto::PhotoRecordToJson(rec)}};
-      MaybeWaitForFit(req, *s, &j);
+      MaybeWaitForFit(wait, *s, &j);
       res.set_header("Location", "/api/v1/sessions/" + s->Id() + "/photos/" + std::to_string(rec.number));
       SendJson(res, 201, j);
     });
@@ -772,6 +781,12 @@ struct GlintdServer::Impl {
       switch (res.status) {
         case 404: SendError(res, 404, "not_found", "no route " + req.method + " " + req.path); break;
         case 413:
+          if (req.get_header_value("Content-Type") == "application/x-www-form-urlencoded") {
+            SendError(res, 413, "payload_too_large",
+                      "Content-Type: application/x-www-form-urlencoded bodies are limited to 8 KiB; send files as "
+                      "application/octet-stream, image/png or multipart/form-data (curl: -H 'Content-Type: ...')");
+            break;
+          }
           SendError(res, 413, "payload_too_large",
                     "request body above the limit of " +
                         std::to_string(std::max(options.max_photo_bytes, options.max_mesh_bytes)) + " bytes");

@@ -13,6 +13,7 @@
 #include <thread>
 #include <unistd.h>
 
+#include "proto/camera_json.h"
 #include "proto/strict_json.h"
 #include "server/glintd/store.h"
 #include "tests/server/glintd/glintd_test_util.h"
@@ -212,7 +213,9 @@ TEST(GlintdMain, ReadmeRigExampleRunsAsShown) {
   // The rig's capture folder: photos and an .lp file, as `glint simulate` writes them.
   Scene scene = SmallScene();
   scene.lights.count = 6;
-  WriteCapture(Simulate(scene), dir.File("capture"));
+  const SimulatedCapture cap = Simulate(scene);
+  WriteCapture(cap, dir.File("capture"));
+  proto::WriteCameraFile(dir.File("capture/camera.json"), cap.camera);
   WriteText(dir.File("rig.sh"), script);
   Daemon d(DaemonArgs(dir));
   const int port = d.Port();

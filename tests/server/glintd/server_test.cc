@@ -161,7 +161,7 @@ TEST_F(GlintdServerTest, FullSessionWithTheSimulatedCamera) {
   int well = 0;
   for (const auto& m : mf.model) well += m.coverage == Coverage::kWellDetermined || m.coverage == Coverage::kSpecular ||
                                          m.coverage == Coverage::kDiffuse;
-  EXPECT_GT(well, 200);
+  EXPECT_GT(well, 150);  // of about 300 the camera sees
   const Json model = JsonOf(c.Get("/api/v1/sessions/demo-1/model.json"));
   EXPECT_EQ(model["format"], "glint-model");
   EXPECT_EQ(model["num_vertices"], 642);

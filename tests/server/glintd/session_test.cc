@@ -57,7 +57,8 @@ class SessionTest : public ::testing::Test {
 TEST_F(SessionTest, ABadMeshChangesNothing) {
   Session s(store_.get(), "s1", config_, &metrics_);
   EXPECT_EQ(s.State(), SessionState::kAwaitingMesh);
-  EXPECT_THROW(s.SetMesh("ply\nformat ascii 1.0\nelement vertex 99999999999\nend_header\n", "ply"), InputError);
+  EXPECT_THROW(s.SetMesh("ply\nformat garbage\n", "ply"), InputError);
+  EXPECT_THROW(s.SetMesh("v 0 0 0\nv 1 0 0\nf 1 2\n", "obj"), InputError);
   EXPECT_EQ(s.State(), SessionState::kAwaitingMesh);
   EXPECT_FALSE(fs::exists(store_->SessionDir("s1") + "/mesh.ply"));
   EXPECT_FALSE(fs::exists(store_->SessionDir("s1") + "/mesh.upload.ply"));
