@@ -1,6 +1,7 @@
 #include "server/glintd/options.h"
 
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 #include "core/util/error.h"
@@ -89,6 +90,14 @@ CameraDriver Driver(const std::string& s, const std::string& what) {
   return *d;
 }
 
+Roi ParseRoi(const std::string& s, const std::string& what) {
+  Roi r;
+  char tail = 0;
+  GLINT_CHECK_INPUT(std::sscanf(s.c_str(), "%d,%d,%d,%d%c", &r.x, &r.y, &r.width, &r.height, &tail) == 4,
+                    what << ": expected x,y,width,height (got \"" << s << "\")");
+  return r;
+}
+
 PixelFormat Format(const std::string& s, const std::string& what) {
   const auto f = ParsePixelFormat(s);
   GLINT_CHECK_INPUT(f, what << ": unknown pixel format \"" << s << "\" (auto, Mono8, Mono16, RGB8, BayerRG8, ...)");
@@ -128,6 +137,11 @@ GlintdOptions OptionsFromJson(const proto::Json& j, const std::string& what, Gli
     o.camera.frame_timeout_ms = c.Int("frame_timeout_ms", o.camera.frame_timeout_ms);
     o.camera.packet_resend = c.Bool("packet_resend", o.camera.packet_resend);
     o.camera.reconnect_attempts = c.Int("reconnect_attempts", o.camera.reconnect_attempts);
+    if (c.Has("roi")) {
+      const std::vector<double> v = c.Numbers("roi");
+      GLINT_CHECK_INPUT(v.size() == 4, c.Path("roi") << ": expected [x, y, width, height]");
+      o.camera.roi = Roi{int(v[0]), int(v[1]), int(v[2]), int(v[3])};
+    }
     c.Finish();
   }
   if (r.Has("auth")) {
@@ -170,6 +184,7 @@ The Glint capture daemon: sessions, photos, the live fit and the camera over HTT
   --camera sim|aravis|v4l2   camera driver (default sim: renders the demo scene)
   --camera-id ID         Aravis device id or V4L2 path (default: the first found)
   --pixel-format F       auto, Mono8, Mono16, RGB8, BayerRG8, ... (default auto)
+  --roi X,Y,W,H          sensor region (default: the full sensor)
   --exposure-us US       initial exposure (default 20000)
   --gain-db DB           initial gain (default 0)
   --max-photo-mb MB      largest photo upload (default 256)
@@ -189,7 +204,7 @@ Without any token the daemon is read-only: no token, no change.
 
 GlintdOptions ParseGlintdArgs(const std::vector<std::string>& argv, const char* env_tokens, bool* help) {
   cli::Args args(argv,
-                 {"config", "bind", "port", "data-dir", "demo-scene", "web-dir", "camera", "camera-id", "pixel-format",
+                 {"config", "bind", "port", "data-dir", "demo-scene", "web-dir", "camera", "camera-id", "pixel-format", "roi",
                   "exposure-us", "gain-db", "max-photo-mb", "max-mesh-mb", "min-free-mb", "planner",
                   "planner-candidates", "http-threads", "tokens"},
                  {"help", "no-background-converge", "read-requires-token"});
@@ -207,6 +222,7 @@ GlintdOptions ParseGlintdArgs(const std::vector<std::string>& argv, const char* 
   if (args.Has("camera")) o.camera.driver = Driver(args.Get("camera"), "--camera");
   o.camera.device_id = args.Get("camera-id", o.camera.device_id);
   if (args.Has("pixel-format")) o.camera.pixel_format = Format(args.Get("pixel-format"), "--pixel-format");
+  if (args.Has("roi")) o.camera.roi = ParseRoi(args.Get("roi"), "--roi");
   o.camera.exposure_us = args.GetDouble("exposure-us", o.camera.exposure_us);
   o.camera.gain_db = args.GetDouble("gain-db", o.camera.gain_db);
   if (args.Has("max-photo-mb")) o.max_photo_bytes = Megabytes(args.GetDouble("max-photo-mb", 0), "--max-photo-mb");

@@ -12,3 +12,9 @@ glint_add_test(glintd_main_test SRCS glintd_main_test.cc DEPS glint_glintd glint
 target_compile_definitions(glintd_main_test PRIVATE GLINTD_BINARY="$<TARGET_FILE:glintd>"
                            GLINT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(glintd_main_test glintd)
+# A full session with --camera aravis against Aravis' fake GigE camera on 127.0.0.1.
+add_executable(glintd_aravis_session_test aravis_session_test.cc)
+target_link_libraries(glintd_aravis_session_test PRIVATE glint_glintd glint_cameras glint_sim PkgConfig::ARAVIS
+                      PkgConfig::HTTPLIB glint_test_support GTest::gtest GTest::gtest_main)
+gtest_discover_tests(glintd_aravis_session_test DISCOVERY_TIMEOUT 60
+  PROPERTIES RESOURCE_LOCK gige_fake_camera TIMEOUT 180)
