@@ -34,5 +34,6 @@ glintd demo: http://127.0.0.1:$port  (data in $data)
         curl -s http://127.0.0.1:$port/api/v1/sessions/demo/suggestions
   stop with Ctrl-C (every acknowledged photo is on disk; a restart replays them)
 MSG
-exec "$build/server/glintd" --bind 127.0.0.1 --port "$port" --data-dir "$data" --camera sim \
-  --tokens "admin:$token:demo" "${web[@]}" "$@"
+# The token goes through the environment, not the command line (which `ps` shows).
+GLINTD_TOKENS="admin:$token:demo" exec "$build/server/glintd" --bind 127.0.0.1 --port "$port" \
+  --data-dir "$data" --camera sim "${web[@]}" "$@"

@@ -96,9 +96,13 @@ std::future<Frame> CaptureService::Capture(CaptureRequest request) {
       EnsureOpen();
       Frame f = device_->Capture(request);
       ++metrics_->camera_frames;
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        last_frame_ = f;
+      }
       RefreshStatus();
       promise->set_value(std::move(f));
-    } catch (const InputError& e) {
+    } catch (const InputError&) {
       RefreshStatus();
       promise->set_exception(std::current_exception());
     } catch (const std::exception& e) {
@@ -135,6 +139,11 @@ std::future<void> CaptureService::Apply(CameraSettings settings) {
 CameraStatus CaptureService::Status() const {
   std::lock_guard<std::mutex> lock(mu_);
   return status_;
+}
+
+std::optional<Frame> CaptureService::LastFrame() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return last_frame_;
 }
 
 int CaptureService::QueueDepth() const {

@@ -7,6 +7,7 @@
 #include <future>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "server/camera/camera_device.h"
@@ -37,6 +38,8 @@ class CaptureService {
   std::future<Frame> Capture(CaptureRequest request);
   std::future<void> Apply(CameraSettings settings);
   CameraStatus Status() const;
+  // The last frame the camera delivered (captures and previews); nullopt before the first.
+  std::optional<Frame> LastFrame() const;
   int QueueDepth() const;
   const CameraOptions& Options() const { return options_; }
 
@@ -57,6 +60,7 @@ class CaptureService {
   std::deque<Job> jobs_;
   bool stop_ = false;
   CameraStatus status_;
+  std::optional<Frame> last_frame_;
   std::thread thread_;
 };
 

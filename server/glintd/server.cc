@@ -93,6 +93,16 @@ std::string SrgbPng(const cv::Mat& rgb_linear) {
   return EncodePng(out);
 }
 
+// A frame for display: 8-bit (16-bit frames scaled by their significant bits).
+std::string PreviewPng(const cv::Mat& image, int bit_depth) {
+  if (image.depth() == CV_8U) return EncodePng(image);
+  cv::Mat out;
+  const int bits = image.depth() == CV_16U ? std::clamp(bit_depth, 9, 16) : 0;
+  if (bits) image.convertTo(out, CV_8U, 255.0 / ((1 << bits) - 1));
+  else image.convertTo(out, CV_8U, 255.0);
+  return EncodePng(out);
+}
+
 std::string NewSessionId() {
   std::string stamp = UtcNow();  // 2026-12-13T21:04:05Z
   std::string digits;
@@ -721,6 +731,29 @@ struct GlintdServer::Impl {
         if (!out.empty() && !sink.write(out.data(), out.size())) return false;
         return true;
       });
+    });
+
+    // The live view of the web page: the last frame (8-bit PNG), and a preview capture
+    // under a light that is shown but never stored.
+    Route("GET", "/api/v1/camera/frame.png", Role::kViewer, [this](const auto& req, auto& res) {
+      const auto f = camera->LastFrame();
+      if (!f) throw ApiError(404, "no_frame", "the camera has not delivered a frame yet");
+      res.set_header("X-Glint-Frame-Id", std::to_string(f->frame_id));
+      res.set_content(PreviewPng(f->image, f->bit_depth), "image/png");
+    });
+
+    Route("POST", "/api/v1/camera/preview", Role::kOperator, [this](const auto& req, auto& res) {
+      const Json body = req.body.empty() ? Json::object() : proto::ParseJson(req.body, "request");
+      const auto light = proto::LightRequestFromJson(body, "request", false);
+      CaptureRequest cr;
+      cr.light_dir_rti = light.light_dir_rti;
+      auto future = camera->Capture(cr);
+      const int wait_ms = options.camera.frame_timeout_ms * (1 + std::max(0, options.camera.reconnect_attempts)) + 10000;
+      if (future.wait_for(std::chrono::milliseconds(wait_ms)) != std::future_status::ready)
+        throw ApiError(504, "camera_timeout", "the camera did not deliver a frame within " + std::to_string(wait_ms) + " ms");
+      const Frame f = future.get();
+      res.set_header("X-Glint-Frame-Id", std::to_string(f.frame_id));
+      res.set_content(PreviewPng(f.image, f.bit_depth), "image/png");
     });
 
     Route("GET", "/api/v1/camera", Role::kViewer, [this](const auto& req, auto& res) {

@@ -499,6 +499,23 @@ TEST_F(GlintdServerTest, HealthCameraAndOpenApiCoverEveryRoute) {
   EXPECT_EQ(bad->status, 400);
   EXPECT_NE(ErrorMessage(bad).find("exposure_us"), std::string::npos);
 
+  // The live view: no frame yet, then a preview (never stored), then the last frame.
+  EXPECT_EQ(ErrorCode(c.Get("/api/v1/camera/frame.png")), "no_frame");
+  EXPECT_EQ(c.Post("/api/v1/camera/preview", Bearer(kViewerToken), "{}", "application/json")->status, 403);
+  auto preview = c.Post("/api/v1/camera/preview", Bearer(kOperatorToken), "{\"light_dir_rti\": [0, 0.5, 0.8]}",
+                        "application/json");
+  ASSERT_EQ(preview->status, 200) << preview->body;
+  auto frame = c.Get("/api/v1/camera/frame.png");
+  ASSERT_EQ(frame->status, 200) << frame->body;
+  EXPECT_EQ(frame->body, preview->body);
+  const cv::Mat live = cv::imdecode(cv::Mat(1, int(frame->body.size()), CV_8U, frame->body.data()), cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(live.empty());
+  EXPECT_EQ(live.depth(), CV_8U);
+  EXPECT_EQ(live.cols, 96);
+  EXPECT_EQ(ErrorCode(c.Post("/api/v1/camera/preview", Bearer(kOperatorToken), "{\"light_dir_rti\": [0, 0, -1]}",
+                             "application/json")),
+            "invalid_light_direction");
+
   const Json doc = JsonOf(c.Get("/api/v1/openapi.json"));
   ASSERT_TRUE(doc.contains("paths"));
   std::set<std::pair<std::string, std::string>> registered, documented;
