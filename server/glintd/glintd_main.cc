@@ -1,5 +1,7 @@
 // glintd: the capture daemon. Parses its configuration, serves until SIGINT/SIGTERM.
 #include <csignal>
+#include <pthread.h>
+#include <thread>
 #include <cstdlib>
 #include <iostream>
 #include <string>
@@ -9,13 +11,6 @@
 #include "server/glintd/options.h"
 #include "server/glintd/server.h"
 
-namespace {
-glint::glintd::GlintdServer* g_server = nullptr;
-void OnSignal(int) {
-  // httplib's stop() only flips flags and shuts the listening socket: safe enough here.
-  if (g_server) g_server->Stop();
-}
-}  // namespace
 
 int main(int argc, char** argv) {
   using namespace glint::glintd;
@@ -33,6 +28,13 @@ int main(int argc, char** argv) {
     return 2;
   }
   std::signal(SIGPIPE, SIG_IGN);
+  // SIGINT/SIGTERM are taken by one thread with sigwait (blocked in every other thread,
+  // which inherit the mask), so stopping never runs inside a signal handler.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
   try {
     GlintdServer server(options);
     const int port = server.Start();
@@ -42,11 +44,16 @@ int main(int argc, char** argv) {
       std::cerr << "glintd: listening on " << options.bind_address << ": reachable from the network\n";
     std::cout << "glintd: listening on http://" << options.bind_address << ":" << port << " (data in "
               << options.data_dir << ")" << std::endl;
-    g_server = &server;
-    std::signal(SIGINT, OnSignal);
-    std::signal(SIGTERM, OnSignal);
+    std::thread stopper([&] {
+      int sig = 0;
+      sigwait(&stop_signals, &sig);
+      std::cerr << "glintd: " << (sig == SIGINT ? "SIGINT" : "SIGTERM") << ": stopping\n";
+      server.Interrupt();
+    });
     server.Run();
-    g_server = nullptr;
+    // Run() also returns when listening fails; wake the stopper then.
+    pthread_kill(stopper.native_handle(), SIGTERM);
+    stopper.join();
     std::cout << "glintd: stopped" << std::endl;
     return 0;
   } catch (const glint::InputError& e) {

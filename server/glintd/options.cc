@@ -84,6 +84,13 @@ PlannerMethod ParsePlanner(const std::string& s, const std::string& what) {
   GLINT_THROW_INPUT(what << ": must be uncertainty or seed-bins (got \"" << s << "\")");
 }
 
+Backend ParseBackend(const std::string& s, const std::string& what) {
+  if (s == "cpu") return Backend::kCpu;
+  if (s == "gl") return Backend::kGl;
+  if (s == "auto") return Backend::kAuto;
+  GLINT_THROW_INPUT(what << ": must be cpu, gl or auto (got \"" << s << "\")");
+}
+
 CameraDriver Driver(const std::string& s, const std::string& what) {
   const auto d = ParseCameraDriver(s);
   GLINT_CHECK_INPUT(d, what << ": must be sim, aravis or v4l2 (got \"" << s << "\")");
@@ -119,6 +126,7 @@ GlintdOptions OptionsFromJson(const proto::Json& j, const std::string& what, Gli
   o.min_elevation_deg = r.Number("min_elevation_deg", o.min_elevation_deg);
   o.max_elevation_deg = r.Number("max_elevation_deg", o.max_elevation_deg);
   o.background_converge = r.Bool("background_converge", o.background_converge);
+  if (r.Has("fit_backend")) o.fit_backend = ParseBackend(r.String("fit_backend"), r.Path("fit_backend"));
   o.event_keepalive_ms = r.Int("event_keepalive_ms", o.event_keepalive_ms);
   if (r.Has("limits")) {
     proto::ObjectReader l(r.Raw("limits"), r.Path("limits"));
@@ -193,6 +201,7 @@ The Glint capture daemon: sessions, photos, the live fit and the camera over HTT
   --planner uncertainty|seed-bins   next-light method (default uncertainty)
   --planner-candidates N candidate directions of the uncertainty planner (default 160)
   --no-background-converge   fit only the bounded steps after each photo
+  --backend cpu|gl|auto  where the fit runs (default cpu; gl/auto: an EGL context per session's fit thread)
   --http-threads N       request threads (default 24; each open event stream holds one)
   --tokens LIST          role:token[:name],... (also GLINTD_TOKENS); roles viewer, operator, admin
   --read-requires-token  GETs need a token too (default: reads are open, changes need one)
@@ -206,7 +215,7 @@ GlintdOptions ParseGlintdArgs(const std::vector<std::string>& argv, const char* 
   cli::Args args(argv,
                  {"config", "bind", "port", "data-dir", "demo-scene", "web-dir", "camera", "camera-id", "pixel-format", "roi",
                   "exposure-us", "gain-db", "max-photo-mb", "max-mesh-mb", "min-free-mb", "planner",
-                  "planner-candidates", "http-threads", "tokens"},
+                  "planner-candidates", "http-threads", "tokens", "backend"},
                  {"help", "no-background-converge", "read-requires-token"});
   *help = args.Has("help");
   GlintdOptions o;
@@ -232,6 +241,7 @@ GlintdOptions ParseGlintdArgs(const std::vector<std::string>& argv, const char* 
   o.planner_candidates = args.GetInt("planner-candidates", o.planner_candidates);
   o.http_threads = args.GetInt("http-threads", o.http_threads);
   if (args.Has("no-background-converge")) o.background_converge = false;
+  if (args.Has("backend")) o.fit_backend = ParseBackend(args.Get("backend"), "--backend");
   if (args.Has("read-requires-token")) o.auth.read_requires_token = true;
   if (args.Has("tokens"))
     for (auto& t : ParseTokenList(args.Get("tokens"), "--tokens")) o.auth.tokens.push_back(t);

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "core/fit/fit_backend.h"
 #include "core/plan/next_light.h"
 #include "proto/strict_json.h"
 #include "server/camera/camera_device.h"
@@ -48,6 +49,8 @@ struct GlintdOptions {
   double min_elevation_deg = 10;           // rig limits of the suggestions
   double max_elevation_deg = 90;
   bool background_converge = true;         // converge the fit between photos
+  Backend fit_backend = Backend::kCpu;     // where each session's robust fit runs (gl: its own EGL context on
+                                           // the session's fit thread; a failure leaves the CPU running)
   int event_keepalive_ms = 15000;          // an event stream sends a comment this often when idle
   AuthOptions auth;
   void Check() const;                      // InputError naming the bad field

@@ -418,7 +418,7 @@ struct GlintdServer::Impl {
         const SimulatedCapture& base = DemoBase();
         store->WriteCamera(rec.id, base.camera);
         store->WriteSessionFile(rec.id, "scene.json", demo_scene_text);
-        const std::string tmp = options.data_dir + "/tmp-" + rec.id + ".ply";
+        const std::string tmp = store->TmpPath(rec.id + ".ply");
         WritePly(tmp, base.mesh, PlyVertexProperties{});
         const std::string bytes = ReadFileBytes(tmp);
         fs::remove(tmp);
@@ -668,8 +668,7 @@ struct GlintdServer::Impl {
       auto s = FindSession(req.matches[1]);
       auto snap = RequireSnapshot(*s);
       static std::atomic<int> counter{0};
-      const std::string tmp = options.data_dir + "/tmp-model-" + std::to_string(::getpid()) + "-" +
-                              std::to_string(counter++) + ".ply";
+      const std::string tmp = store->TmpPath("model-" + std::to_string(counter++) + ".ply");
       WriteModelPly(tmp, *s->GetMesh(), snap->model);
       const std::string bytes = ReadFileBytes(tmp);
       fs::remove(tmp);
@@ -867,6 +866,7 @@ int GlintdServer::Start() {
   m.session_config.live.planner.limits.min_elevation_deg = o.min_elevation_deg;
   m.session_config.live.planner.limits.max_elevation_deg = o.max_elevation_deg;
   m.session_config.live.background_converge = o.background_converge;
+  m.session_config.backend = o.fit_backend;
 
   m.camera = std::make_unique<CaptureService>(o.camera, &m.metrics,
                                               [impl = impl_.get()](const std::string& msg) { impl->PublishCameraError(msg); });
@@ -894,7 +894,7 @@ int GlintdServer::StartInBackground() {
   return port;
 }
 
-void GlintdServer::Stop() {
+void GlintdServer::Interrupt() {
   if (!impl_) return;
   impl_->stopping = true;
   {
@@ -902,6 +902,11 @@ void GlintdServer::Stop() {
     for (auto& [id, s] : impl_->sessions) s->Close();
   }
   impl_->http.stop();
+}
+
+void GlintdServer::Stop() {
+  if (!impl_) return;
+  Interrupt();
   if (thread_.joinable()) thread_.join();
   std::map<std::string, std::shared_ptr<Session>> sessions;
   {

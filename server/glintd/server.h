@@ -51,6 +51,12 @@ class GlintdServer {
   int Start();
   // Serves until Stop(). Call after Start(), typically on its own thread.
   void Run();
+  // Makes Run() return soon (closes the event streams, stops accepting); safe from
+  // any thread. The destructor (or Stop) then releases everything.
+  void Interrupt();
+  // Interrupt, wait for the background Run (StartInBackground), close every session
+  // (joining its replay and fit threads) and the camera. Call it (or destroy the
+  // server) only after Run() has returned when Run runs on your own thread.
   void Stop();
   // Start() then Run() on a background thread; returns the port.
   int StartInBackground();

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
+#include "core/gpu/gl_backend.h"
 #include "core/mesh/mesh_io.h"
 #include "core/util/error.h"
 #include "proto/camera_json.h"
@@ -74,7 +75,13 @@ void Session::Close() {
 }
 
 void Session::StartFitLocked() {
-  fit_ = std::make_unique<LiveFit>(*mesh_, *camera_, config_.live);
+  LiveFit::BackendFactory factory;
+  if (config_.backend != Backend::kCpu)
+    factory = [b = config_.backend] {
+      std::string note;
+      return gpu::CreateBackend(b, &note);
+    };
+  fit_ = std::make_unique<LiveFit>(*mesh_, *camera_, config_.live, factory);
   fit_->SetListener([this](const FitSnapshot& s) { OnSnapshot(s); });
 }
 

@@ -25,6 +25,7 @@ namespace glint::glintd {
 struct SessionConfig {
   LiveFitOptions live;          // the fit, the planner and the background convergence
   PhotoOptions photo;           // decoding of stored photos
+  Backend backend = Backend::kCpu;  // made on the fit's worker thread
 };
 
 enum class SessionState {

@@ -1,6 +1,7 @@
 #include "server/glintd/store.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cassert>
 #include <cerrno>
 #include <cstring>
@@ -133,6 +134,9 @@ SessionStore::SessionStore(StoreOptions options) : options_(std::move(options)) 
   if (ec) throw StorageError(options_.data_dir + ": cannot create the data folder: " + ec.message());
   fs::create_directories(fs::path(options_.data_dir) / "trash", ec);
   if (ec) throw StorageError(options_.data_dir + ": cannot create trash/: " + ec.message());
+  fs::remove_all(fs::path(options_.data_dir) / "tmp", ec);
+  fs::create_directories(fs::path(options_.data_dir) / "tmp", ec);
+  if (ec) throw StorageError(options_.data_dir + ": cannot create tmp/: " + ec.message());
 }
 
 std::string SessionStore::SessionDir(const std::string& id) const {
@@ -215,6 +219,12 @@ int SessionStore::NextPhotoNumber(const std::string& id) const {
     }
   }
   return next;
+}
+
+std::string SessionStore::TmpPath(const std::string& name) const {
+  static std::atomic<uint64_t> counter{0};
+  return (fs::path(options_.data_dir) / "tmp" / (std::to_string(::getpid()) + "-" + std::to_string(counter++) + "-" + name))
+      .string();
 }
 
 uint64_t SessionStore::FreeBytes() const {

@@ -11,6 +11,7 @@
 //                                          photo exists exactly when its .json does
 //   DATA/sessions/<id>/removed/            photos marked bad: moved here, never deleted
 //   DATA/trash/<id>.<utc>/                 deleted sessions: moved here, never deleted
+//   DATA/tmp/                              scratch (exports being written); emptied at start
 //
 // Every file is written durably before it counts: a temporary file in the same
 // folder, write, fsync, rename over the name, fsync the folder. A crash leaves either
@@ -103,7 +104,10 @@ class SessionStore {
   // Moves the session folder into DATA/trash/.
   void DeleteSession(const std::string& id);
 
-  uint64_t FreeBytes() const;  // free to unprivileged users on the data folder's disk
+  uint64_t FreeBytes() const;
+  // A scratch path in DATA/tmp/ (emptied when the store opens) for files built
+  // before they are copied into place (exports, the demo mesh).
+  std::string TmpPath(const std::string& name) const;  // free to unprivileged users on the data folder's disk
 
  private:
   std::string PhotosDir(const std::string& id) const;

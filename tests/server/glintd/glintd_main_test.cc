@@ -68,6 +68,11 @@ class Daemon {
     }
     return std::stoi(m[1]);
   }
+  // SIGTERM: the daemon stops gracefully; returns the exit status.
+  int Term() {
+    ::kill(pid_, SIGTERM);
+    return Wait();
+  }
   void Kill9() {
     ::kill(pid_, SIGKILL);
     Wait();
@@ -231,6 +236,8 @@ TEST(GlintdMain, ReadmeRigExampleRunsAsShown) {
   httplib::Client c("127.0.0.1", port);
   const Json photos = JsonOf(c.Get("/api/v1/sessions/rig-1/photos"));
   EXPECT_EQ(photos["photos"].size(), 6u) << out;
+  const int status = d.Term();
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "SIGTERM did not stop glintd cleanly: " << status;
 }
 
 }  // namespace

@@ -58,6 +58,9 @@ TEST(GlintdOptions, BadInputNamesTheField) {
   expect_error({"--port", "70000"}, nullptr, "port");
   expect_error({"--camera", "gopro"}, nullptr, "--camera");
   expect_error({"--planner", "best"}, nullptr, "--planner");
+  expect_error({"--backend", "cuda"}, nullptr, "--backend");
+  expect_error({"--roi", "1,2,3"}, nullptr, "--roi");
+  EXPECT_EQ(ParseGlintdArgs({"--backend", "auto", "--roi", "8,4,96,96"}, nullptr, &help).camera.roi.width, 96);
   expect_error({}, "root:abcdefghijklmnopq", "GLINTD_TOKENS");
   expect_error({"--tokens", "admin:short"}, nullptr, "at least 16");
   EXPECT_THROW(OptionsFromJson(proto::Json{{"prot", 1}}, "glintd.json"), InputError);
