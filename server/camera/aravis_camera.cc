@@ -111,6 +111,9 @@ CameraInfo InfoOf(ArvCamera* camera, const std::string& id) {
   info.driver = CameraDriver::kAravis;
   info.id = id;
   GError* e = nullptr;
+  if (info.id.empty())  // opened as "the first found": name it by Aravis' id
+    if (const char* v = arv_camera_get_device_id(camera, &e)) info.id = v;
+  Take(e);
   if (const char* v = arv_camera_get_vendor_name(camera, &e)) info.vendor = v;
   Take(e);
   if (const char* v = arv_camera_get_model_name(camera, &e)) info.model = v;
@@ -417,7 +420,7 @@ class AravisCamera : public CameraDevice {
     arv_camera_start_acquisition(camera_, &e);
     if (e) ConfigError("starting acquisition", e);
     acquiring_ = true;
-    stream_resent_ = stream_missing_ = 0;
+    stream_resent_ = stream_missing_ = stream_requests_ = 0;
   }
 
   void SetExposure(double us) {
@@ -445,6 +448,9 @@ class AravisCamera : public CameraDevice {
     stats_.missing_packets += missing - stream_missing_;
     stream_resent_ = resent;
     stream_missing_ = missing;
+    const guint64 requests = arv_stream_get_info_uint64_by_name(stream_, "n_resend_requests");
+    stats_.resend_requests += requests - stream_requests_;
+    stream_requests_ = requests;
   }
 
   CameraOptions options_;
@@ -457,7 +463,7 @@ class AravisCamera : public CameraDevice {
   CameraInfo info_;
   double exposure_min_ = 0, exposure_max_ = 0, gain_min_ = 0, gain_max_ = 0;
   double exposure_us_ = 0, gain_ = 0;  // as read back from the camera
-  guint64 stream_resent_ = 0, stream_missing_ = 0;  // this stream's counters at the last update
+  guint64 stream_resent_ = 0, stream_missing_ = 0, stream_requests_ = 0;  // this stream's counters at the last update
   CameraStats stats_;
 };
 

@@ -88,6 +88,7 @@ struct CameraStats {
   uint64_t incomplete_frames = 0;        // frames dropped as incomplete (lost packets not recovered)
   uint64_t resent_packets = 0;           // GigE: packets recovered by resend requests
   uint64_t missing_packets = 0;          // GigE: packets never received
+  uint64_t resend_requests = 0;          // GigE: packets asked for again (packet_resend)
   std::string last_error;                // empty when none
 };
 

@@ -272,6 +272,23 @@ TEST_F(AravisCameraTest, StreamingReturnsFreeRunningFrames) {
   }
 }
 
+// Captures `n` frames, each either pixel-equal to `want` or a CameraError; returns the failures.
+int CaptureAndCheck(CameraDevice* cam, const cv::Mat& want, int n) {
+  int failed = 0;
+  for (int i = 0; i < n; ++i) {
+    try {
+      const Frame f = cam->Capture({});
+      cv::Mat d;
+      cv::absdiff(f.image, want, d);
+      EXPECT_EQ(cv::countNonZero(d), 0) << "a frame was delivered with wrong pixels";
+    } catch (const CameraError& e) {
+      ++failed;
+      EXPECT_FALSE(std::string(e.what()).empty());
+    }
+  }
+  return failed;
+}
+
 TEST_F(AravisCameraTest, LostPacketsNeverGiveACorruptFrame) {
   fake_->SetLostPacketRatio(0.2);  // one packet in five never sent (this fake does not resend)
   CameraOptions o = Options();
@@ -281,27 +298,28 @@ TEST_F(AravisCameraTest, LostPacketsNeverGiveACorruptFrame) {
   o.frame_timeout_ms = 1500;
   o.packet_timeout_ms = 10;
   o.frame_retention_ms = 100;
-  auto cam = OpenAravisCamera(o);
   const cv::Mat want = Expected(PixelFormat::kMono16, 0, 0, 256, 64);
-  int good = 0, failed = 0;
-  for (int i = 0; i < 8; ++i) {
-    try {
-      const Frame f = cam->Capture({});
-      EXPECT_EQ(MaxAbsDiff(f.image, want), 0.0) << "a frame was delivered with wrong pixels";
-      ++good;
-    } catch (const CameraError& e) {
-      ++failed;
-      EXPECT_FALSE(std::string(e.what()).empty());
+  for (bool resend : {true, false}) {
+    SCOPED_TRACE(resend ? "packet_resend on" : "packet_resend off");
+    o.packet_resend = resend;
+    auto cam = OpenAravisCamera(o);
+    const int failed = CaptureAndCheck(cam.get(), want, 6);
+    const CameraStats s = cam->Stats();
+    EXPECT_EQ(s.frames, static_cast<uint64_t>(6 - failed));
+    EXPECT_EQ(s.errors, static_cast<uint64_t>(failed));
+    EXPECT_GT(failed, 0) << "with 20% of packets lost (and never resent) frames must fail";
+    EXPECT_LE(s.incomplete_frames, s.errors);
+    EXPECT_GT(s.missing_packets + s.incomplete_frames, 0u);
+    if (resend) {
+      EXPECT_GT(s.resend_requests, 0u) << "resend on: lost packets are asked for again";
+    } else {
+      EXPECT_EQ(s.resend_requests, 0u) << "resend off: nothing is asked for";
     }
+    // Losses stopped: frames flow again on the same camera object.
+    fake_->SetLostPacketRatio(0);
+    EXPECT_EQ(CaptureAndCheck(cam.get(), want, 1), 0);
+    fake_->SetLostPacketRatio(0.2);
   }
-  const CameraStats s = cam->Stats();
-  EXPECT_EQ(s.frames, static_cast<uint64_t>(good));
-  EXPECT_EQ(s.errors, static_cast<uint64_t>(failed));
-  EXPECT_GT(failed, 0) << "with 20% of packets lost some frames must fail";
-  EXPECT_GT(s.missing_packets + s.incomplete_frames, 0u);
-  // Losses stopped: frames flow again on the same camera object.
-  fake_->SetLostPacketRatio(0);
-  EXPECT_EQ(MaxAbsDiff(cam->Capture({}).image, want), 0.0);
 }
 
 TEST_F(AravisCameraTest, ACameraThatDisappearsIsReportedAndReconnected) {
