@@ -1,6 +1,7 @@
 // Tests of server/camera/aravis_camera.h against a real GigE Vision peer on
 // 127.0.0.1: Aravis' fake GigE camera (ArvGvFakeCamera) in this process, its
-// images filled from a known 16-bit pattern. Everything talks to 127.0.0.1 only
+// images filled from a known 16-bit pattern or a simulator render
+// (tests/server/camera/fake_gige_camera.h). Everything talks to 127.0.0.1 only
 // (the camera is opened and discovered by its address: no broadcast). The fake
 // binds the fixed GVCP port 3956, so these tests hold the ctest resource lock
 // "gige_fake_camera" and skip with the reason when another process holds the port.
@@ -14,8 +15,10 @@
 #include <memory>
 #include <string>
 
+#include "core/sim/simulator.h"
 #include "core/util/error.h"
 #include "server/camera/frame_convert.h"
+#include "tests/server/camera/fake_gige_camera.h"
 
 namespace glint {
 namespace {
@@ -54,71 +57,11 @@ cv::Mat Expected(PixelFormat format, int x, int y, int w, int h) {
   return out;
 }
 
-// The fill pattern: writes the source into the buffer the fake camera is about to send.
-// (The buffer holds the fake's whole payload; arv_buffer_get_data's size is what the
-// previous fill reported, which a custom pattern cannot set, so the payload is the bound.)
-void FillFromSource(ArvBuffer* buffer, void* fake_camera, guint32 exposure_us, guint32 gain, ArvPixelFormat format) {
-  const size_t size = arv_fake_camera_get_payload(static_cast<ArvFakeCamera*>(fake_camera));
-  auto* data = static_cast<uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, nullptr)));
-  const int w = arv_buffer_get_image_width(buffer), h = arv_buffer_get_image_height(buffer);
-  const int x0 = arv_buffer_get_image_x(buffer), y0 = arv_buffer_get_image_y(buffer);
-  const cv::Mat& src = Source();
-  const int bpp = format == ARV_PIXEL_FORMAT_MONO_16 ? 2 : format == ARV_PIXEL_FORMAT_RGB_8_PACKED ? 3 : 1;
-  if (static_cast<size_t>(w) * h * bpp > size) return;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const cv::Vec3w v = src.at<cv::Vec3w>(y0 + y, x0 + x);
-      uint8_t* p = data + (static_cast<size_t>(y) * w + x) * bpp;
-      if (format == ARV_PIXEL_FORMAT_MONO_16) {
-        const uint16_t g = v[1];
-        std::memcpy(p, &g, 2);  // little-endian, as GigE Vision Mono16
-      } else if (format == ARV_PIXEL_FORMAT_RGB_8_PACKED) {
-        p[0] = v[2] >> 8;
-        p[1] = v[1] >> 8;
-        p[2] = v[0] >> 8;
-      } else {
-        p[0] = v[1] >> 8;
-      }
-    }
-}
-
-// Aravis' fake GigE Vision camera on 127.0.0.1, in this process.
-class FakeGigeCamera {
- public:
-  explicit FakeGigeCamera(std::string serial) : serial_(std::move(serial)) {}
-  ~FakeGigeCamera() { Stop(); }
-  // False when it could not bind 127.0.0.1:3956.
-  bool Start() {
-    camera_ = arv_gv_fake_camera_new(kAddress, serial_.c_str());
-    if (!camera_ || !arv_gv_fake_camera_is_running(camera_)) {
-      Stop();
-      return false;
-    }
-    ArvFakeCamera* fake = arv_gv_fake_camera_get_fake_camera(camera_);
-    arv_fake_camera_set_fill_pattern(fake, FillFromSource, fake);
-    if (lost_ratio_ > 0) g_object_set(camera_, "gvsp-lost-ratio", lost_ratio_, nullptr);
-    return true;
-  }
-  void Stop() {
-    if (camera_) g_object_unref(camera_);
-    camera_ = nullptr;
-  }
-  void SetLostPacketRatio(double r) {
-    lost_ratio_ = r;
-    if (camera_) g_object_set(camera_, "gvsp-lost-ratio", r, nullptr);
-  }
-  const std::string& serial() const { return serial_; }
-
- private:
-  std::string serial_;
-  ArvGvFakeCamera* camera_ = nullptr;
-  double lost_ratio_ = 0;
-};
-
 class AravisCameraTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    fake_ = std::make_unique<FakeGigeCamera>("GLINT" + std::to_string(getpid() % 100000));
+    fake_ = std::make_unique<testing::FakeGigeCamera>("GLINT" + std::to_string(getpid() % 100000));
+    fake_->SetImage(Source());
     if (!fake_->Start()) GTEST_SKIP() << "cannot run Aravis' fake GigE camera on 127.0.0.1:3956 (port in use?)";
     // Another process' fake camera could answer on the same port: make sure it is ours.
     const auto found = DiscoverAravisCameras({kAddress});
@@ -145,7 +88,7 @@ class AravisCameraTest : public ::testing::Test {
     return mx;
   }
 
-  std::unique_ptr<FakeGigeCamera> fake_;
+  std::unique_ptr<testing::FakeGigeCamera> fake_;
 };
 
 TEST_F(AravisCameraTest, DiscoveryByAddressFindsTheFakeCamera) {
@@ -177,6 +120,35 @@ TEST_F(AravisCameraTest, OpensByIdAndCapturesTheFedPattern) {
   EXPECT_GT(b.frame_id, a.frame_id);
   EXPECT_EQ(cam->Stats().frames, 2u);
   EXPECT_EQ(cam->Stats().errors, 0u);
+}
+
+TEST_F(AravisCameraTest, DeliversTheSimulatorRenderItIsFed) {
+  Scene scene;
+  scene.mesh.subdivisions = 3;
+  scene.camera.width = 96;
+  scene.camera.height = 80;
+  scene.effects.specular = SpecularEffect{};
+  const CaptureRenderer renderer(scene);
+  CameraOptions o = Options();
+  o.roi = {0, 0, 96, 80};
+  o.pixel_format = PixelFormat::kRgb8;
+  auto cam = OpenAravisCamera(o);
+  cv::Mat previous;
+  for (const Eigen::Vector3d& light : {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0.7, 0.3, 0.65).normalized()}) {
+    const cv::Mat render = renderer.Render(light, 0).image;  // CV_16UC3 BGR
+    fake_->SetImage(render);
+    const Frame f = cam->Capture({});
+    cv::Mat want(render.size(), CV_8UC3);  // the high bytes, as the fake sends
+    for (int y = 0; y < render.rows; ++y)
+      for (int x = 0; x < render.cols; ++x)
+        for (int c = 0; c < 3; ++c) want.at<cv::Vec3b>(y, x)[c] = render.at<cv::Vec3w>(y, x)[c] >> 8;
+    ASSERT_EQ(f.image.type(), CV_8UC3);
+    EXPECT_EQ(MaxAbsDiff(f.image, want), 0.0);
+    if (!previous.empty()) {
+      EXPECT_GT(MaxAbsDiff(f.image, previous), 50.0) << "the second light shows";
+    }
+    previous = f.image;
+  }
 }
 
 TEST_F(AravisCameraTest, PixelFormatsMono8Mono16Rgb8) {
