@@ -166,12 +166,21 @@ class AravisCamera : public CameraDevice {
     // a failed trigger) are not this request's frame.
     while (ArvBuffer* stale = arv_stream_try_pop_buffer(stream_)) arv_stream_push_buffer(stream_, stale);
     GError* e = nullptr;
-    if (software_trigger_) {
+    if (mode_ == AcquisitionMode::kTriggered) {
       arv_camera_software_trigger(camera_, &e);
       if (const std::string m = Take(e); !m.empty()) Fail("software trigger failed: " + m, /*check_link=*/true);
+    } else if (mode_ == AcquisitionMode::kSingleFrame) {
+      arv_camera_start_acquisition(camera_, &e);
+      if (const std::string m = Take(e); !m.empty()) Fail("starting a SingleFrame acquisition failed: " + m, true);
+      acquiring_ = true;
     }
     ArvBuffer* buffer = arv_stream_timeout_pop_buffer(stream_, static_cast<guint64>(options_.frame_timeout_ms) * 1000);
     UpdateStreamStats();
+    if (mode_ == AcquisitionMode::kSingleFrame) {  // the camera stops by itself; make sure of it
+      arv_camera_stop_acquisition(camera_, &e);
+      Take(e);
+      acquiring_ = false;
+    }
     if (!buffer) Fail("no frame within frame_timeout_ms = " + std::to_string(options_.frame_timeout_ms), true);
     const ArvBufferStatus status = arv_buffer_get_status(buffer);
     if (status != ARV_BUFFER_STATUS_SUCCESS) {
@@ -379,11 +388,14 @@ class AravisCamera : public CameraDevice {
     SetExposure(options_.exposure_us);
     if (arv_camera_is_gain_available(camera_, nullptr)) SetGain(options_.gain_db);
 
-    // Trigger: one software trigger per Capture unless streaming (or not offered).
-    software_trigger_ = !options_.streaming && arv_camera_is_software_trigger_supported(camera_, nullptr);
-    arv_camera_set_acquisition_mode(camera_, ARV_ACQUISITION_MODE_CONTINUOUS, &e);
-    if (e) ConfigError("setting AcquisitionMode Continuous", e);
-    if (software_trigger_) {
+    // Acquisition: a software trigger per Capture where offered, else SingleFrame.
+    mode_ = options_.streaming ? AcquisitionMode::kStreaming : options_.acquisition;
+    if (mode_ == AcquisitionMode::kTriggered && !arv_camera_is_software_trigger_supported(camera_, nullptr))
+      mode_ = AcquisitionMode::kSingleFrame;
+    const bool single = mode_ == AcquisitionMode::kSingleFrame;
+    arv_camera_set_acquisition_mode(camera_, single ? ARV_ACQUISITION_MODE_SINGLE_FRAME : ARV_ACQUISITION_MODE_CONTINUOUS, &e);
+    if (e) ConfigError(std::string("setting AcquisitionMode ") + (single ? "SingleFrame" : "Continuous"), e);
+    if (mode_ == AcquisitionMode::kTriggered) {
       arv_camera_set_trigger(camera_, "Software", &e);
       if (e) ConfigError("setting TriggerSource Software", e);
     } else {
@@ -417,9 +429,11 @@ class AravisCamera : public CameraDevice {
     const guint payload = arv_camera_get_payload(camera_, &e);
     if (e) ConfigError("reading the payload size", e);
     for (int i = 0; i < options_.stream_buffers; ++i) arv_stream_push_buffer(stream_, arv_buffer_new_allocate(payload));
-    arv_camera_start_acquisition(camera_, &e);
-    if (e) ConfigError("starting acquisition", e);
-    acquiring_ = true;
+    if (mode_ != AcquisitionMode::kSingleFrame) {  // SingleFrame starts per Capture
+      arv_camera_start_acquisition(camera_, &e);
+      if (e) ConfigError("starting acquisition", e);
+      acquiring_ = true;
+    }
     stream_resent_ = stream_missing_ = stream_requests_ = 0;
   }
 
@@ -459,7 +473,8 @@ class AravisCamera : public CameraDevice {
   ArvStream* stream_ = nullptr;
   gulong control_lost_handler_ = 0;
   std::atomic<bool> control_lost_{false};
-  bool connected_ = false, acquiring_ = false, software_trigger_ = true;
+  bool connected_ = false, acquiring_ = false;
+  AcquisitionMode mode_ = AcquisitionMode::kTriggered;  // in effect (kTriggered falls back to kSingleFrame)
   CameraInfo info_;
   double exposure_min_ = 0, exposure_max_ = 0, gain_min_ = 0, gain_max_ = 0;
   double exposure_us_ = 0, gain_ = 0;  // as read back from the camera

@@ -4,9 +4,11 @@
 //
 // device_id: an Aravis device id ("Vendor-Model-Serial", as DiscoverCameras lists),
 // a GigE camera's IP address (opened directly, no broadcast), or empty (the first
-// camera found). Capture arms a software trigger per call (or, with
-// CameraOptions::streaming or on a camera without a software trigger, returns the
-// next free-running frame); the stream keeps a pool of stream_buffers buffers.
+// camera found). Capture fires one software trigger (CameraOptions::acquisition
+// kTriggered; cameras without one fall back to SingleFrame), starts a SingleFrame
+// acquisition, or returns the next free-running frame (kStreaming); the stream
+// keeps a pool of stream_buffers buffers, and frames left from before a request
+// are dropped.
 // A camera that stops answering (control lost, trigger or frame timeout with a
 // failing register read) is marked disconnected; the next Capture re-opens it
 // (reconnect_attempts times) by the same id.

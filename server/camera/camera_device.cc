@@ -27,6 +27,12 @@ const std::pair<CameraDriver, const char*> kDriverNames[] = {
     {CameraDriver::kV4l2, "v4l2"},
 };
 
+const std::pair<AcquisitionMode, const char*> kAcquisitionNames[] = {
+    {AcquisitionMode::kTriggered, "triggered"},
+    {AcquisitionMode::kSingleFrame, "single-frame"},
+    {AcquisitionMode::kStreaming, "streaming"},
+};
+
 }  // namespace
 
 void CameraOptions::Check() const {
@@ -76,6 +82,18 @@ const char* PixelFormatName(PixelFormat f) {
 std::optional<PixelFormat> ParsePixelFormat(const std::string& s) {
   for (const auto& [format, name] : kPixelFormatNames)
     if (s == name) return format;
+  return std::nullopt;
+}
+
+const char* AcquisitionModeName(AcquisitionMode m) {
+  for (const auto& [mode, name] : kAcquisitionNames)
+    if (mode == m) return name;
+  return "unknown";
+}
+
+std::optional<AcquisitionMode> ParseAcquisitionMode(const std::string& s) {
+  for (const auto& [mode, name] : kAcquisitionNames)
+    if (s == name) return mode;
   return std::nullopt;
 }
 

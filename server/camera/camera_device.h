@@ -39,6 +39,14 @@ enum class PixelFormat {
   kRgb16,      // 16-bit RGB (the simulated camera's native output without quantization)
 };
 
+// How a Capture gets its frame from an Aravis camera.
+enum class AcquisitionMode {
+  kTriggered,    // one software trigger per Capture (SingleFrame where the camera has no software trigger)
+  kSingleFrame,  // AcquisitionMode SingleFrame: acquisition is started for each Capture
+  kStreaming,    // free running: Capture returns the next complete frame (preview; its exposure
+                 // may have begun before the request, so not for photos under a moving lamp)
+};
+
 // A sensor region; width or height 0 means the full sensor.
 struct Roi {
   int x = 0, y = 0, width = 0, height = 0;
@@ -65,8 +73,8 @@ struct CameraOptions {
   int packet_size = 0;                   // GigE: stream packet size in bytes; 0: negotiated with the camera
   int packet_delay_ns = 0;               // GigE: inter-packet delay (GevSCPD) when the camera has it; 0: none
   int stream_buffers = 4;                // Aravis: buffers in the stream's pool
-  bool streaming = false;                // Aravis: free-running acquisition (the latest frame is returned)
-                                         // instead of one software trigger per Capture
+  AcquisitionMode acquisition = AcquisitionMode::kTriggered;  // Aravis: how each frame is acquired
+  bool streaming = false;                // Aravis: same as acquisition = kStreaming (kept for compatibility)
   std::optional<Scene> sim_scene;        // kSimulated: the scene it renders (required there)
   void Check() const;                    // InputError naming the bad field
 };
@@ -138,5 +146,7 @@ const char* CameraDriverName(CameraDriver d);   // "sim", "aravis", "v4l2"
 std::optional<CameraDriver> ParseCameraDriver(const std::string& s);
 const char* PixelFormatName(PixelFormat f);     // "auto", "Mono8", ... (GenICam names)
 std::optional<PixelFormat> ParsePixelFormat(const std::string& s);
+const char* AcquisitionModeName(AcquisitionMode m);  // "triggered", "single-frame", "streaming"
+std::optional<AcquisitionMode> ParseAcquisitionMode(const std::string& s);
 
 }  // namespace glint

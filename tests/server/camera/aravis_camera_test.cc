@@ -232,7 +232,7 @@ TEST_F(AravisCameraTest, ExposureAndGainAreSetAndReadBack) {
 
 TEST_F(AravisCameraTest, StreamingReturnsFreeRunningFrames) {
   CameraOptions o = Options();
-  o.streaming = true;
+  o.acquisition = AcquisitionMode::kStreaming;
   o.pixel_format = PixelFormat::kMono8;
   auto cam = OpenAravisCamera(o);
   uint64_t last = 0;
@@ -242,6 +242,21 @@ TEST_F(AravisCameraTest, StreamingReturnsFreeRunningFrames) {
     last = f.frame_id;
     EXPECT_EQ(MaxAbsDiff(f.image, Expected(PixelFormat::kMono8, 0, 0, 64, 48)), 0.0);
   }
+}
+
+TEST_F(AravisCameraTest, SingleFrameAcquisitionPerCapture) {
+  CameraOptions o = Options();
+  o.acquisition = AcquisitionMode::kSingleFrame;
+  o.pixel_format = PixelFormat::kMono16;
+  auto cam = OpenAravisCamera(o);
+  uint64_t last = 0;
+  for (int i = 0; i < 3; ++i) {
+    const Frame f = cam->Capture({});
+    EXPECT_GT(f.frame_id, last);
+    last = f.frame_id;
+    EXPECT_EQ(MaxAbsDiff(f.image, Expected(PixelFormat::kMono16, 0, 0, 64, 48)), 0.0);
+  }
+  EXPECT_EQ(cam->Stats().errors, 0u);
 }
 
 // Captures `n` frames, each either pixel-equal to `want` or a CameraError; returns the failures.

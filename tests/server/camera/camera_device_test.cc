@@ -96,6 +96,15 @@ TEST(CameraNames, PixelFormatsRoundTripWithGenicamNames) {
   EXPECT_FALSE(ParsePixelFormat("YUV422").has_value());
 }
 
+TEST(CameraNames, AcquisitionModesRoundTrip) {
+  for (AcquisitionMode m : {AcquisitionMode::kTriggered, AcquisitionMode::kSingleFrame, AcquisitionMode::kStreaming}) {
+    const auto parsed = ParseAcquisitionMode(AcquisitionModeName(m));
+    ASSERT_TRUE(parsed.has_value()) << AcquisitionModeName(m);
+    EXPECT_EQ(*parsed, m);
+  }
+  EXPECT_FALSE(ParseAcquisitionMode("continuous").has_value());
+}
+
 TEST(OpenCamera, SimulatedOpensAndDiscoveryListsIt) {
   const auto cams = DiscoverCameras(CameraDriver::kSimulated);
   ASSERT_EQ(cams.size(), 1u);
