@@ -11,9 +11,10 @@
 namespace glint {
 
 enum class Backend {
-  kCpu,   // the double-precision reference
-  kGl,    // compute shaders through EGL (error when no context can be made)
-  kAuto,  // GL when a context can be made, else CPU (saying why)
+  kCpu,      // the double-precision reference
+  kGl,       // compute shaders through EGL (error when no context can be made)
+  kAuto,     // the fastest available: GL on a hardware GPU, else cpu-simd (saying which and why)
+  kCpuSimd,  // the vectorised float CPU path (core/fit/simd_fitter.h), always available
 };
 
 class FitBackend {

@@ -1,5 +1,6 @@
 #include "core/gpu/gl_backend.h"
 
+#include "core/fit/simd_fitter.h"
 #include "core/gpu/gl_fitter.h"
 #include "core/util/error.h"
 
@@ -30,14 +31,30 @@ std::unique_ptr<FitBackend> CreateGlBackend(std::string* why) {
   return std::make_unique<GlBackend>(std::move(f));
 }
 
+bool IsSoftwareRenderer(const std::string& d) {
+  return d.find("llvmpipe") != std::string::npos || d.find("softpipe") != std::string::npos ||
+         d.find("swrast") != std::string::npos || d.find("Software Rasterizer") != std::string::npos;
+}
+
 std::unique_ptr<FitBackend> CreateBackend(Backend backend, std::string* note) {
   if (backend == Backend::kCpu) return nullptr;
+  if (backend == Backend::kCpuSimd) return CreateCpuSimdBackend();
   std::string why;
-  auto b = CreateGlBackend(&why);
-  if (b) return b;
-  if (backend == Backend::kGl) GLINT_THROW_INPUT("--backend gl: no OpenGL 4.5 context through EGL: " << why);
-  if (note) *note = "no OpenGL 4.5 context (" + why + "): using the CPU";
-  return nullptr;
+  std::unique_ptr<GlFitter> f = GlFitter::Create(&why);
+  if (backend == Backend::kGl) {
+    if (!f) GLINT_THROW_INPUT("--backend gl: no OpenGL 4.5 context through EGL: " << why);
+    return std::make_unique<GlBackend>(std::move(f));
+  }
+  // kAuto.
+  if (f && !IsSoftwareRenderer(f->Description())) {
+    if (note) *note = "auto: gl on " + f->Description();
+    return std::make_unique<GlBackend>(std::move(f));
+  }
+  auto simd = CreateCpuSimdBackend();
+  if (note)
+    *note = "auto: " + simd->Name() + (f ? " (the GL context is a software rasteriser, " + f->Description() + ")"
+                                          : " (no OpenGL 4.5 context: " + why + ")");
+  return simd;
 }
 
 }  // namespace glint::gpu

@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "core/fit/robust_fit.h"
+#include "core/fit/simd_fitter.h"
 #include "core/gpu/gl_fitter.h"
 #include "core/sim/synthetic_samples.h"
 #include "core/util/error.h"
@@ -97,8 +98,19 @@ int RunBench(const std::vector<std::string>& argv, std::ostream& out, std::ostre
   const std::vector<int> photos = ParseList(args.Get("photos", "16,64,256"), "--photos");
   const int cycles = args.GetInt("cycles", 4);
   GLINT_CHECK_INPUT(cycles >= 2, "--cycles must be >= 2 (the per-cycle time is a difference)");
-  std::string backends = args.Get("backends", "cpu,gl");
-  const bool want_cpu = backends.find("cpu") != std::string::npos, want_gl = backends.find("gl") != std::string::npos;
+  bool want_cpu = false, want_simd = false, want_gl = false;
+  {
+    std::stringstream ss(args.Get("backends", "cpu,cpu-simd,gl"));
+    std::string b;
+    while (std::getline(ss, b, ',')) {
+      if (b == "cpu") want_cpu = true;
+      else if (b == "cpu-simd") want_simd = true;
+      else if (b == "gl") want_gl = true;
+      else GLINT_THROW_INPUT("--backends: expected a list of cpu, cpu-simd, gl (got '" << b << "')");
+    }
+  }
+  std::unique_ptr<SimdFitter> simd;
+  if (want_simd) simd = std::make_unique<SimdFitter>();
   std::unique_ptr<gpu::GlFitter> gl;
   std::string why;
   if (want_gl) {
@@ -111,6 +123,7 @@ int RunBench(const std::vector<std::string>& argv, std::ostream& out, std::ostre
                 std::thread::hardware_concurrency(), bw);
   out << buf;
   if (gl) out << "GL: " << gl->Description() << "\n";
+  if (simd) out << "cpu-simd: " << simd->IsaName() << " kernel, " << simd::kSimdLanes << " vertices in lock step, " << NumThreads() << " threads\n";
   out << "one cycle = one LM step per vertex: a pass for the normal equations and a pass for the trial cost\n\n"
       << "| backend | vertices | photos | samples | s / cycle | G samples/s/cycle | bytes/sample | GB/s moved | of bandwidth |\n"
       << "|---|---|---|---|---|---|---|---|---|\n";
@@ -139,6 +152,19 @@ int RunBench(const std::vector<std::string>& argv, std::ostream& out, std::ostre
         const double tk = CpuCycles(s, warm, o, cycles + 1);
         row("cpu (double)", std::max(1e-9, (tk - t1) / cycles), 13);
       }
+      if (simd) {
+        std::vector<PhotoSamples> half = s.photos;
+        for (auto& ph : half) QuantizeSamplesToHalf(&ph);
+        simd->SetGeometry(s.geometry);
+        simd->AddPhotos(half, 0);
+        simd->SetStates(warm);
+        const double t1 = simd->RunFixedCycles(o, 1);
+        simd->SetStates(warm);
+        const double tk = simd->RunFixedCycles(o, cycles + 1);
+        const std::string name = std::string("cpu-simd (float, half samples, ") + simd->IsaName() + ")";
+        row(name.c_str(), std::max(1e-9, (tk - t1) / cycles), SimdFitter::kBytesPerSample);
+        simd->SetGeometry(VertexGeometry{});  // frees the store before the next size
+      }
       if (gl) {
         gl->SetGeometry(s.geometry);
         gl->AddPhotos(s.photos, 0);
@@ -152,7 +178,8 @@ int RunBench(const std::vector<std::string>& argv, std::ostream& out, std::ostre
       err << buf;
     }
   }
-  std::snprintf(buf, sizeof buf, "\npeak resident memory: %.2f GB (CPU store 13 bytes/sample: float RGB + flags; GL store %d)\n",
+  std::snprintf(buf, sizeof buf,
+                "\npeak resident memory: %.2f GB (cpu store 13 bytes/sample: float RGB + flags; cpu-simd and GL stores %d)\n",
                 PeakRssGb(), gpu::kBytesPerSample);
   out << buf;
   return 0;

@@ -101,7 +101,8 @@ Backend ParseBackend(const std::string& s) {
   if (s == "cpu") return Backend::kCpu;
   if (s == "gl") return Backend::kGl;
   if (s == "auto") return Backend::kAuto;
-  GLINT_THROW_INPUT("--backend must be cpu, gl or auto (got '" << s << "')");
+  if (s == "cpu-simd") return Backend::kCpuSimd;
+  GLINT_THROW_INPUT("--backend must be cpu, cpu-simd, gl or auto (got '" << s << "')");
 }
 
 struct FitRun {

@@ -16,7 +16,7 @@ const char* kUsage = R"(usage: glint COMMAND [options]
       mesh.ply, truth.ply, scene_truth.json
   fit --mesh M --camera C.json --lights L.lp|L.json --out R.ply [--json R.json]
       [--method seed|robust] [--cycles N] [--encoding auto|linear|srgb]
-      [--loss cauchy|huber|none] [--loss-scale S] [--incremental] [--backend cpu|gl|auto]
+      [--loss cauchy|huber|none] [--loss-scale S] [--incremental] [--backend cpu|cpu-simd|gl|auto]
       [--skip-bad-photos] [--no-shadows]
   relight --fit R.ply --camera C.json --light x,y,z --out IMG.png
       [--intensity I] [--no-shadows] [--linear16]
@@ -28,10 +28,10 @@ const char* kUsage = R"(usage: glint COMMAND [options]
   plan-eval [--scenes sphere,bunny,concave] [--strategies seed-bins,uncertainty,spiral,random]
       [--max-photos 64] [--out DIR] [rig limits as for suggest]
       simulated capture loops: photos to 95% well_determined, errors at 16/32/64, plot
-  bench [--vertices 10000,100000,1000000] [--photos 16,64,256] [--backends cpu,gl] [--cycles 4]
+  bench [--vertices 10000,100000,1000000] [--photos 16,64,256] [--backends cpu,cpu-simd,gl] [--cycles 4]
       fit throughput per optimisation cycle, CPU and GL, beside the memory bandwidth
   bench-latency [--resolution 500] [--photos 64] [--image 640] [--planner both|bins|uncertainty]
-      [--backend cpu|gl|auto] [--candidates 160]
+      [--backend cpu|cpu-simd|gl|auto] [--candidates 160]
       photo-to-suggestion latency on a relief of resolution^2 vertices (500: 250k)
   bench-ceres [--vertices 2000] [--photos 64]
       the same per-vertex problem in Ceres: time and final cost against Glint's minimiser

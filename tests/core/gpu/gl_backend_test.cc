@@ -51,16 +51,26 @@ TEST(GlBackend, BackendChoice) {
   std::string note;
   EXPECT_EQ(CreateBackend(Backend::kCpu, &note), nullptr);
   EXPECT_TRUE(note.empty());
+  auto simd = CreateBackend(Backend::kCpuSimd, &note);
+  ASSERT_NE(simd, nullptr);
+  EXPECT_NE(simd->Name().find("cpu-simd"), std::string::npos);
   std::string why;
-  const bool have_gl = CreateGlBackend(&why) != nullptr;
+  auto gl = CreateGlBackend(&why);
+  const bool hardware_gl = gl && !IsSoftwareRenderer(gl->Name());
   auto automatic = CreateBackend(Backend::kAuto, &note);
-  EXPECT_EQ(automatic != nullptr, have_gl);
-  if (!have_gl) {
-    EXPECT_FALSE(note.empty());
+  ASSERT_NE(automatic, nullptr);  // auto always picks something and says what
+  EXPECT_FALSE(note.empty());
+  EXPECT_NE(automatic->Name().find(hardware_gl ? "gl" : "cpu-simd"), std::string::npos) << automatic->Name();
+  if (!gl) {
     EXPECT_THROW(CreateBackend(Backend::kGl, &note), InputError);
   } else {
     EXPECT_NE(CreateBackend(Backend::kGl, &note), nullptr);
   }
+}
+
+TEST(GlBackend, SoftwareRenderersAreRecognised) {
+  EXPECT_TRUE(IsSoftwareRenderer("Mesa surfaceless, 4.5 (Core Profile) Mesa 22.3.6, llvmpipe (LLVM 15.0.6, 256 bits)"));
+  EXPECT_FALSE(IsSoftwareRenderer("EGL device, 4.6.0 NVIDIA 550.54.15, NVIDIA H100 80GB HBM3/PCIe/SSE2"));
 }
 
 }  // namespace

@@ -1,0 +1,277 @@
+// The vectorised float CPU path (SimdFitter) against the double reference
+// (FitVertexRobust) on identical half-quantised inputs, parameter by parameter, for
+// both compiled kernels (SSE2 always; AVX2 where the CPU has it, else a visible skip).
+#include "core/fit/simd_fitter.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/fit/fitter.h"
+#include "core/fit/robust_fit.h"
+#include "core/fit/sampler.h"
+#include "core/photo/photo.h"
+#include "core/sim/simulator.h"
+#include "core/sim/synthetic_samples.h"
+
+namespace glint {
+namespace {
+
+struct Case {
+  const char* name;
+  Scene scene;
+};
+
+Scene Base() {
+  Scene s;
+  s.seed = 3;
+  s.mesh.builtin = BuiltinMesh::kSphere;
+  s.mesh.subdivisions = 4;
+  s.material.kind = MaterialKind::kPatches;
+  s.material.axis = 0;
+  s.material.bands = 3;
+  s.material.patches = {PhongParams::FromAlbedo({0.6, 0.35, 0.2}, 0.35, 50),
+                        PhongParams::FromAlbedo({0.2, 0.35, 0.5}, 0.2, 12),
+                        PhongParams::FromAlbedo({0.5, 0.5, 0.5}, 0.0, 1)};
+  s.camera.width = s.camera.height = 200;
+  s.lights.count = 24;
+  s.effects.cast_shadows = CastShadowsEffect{};
+  s.effects.specular = SpecularEffect{};
+  s.effects.sensor_noise = SensorNoiseEffect{0.01, 0.0};
+  return s;
+}
+
+std::vector<Case> Cases() {
+  std::vector<Case> out;
+  out.push_back({"sphere", Base()});
+  Scene bumpy = Base();
+  bumpy.mesh.builtin = BuiltinMesh::kBumpySphere;  // cast shadows, varied normals
+  out.push_back({"bumpy_shadowed", bumpy});
+  Scene concave = Base();
+  concave.mesh.builtin = BuiltinMesh::kConcave;  // deep cast shadows
+  concave.mesh.subdivisions = 3;
+  out.push_back({"concave_shadowed", concave});
+  Scene sat = Base();
+  sat.effects.saturation = SaturationEffect{2.5};  // saturated highlights
+  out.push_back({"saturated", sat});
+  Scene grazing = Base();
+  grazing.lights.min_elevation_deg = 2;  // many lights near the horizon: grazing samples
+  grazing.lights.max_elevation_deg = 20;
+  out.push_back({"grazing", grazing});
+  Scene diffuse = Base();
+  diffuse.effects.specular.reset();  // pure diffuse: ks = 0 everywhere
+  out.push_back({"pure_diffuse", diffuse});
+  Scene noisy = Base();
+  noisy.effects.sensor_noise = SensorNoiseEffect{0.08, 0.0};  // heavy noise
+  out.push_back({"heavy_noise", noisy});
+  Scene few = Base();
+  few.lights.count = 2;  // two photos
+  out.push_back({"two_photos", few});
+  Scene black = Base();
+  black.material.kind = MaterialKind::kUniform;
+  black.material.uniform = PhongParams::FromAlbedo({0, 0, 0}, 0.5, 200);  // black albedo, pure lobe
+  out.push_back({"black_mirrorish", black});
+  return out;
+}
+
+struct Sampled {
+  Mesh mesh;
+  VertexGeometry geom;
+  std::vector<PhotoSamples> photos;
+};
+
+Sampled SampleScene(const Scene& scene) {
+  const SimulatedCapture cap = Simulate(scene);
+  const SamplerOptions so;
+  Sampled s{cap.mesh, ComputeVertexGeometry(cap.mesh, cap.camera, so), {}};
+  for (const auto& p : cap.photos) {
+    PhotoSamples ps =
+        SamplePhoto(s.mesh, cap.camera, s.geom, PhotoFromImage(p.image, {}, p.light.photo_path), p.light, so);
+    QuantizeSamplesToHalf(&ps);
+    s.photos.push_back(std::move(ps));
+  }
+  return s;
+}
+
+class SimdParity : public ::testing::TestWithParam<SimdIsa> {
+ protected:
+  void SetUp() override {
+    if (GetParam() == SimdIsa::kAvx2 && !SimdFitter::CpuHasAvx2())
+      GTEST_SKIP() << "this CPU has no AVX2+FMA+F16C: the AVX2 kernel cannot run here";
+  }
+};
+
+// Stated tolerance (README "Vectorised CPU path"; the same as the GL parity test):
+// discrete decisions (coverage class; lobe kept or removed as insignificant) agree on
+// >= 98% of the visible vertices (float rounding can move a vertex across a
+// threshold); where they agree, per parameter: albedo within 2e-3 + 1% of kd where
+// the albedo is determined, ks within max(5e-3 + 2%, 1.5 sigma) where both determine
+// it, ln(shininess) within max(0.05, 1.5 sigma) where both determine it.
+TEST_P(SimdParity, EqualsTheDoubleReferenceOnSimulatedScenes) {
+  for (const Case& c : Cases()) {
+    SCOPED_TRACE(c.name);
+    const Sampled s = SampleScene(c.scene);
+    const FitOptions fo;
+    SimdFitter f(GetParam());
+    f.SetGeometry(s.geom);
+    f.AddPhotos(s.photos, 0);
+    const std::vector<VertexModel> fast = f.Fit(s.geom, s.photos, fo, false, fo.max_cycles);
+    int compared = 0, mismatch = 0, with_lobe = 0, grazing_samples = 0, saturated_samples = 0, shadowed = 0;
+    double worst_albedo = 0;
+    std::vector<VertexSample> vs;
+    for (int v = 0; v < s.mesh.NumVertices(); ++v) {
+      if (!s.geom.visible[v]) continue;
+      GatherVertexSamples(s.geom, s.photos, v, &vs);
+      for (const auto& x : vs) {
+        grazing_samples += (x.flags & kSampleGrazing) != 0;
+        saturated_samples += (x.flags & kSampleSaturated) != 0;
+        shadowed += (x.flags & kSampleShadowed) != 0;
+      }
+      const VertexModel ref = FitVertexRobust(vs, fo, nullptr, fo.max_cycles);
+      const VertexModel& g = fast[v];
+      ++compared;
+      ASSERT_TRUE(g.params.Albedo().allFinite() && std::isfinite(g.params.ks) && std::isfinite(g.params.shininess))
+          << "vertex " << v;
+      ASSERT_GE(g.params.ks, 0);
+      ASSERT_LE(g.params.ks, kMaxKs);
+      ASSERT_GE(g.params.shininess, kMinShininess);
+      ASSERT_LE(g.params.shininess, kMaxShininess);
+      const bool same = ref.coverage == g.coverage && (ref.params.ks > 0) == (g.params.ks > 0);
+      mismatch += !same;
+      with_lobe += ref.params.ks > 0;
+      if (!same || !(ref.determined & kAlbedoDetermined)) continue;
+      const double da = (ref.params.Albedo() - g.params.Albedo()).cwiseAbs().maxCoeff();
+      worst_albedo = std::max(worst_albedo, da);
+      EXPECT_LT(da, std::max(2e-3 + 0.01 * ref.params.kd, 1.5 * ref.albedo_sigma.maxCoeff())) << "vertex " << v;
+      if (ref.determined & g.determined & kKsDetermined)
+        EXPECT_LT(std::abs(ref.params.ks - g.params.ks), std::max(5e-3 + 0.02 * ref.params.ks, 1.5 * ref.ks_sigma))
+            << "vertex " << v << " ref ks " << ref.params.ks << " +- " << ref.ks_sigma << " alpha "
+            << ref.params.shininess << " | simd ks " << g.params.ks << " alpha " << g.params.shininess;
+      if (ref.determined & g.determined & kShininessDetermined)
+        EXPECT_LT(std::abs(std::log(ref.params.shininess / g.params.shininess)),
+                  std::max(0.05, 1.5 * ref.log_shininess_sigma))
+            << "vertex " << v;
+    }
+    ASSERT_GT(compared, 300);
+    EXPECT_LE(mismatch, compared / 50) << mismatch << " of " << compared << " decisions differ";
+    // The scenes exercise what they are named for.
+    const std::string name = c.name;
+    if (name == "grazing") {
+      EXPECT_GT(grazing_samples, 1000);
+    } else if (name == "saturated") {
+      EXPECT_GT(saturated_samples, 50);
+    } else if (name == "concave_shadowed") {
+      EXPECT_GT(shadowed, 1000);
+    } else if (name == "pure_diffuse") {
+      EXPECT_LT(with_lobe, compared / 20);
+    } else if (name == "sphere") {
+      EXPECT_GT(with_lobe, 100);
+    }
+    std::cout << c.name << " (" << f.IsaName() << "): " << compared << " vertices, " << mismatch
+              << " differing decisions, worst albedo difference " << worst_albedo << "\n";
+  }
+}
+
+// The benchmark kernel (fixed cycles, no early exit) does what the reference's
+// RunFixedCycles does: from the same warm start, the same final cost.
+TEST_P(SimdParity, FixedCyclesReachTheReferenceCost) {
+  const SyntheticSamples syn = MakeSyntheticSamples(2000, 48, 5);
+  std::vector<PhotoSamples> photos = syn.photos;
+  for (auto& p : photos) QuantizeSamplesToHalf(&p);
+  std::vector<VertexModel> warm(2000);
+  for (int v = 0; v < 2000; ++v) {
+    warm[v].params = syn.truth[v];
+    warm[v].params.ks *= 0.8;
+    warm[v].params.shininess *= 1.2;
+  }
+  SimdFitter f(GetParam());
+  f.SetGeometry(syn.geometry);
+  f.AddPhotos(photos, 0);
+  f.SetStates(warm);
+  const FitOptions fo;
+  f.RunFixedCycles(fo, 6);
+  int close = 0;
+  double sum_fast = 0, sum_ref = 0;
+  std::vector<VertexSample> vs;
+  for (int v = 0; v < 2000; ++v) {
+    GatherVertexSamples(syn.geometry, photos, v, &vs);
+    double ref_cost = 0;
+    RunFixedCycles(vs, fo, RobustParamsFromPhong(warm[v].params), 6, &ref_cost);
+    float theta[5], cost;
+    f.State(v, theta, &cost);
+    const double exact = RobustCost(vs, RobustTheta(theta[0], theta[1], theta[2], theta[3], theta[4]), fo);
+    // The kernel's own float cost is the cost of its theta.
+    EXPECT_NEAR(cost, exact, 1e-4 * exact + 1e-7) << "vertex " << v;
+    close += exact <= ref_cost * (1 + 1e-3) + 1e-7;
+    sum_fast += exact;
+    sum_ref += ref_cost;
+  }
+  // Float and double take the same accept/reject decisions almost everywhere; where
+  // a trial's cost change is below float resolution they part for a cycle or two.
+  EXPECT_GE(close, 1900) << "of 2000 vertices reach the reference's cost (within 0.1%)";
+  EXPECT_LT(sum_fast, sum_ref * (1 + 2e-3)) << "total cost";
+}
+
+// Warm-started bounded refinement per photo, then convergence, equals a full fit.
+TEST_P(SimdParity, IncrementalWarmStartMatchesAFullFit) {
+  const SimulatedCapture cap = Simulate(Base());
+  const SamplerOptions so;
+  const VertexGeometry geom = ComputeVertexGeometry(cap.mesh, cap.camera, so);
+  std::vector<PhotoSamples> photos;
+  const FitOptions fo;
+  SimdFitter f(GetParam());
+  f.SetGeometry(geom);
+  std::vector<VertexModel> inc;
+  for (const auto& p : cap.photos) {
+    PhotoSamples ps = SamplePhoto(cap.mesh, cap.camera, geom, PhotoFromImage(p.image, {}, p.light.photo_path), p.light, so);
+    QuantizeSamplesToHalf(&ps);
+    photos.push_back(std::move(ps));
+    f.AddPhotos(photos, photos.size() - 1);
+    inc = f.Fit(geom, photos, fo, /*warm=*/true, 4);
+  }
+  EXPECT_EQ(f.NumPhotos(), static_cast<int>(cap.photos.size()));
+  EXPECT_EQ(f.StoreBytes(), static_cast<std::size_t>(f.NumPhotos()) * ((cap.mesh.NumVertices() + simd::kSimdLanes - 1) / simd::kSimdLanes) * simd::kSimdLanes * 8);
+  inc = f.Fit(geom, photos, fo, true, fo.max_cycles);
+  const std::vector<VertexModel> full = f.Fit(geom, photos, fo, false, fo.max_cycles);
+  int compared = 0, differ = 0;
+  for (int v = 0; v < cap.mesh.NumVertices(); ++v) {
+    if (!(full[v].determined & kAlbedoDetermined)) continue;
+    ++compared;
+    differ += (inc[v].params.Albedo() - full[v].params.Albedo()).norm() > 3e-3 ||
+              std::abs(inc[v].params.ks - full[v].params.ks) > 5e-3;
+  }
+  ASSERT_GT(compared, 300);
+  EXPECT_LE(differ, compared / 50);
+}
+
+INSTANTIATE_TEST_SUITE_P(Isa, SimdParity, ::testing::Values(SimdIsa::kSse2, SimdIsa::kAvx2),
+                         [](const auto& info) { return info.param == SimdIsa::kSse2 ? "sse2" : "avx2"; });
+
+// Through the Fitter's public API, as the CLI and the daemon use it.
+TEST(SimdBackend, DrivesTheFitterAndNamesItself) {
+  const SimulatedCapture cap = Simulate(Base());
+  FitterOptions fo;
+  Fitter ref(cap.mesh, cap.camera, fo), fast(cap.mesh, cap.camera, fo);
+  auto backend = CreateCpuSimdBackend();
+  fast.SetBackend(backend.get());
+  EXPECT_NE(fast.BackendName().find("cpu-simd"), std::string::npos) << fast.BackendName();
+  for (const auto& p : cap.photos) {
+    const Photo photo = PhotoFromImage(p.image, {}, p.light.photo_path);
+    ref.AddPhoto(photo, p.light);
+    fast.AddPhoto(photo, p.light);
+  }
+  ref.Converge();
+  fast.Converge();
+  int both = 0, close = 0;
+  for (int v = 0; v < cap.mesh.NumVertices(); ++v) {
+    const VertexModel &a = ref.Model()[v], &b = fast.Model()[v];
+    if (!(a.determined & b.determined & kAlbedoDetermined)) continue;
+    ++both;
+    close += (a.params.Albedo() - b.params.Albedo()).cwiseAbs().maxCoeff() < 3e-3;
+  }
+  ASSERT_GT(both, 300);
+  EXPECT_GE(close, both * 97 / 100);
+}
+
+}  // namespace
+}  // namespace glint
