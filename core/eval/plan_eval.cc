@@ -111,6 +111,7 @@ CaptureLoopResult RunCaptureLoop(const Scene& scene, LightStrategy strategy, con
   }
   std::mt19937_64 rng(opts.seed);
   std::uniform_int_distribution<std::size_t> pick(0, cands.size() - 1);
+  PlannerCache plan_cache;  // the candidates' shadow tests, once per capture loop
   for (int k = 0; k < opts.max_photos; ++k) {
     Eigen::Vector3d dir;
     if (k < opts.initial_photos) {
@@ -129,7 +130,7 @@ CaptureLoopResult RunCaptureLoop(const Scene& scene, LightStrategy strategy, con
           po.method = strategy == LightStrategy::kSeedBins ? PlannerMethod::kSeedBins : PlannerMethod::kUncertainty;
           po.top_k = 1;
           const PlanResult plan = SuggestLights(mesh, cap.camera, geom, fitter.Photos(), fitter.Model(),
-                                                fo.fit, fo.sampler, po);
+                                                fo.fit, fo.sampler, po, &plan_cache);
           dir = plan.suggestions.empty() ? cands[pick(rng)] : plan.suggestions.front().dir_rti;
           break;
         }

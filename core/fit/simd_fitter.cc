@@ -103,7 +103,7 @@ void SimdFitter::AddPhotos(const std::vector<PhotoSamples>& photos, std::size_t 
 
 std::size_t SimdFitter::StoreBytes() const { return store_.size() * num_batches_ * sizeof(simd::SampleBlock); }
 
-double SimdFitter::Run(const FitOptions& o, bool warm, int max_iterations, int fixed_cycles) {
+double SimdFitter::Run(const FitOptions& o, bool warm, int max_iterations, int fixed_cycles, bool minimize_only) {
   const double t0 = Now();
   if (num_batches_ == 0) return 0;
   std::vector<const simd::SampleBlock*> photo_ptrs(store_.size());
@@ -130,6 +130,7 @@ double SimdFitter::Run(const FitOptions& o, bool warm, int max_iterations, int f
   a.max_iterations = max_iterations;
   a.warm = warm;
   a.fixed_cycles = fixed_cycles;
+  a.minimize_only = minimize_only;
   const std::size_t scratch = simd::ScratchFloats(a.num_photos);
   // Small chunks: batches differ in cost (LM lanes run until their last lane is done).
   ParallelFor(num_batches_, [&](std::size_t b, std::size_t e) {
@@ -142,13 +143,15 @@ double SimdFitter::Run(const FitOptions& o, bool warm, int max_iterations, int f
 }
 
 double SimdFitter::RunKernel(const FitOptions& o, bool warm, int max_iterations) {
-  return Run(o, warm, max_iterations, 0);
+  return Run(o, warm, max_iterations, 0, false);
 }
+
+double SimdFitter::RunMinimizer(const FitOptions& o, int max_iterations) { return Run(o, true, max_iterations, 0, true); }
 
 std::vector<VertexModel> SimdFitter::Fit(const VertexGeometry& geom, const std::vector<PhotoSamples>& samples,
                                          const FitOptions& o, bool warm, int max_iterations) {
   assert(samples.size() == static_cast<std::size_t>(NumPhotos()));
-  Run(o, warm, max_iterations, 0);
+  Run(o, warm, max_iterations, 0, false);
   std::vector<VertexModel> out(num_vertices_, UndeterminedVertex());
   ParallelFor(num_vertices_, [&](std::size_t b, std::size_t e) {
     std::vector<VertexSample> vs;
@@ -180,7 +183,7 @@ void SimdFitter::SetStates(const std::vector<VertexModel>& models) {
   }
 }
 
-double SimdFitter::RunFixedCycles(const FitOptions& o, int cycles) { return Run(o, true, 0, cycles); }
+double SimdFitter::RunFixedCycles(const FitOptions& o, int cycles) { return Run(o, true, 0, cycles, false); }
 
 void SimdFitter::State(int v, float theta[5], float* cost) const {
   for (int k = 0; k < 5; ++k) theta[k] = theta_[k][v];

@@ -57,6 +57,9 @@ class SimdFitter {
                                const FitOptions& options, bool warm, int max_iterations);
   // The kernel alone (no finishing): wall seconds.
   double RunKernel(const FitOptions& options, bool warm, int max_iterations);
+  // Projected LM alone (MinimizeRobust) from the state set by SetStates, for every
+  // vertex with a usable lit sample: wall seconds.
+  double RunMinimizer(const FitOptions& options, int max_iterations);
 
   // Benchmarks: sets every vertex's state to `models` (a warm start), then runs
   // exactly `cycles` LM cycles per vertex; returns the wall seconds.
@@ -66,7 +69,7 @@ class SimdFitter {
   void State(int v, float theta[5], float* cost) const;
 
  private:
-  double Run(const FitOptions& options, bool warm, int max_iterations, int fixed_cycles);
+  double Run(const FitOptions& options, bool warm, int max_iterations, int fixed_cycles, bool minimize_only);
 
   SimdIsa isa_;
   simd::FitBatchesFn kernel_;

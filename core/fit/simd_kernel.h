@@ -46,6 +46,8 @@ struct KernelArgs {
   int max_iterations = 40;
   bool warm = false;                 // start from the state where its bit 1 is set
   int fixed_cycles = 0;              // > 0: benchmark mode, exactly this many LM cycles from the state
+  bool minimize_only = false;        // LM from the state for every vertex with a usable lit sample
+                                     // (MinimizeRobust: no class, no linear start)
   float* scratch = nullptr;          // ScratchFloats(num_photos) floats, one batch's decoded samples
 };
 

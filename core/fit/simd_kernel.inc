@@ -503,13 +503,15 @@ void FitBatch(const KernelArgs& a, std::size_t batch) {
   // Classes: none (no usable lit sample), diffuse (no specular sample), full.
   int32_t cls_diffuse[W], cls_full[W], need_init[W], warm[W];
   for (int l = 0; l < W; ++l) {
-    cls_diffuse[l] = usable[l] > 0 && specular[l] == 0 ? 1 : 0;
-    cls_full[l] = usable[l] > 0 && specular[l] > 0 ? 1 : 0;
-    warm[l] = cls_full[l] && a.warm && (status_in[l] & 2) ? 1 : 0;
+    const int32_t lit = usable[l] > 0 ? 1 : 0, spec = specular[l] > 0 ? 1 : 0, only = a.minimize_only ? 1 : 0;
+    cls_diffuse[l] = lit & !spec & !only;
+    cls_full[l] = lit & (spec | only);
+    warm[l] = cls_full[l] & ((a.warm || a.minimize_only) && (status_in[l] & 2) ? 1 : 0);
   }
   Theta start = th;
   Project(&start);
-  for (int l = 0; l < W; ++l) need_init[l] = cls_full[l] && (!warm[l] || start.t[3][l] == 0.f) ? 1 : 0;
+  for (int l = 0; l < W; ++l)
+    need_init[l] = cls_full[l] & !a.minimize_only & ((!warm[l]) | (start.t[3][l] == 0.f ? 1 : 0));
   float diffuse[3][W] = {};
   if (Any(cls_diffuse) || Any(need_init)) DiffuseAlbedo<kLoss>(bt, s, diffuse);
   for (int l = 0; l < W; ++l) {

@@ -158,6 +158,7 @@ void PlannerOptions::Check() const {
   GLINT_CHECK_INPUT(bin_size_deg >= 1 && bin_size_deg <= 45, "planner: bin_size_deg must be in 1..45");
   GLINT_CHECK_INPUT(noise_sigma > 0 && stop_gain >= 0 && min_separation_deg >= 0, "planner: bad noise or thresholds");
   GLINT_CHECK_INPUT(shadow_resolution >= 16 && shadow_resolution <= 4096, "planner: shadow_resolution in 16..4096");
+  GLINT_CHECK_INPUT(max_plan_vertices >= 0, "planner: max_plan_vertices must be >= 0");
 }
 
 std::vector<Eigen::Vector3d> CandidateDirections(const PlannerOptions& o) {
@@ -180,7 +181,8 @@ std::vector<Eigen::Vector3d> CandidateDirections(const PlannerOptions& o) {
 
 PlanResult SuggestLights(const Mesh& mesh, const Camera& camera, const VertexGeometry& geom,
                          const std::vector<PhotoSamples>& photos, const std::vector<VertexModel>& model,
-                         const FitOptions& fo, const SamplerOptions& so, const PlannerOptions& po) {
+                         const FitOptions& fo, const SamplerOptions& so, const PlannerOptions& po,
+                         PlannerCache* cache) {
   po.Check();
   PlanResult result;
   const std::vector<Eigen::Vector3d> cands = CandidateDirections(po);
@@ -259,6 +261,32 @@ PlanResult SuggestLights(const Mesh& mesh, const Camera& camera, const VertexGeo
       all.push_back(s);
     }
   } else {
+    // The evaluated vertices and the area each stands for: every visible vertex with
+    // its own area, or a systematic area-proportional sample of max_plan_vertices
+    // draws (a vertex drawn k times stands for k equal shares of the visible area).
+    std::vector<double> weight;
+    if (po.max_plan_vertices > 0 && static_cast<int>(verts.size()) > po.max_plan_vertices) {
+      const int m = po.max_plan_vertices;
+      const double share = visible_area / m;
+      std::vector<int> sel;
+      double cum = 0;
+      int next = 0;
+      for (int v : verts) {
+        cum += area[v];
+        int k = 0;
+        while (next < m && (next + 0.5) * share < cum) {
+          ++k;
+          ++next;
+        }
+        if (k > 0) {
+          sel.push_back(v);
+          weight.push_back(k * share);
+        }
+      }
+      verts = std::move(sel);
+    } else {
+      for (int v : verts) weight.push_back(area[v]);
+    }
     // Current information per vertex from its usable samples, at the plan parameters.
     std::vector<Mat5> info(verts.size());
     std::vector<PlanParams> pp(verts.size());
@@ -282,9 +310,36 @@ PlanResult SuggestLights(const Mesh& mesh, const Camera& camera, const VertexGeo
     ShadowMapOptions smo = so.shadow;
     smo.resolution = po.shadow_resolution;
     const Eigen::Vector3d light_rgb = photos.empty() ? Eigen::Vector3d::Ones() : photos.back().light_rgb;
-    for (const auto& c : cands) {
+    PlannerCache local;
+    PlannerCache& pc = cache ? *cache : local;
+    const bool reuse = pc.mesh == &mesh && pc.num_vertices == n && pc.shadow_resolution == smo.resolution &&
+                       pc.cast_shadows == so.cast_shadows && pc.candidates == cands && pc.vertices == verts;
+    if (!reuse) {
+      pc.mesh = &mesh;
+      pc.num_vertices = n;
+      pc.shadow_resolution = smo.resolution;
+      pc.cast_shadows = so.cast_shadows;
+      pc.candidates = cands;
+      pc.vertices = verts;
+      pc.occluded.assign(cands.size(), std::vector<uint8_t>(verts.size(), 0));
+      if (so.cast_shadows) {
+        for (std::size_t ci = 0; ci < cands.size(); ++ci) {
+          const Eigen::Vector3d l = world_dir(cands[ci]);
+          const ShadowMap shadow(mesh, l, smo);
+          ParallelFor(verts.size(), [&](std::size_t b, std::size_t e) {
+            for (std::size_t i = b; i < e; ++i) {
+              const int v = verts[i];
+              const double nl = geom.normal_world[v].dot(l);
+              pc.occluded[ci][i] = nl > 0 && shadow.Occluded(mesh.positions[v].cast<double>(), nl) ? 1 : 0;
+            }
+          }, 1024);
+        }
+      }
+    }
+    for (std::size_t ci = 0; ci < cands.size(); ++ci) {
+      const Eigen::Vector3d& c = cands[ci];
       const Eigen::Vector3d l = world_dir(c);
-      const ShadowMap shadow(mesh, l, smo);
+      const std::vector<uint8_t>& occluded = pc.occluded[ci];
       std::mutex mu;
       double gain = 0;
       ParallelFor(verts.size(), [&](std::size_t b, std::size_t e) {
@@ -300,10 +355,10 @@ PlanResult SuggestLights(const Mesh& mesh, const Camera& camera, const VertexGeo
           const double peak = (pp[i].albedo.maxCoeff() * nl + pp[i].ks * SpecularLobe(re, pp[i].alpha)) *
                               light_rgb.maxCoeff();
           if (peak >= 0.98) continue;
-          if (so.cast_shadows && shadow.Occluded(mesh.positions[v].cast<double>(), nl)) continue;
+          if (occluded[i]) continue;
           Mat5 h = info[i];
           AddSampleInfo(pp[i], nl, re, light_rgb, inv_var, cos_cone, &h);
-          g += area[v] * (score[i] - Score(h, pp[i]));
+          g += weight[i] * (score[i] - Score(h, pp[i]));
         }
         std::lock_guard<std::mutex> lock(mu);
         gain += g;

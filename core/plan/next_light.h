@@ -51,6 +51,10 @@ struct PlannerOptions {
   double bin_size_deg = 10;       // seed bins: elevation band height and azimuth width at the horizon
   double noise_sigma = 0.01;      // per-channel noise assumed for the expected information
   int shadow_resolution = 256;    // candidate shadow maps (uncertainty method)
+  // Uncertainty method: the expected gain is estimated on at most this many visible
+  // vertices, drawn once by systematic sampling with probability proportional to
+  // area (each standing for an equal share of the visible area); 0: every vertex.
+  int max_plan_vertices = 8192;
   double stop_gain = 2e-4;        // stop when the best photo would lower the area-mean uncertainty by less
   // Prior parameters where the fit does not determine them yet (the information a new
   // photo would bring is evaluated at these).
@@ -72,12 +76,28 @@ struct PlanResult {
   std::string reason;                        // why stop (or empty)
 };
 
+// What the uncertainty planner can keep between calls of one session (the mesh and
+// camera do not change): the vertices it evaluates and, per candidate direction,
+// which of them that light's shadow map occludes. Used only while the mesh, the
+// candidates, the vertex selection and the shadow options are the same; rebuilt
+// otherwise. Not thread-safe: one per planner thread.
+struct PlannerCache {
+  const Mesh* mesh = nullptr;
+  int num_vertices = 0;
+  int shadow_resolution = 0;
+  bool cast_shadows = true;
+  std::vector<Eigen::Vector3d> candidates;
+  std::vector<int> vertices;                   // the evaluated vertices
+  std::vector<std::vector<uint8_t>> occluded;  // [candidate][i]: 1 when vertices[i] is in cast shadow
+};
+
 // Suggests the next lights for a session: its mesh, camera, the samples so far and
-// the current fit. Never returns a direction the rig limits forbid.
+// the current fit. Never returns a direction the rig limits forbid. With a cache
+// (optional) the candidates' shadow tests are computed once per session.
 PlanResult SuggestLights(const Mesh& mesh, const Camera& camera, const VertexGeometry& geom,
                          const std::vector<PhotoSamples>& photos, const std::vector<VertexModel>& model,
                          const FitOptions& fit_options, const SamplerOptions& sampler_options,
-                         const PlannerOptions& options);
+                         const PlannerOptions& options, PlannerCache* cache = nullptr);
 
 // The candidate directions the planner considers (allowed by the limits).
 std::vector<Eigen::Vector3d> CandidateDirections(const PlannerOptions& options);

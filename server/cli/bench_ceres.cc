@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "core/fit/robust_fit.h"
+#include "core/fit/simd_fitter.h"
 #include "core/model/phong.h"
 #include "core/sim/synthetic_samples.h"
 #include "core/util/error.h"
@@ -42,7 +43,10 @@ int RunBenchCeres(const std::vector<std::string>& argv, std::ostream& out, std::
   Args args(argv, {"vertices", "photos"}, {});
   const int n = args.GetInt("vertices", 2000), p = args.GetInt("photos", 64);
   GLINT_CHECK_INPUT(n > 0 && p > 0, "bench-ceres: sizes must be positive");
-  const SyntheticSamples syn = MakeSyntheticSamples(n, p, 3);
+  SyntheticSamples syn = MakeSyntheticSamples(n, p, 3);
+  // Half-precision samples for every solver: the 8-byte store of the vectorised path
+  // holds them so, and all three then solve exactly the same problem.
+  for (auto& ph : syn.photos) QuantizeSamplesToHalf(&ph);
   FitOptions o;
   std::vector<std::vector<VertexSample>> samples(n);
   std::vector<RobustTheta> start(n);
@@ -96,20 +100,44 @@ int RunBenchCeres(const std::vector<std::string>& argv, std::ostream& out, std::
     }
   }, 16);
   const double ceres_s = Now() - t0;
-  double sum_ours = 0, sum_ceres = 0;
-  int ours_lower = 0;
+  // The vectorised float path (cpu-simd) from the same start, its final theta's cost
+  // evaluated in double on the same samples.
+  SimdFitter simd;
+  simd.SetGeometry(syn.geometry);
+  simd.AddPhotos(syn.photos, 0);
+  std::vector<VertexModel> start_models(n);
+  for (int v = 0; v < n; ++v) start_models[v].params = PhongFromRobustParams(start[v]);
+  simd.SetStates(start_models);
+  const double simd_s = simd.RunMinimizer(o, o.max_cycles);
+  std::vector<double> simd_cost(n);
+  ParallelFor(n, [&](std::size_t b, std::size_t e) {
+    for (std::size_t v = b; v < e; ++v) {
+      float theta[5], cost;
+      simd.State(static_cast<int>(v), theta, &cost);
+      simd_cost[v] = RobustCost(samples[v], RobustTheta(theta[0], theta[1], theta[2], theta[3], theta[4]), o);
+    }
+  });
+  double sum_ours = 0, sum_ceres = 0, sum_simd = 0;
+  int ours_lower = 0, simd_lower = 0;
   for (int v = 0; v < n; ++v) {
     sum_ours += ours_cost[v];
     sum_ceres += ceres_cost[v];
+    sum_simd += simd_cost[v];
     ours_lower += ours_cost[v] <= ceres_cost[v] * (1 + 1e-6) + 1e-12;
+    // Float resolves relative cost changes down to ~1e-6 (its tolerance).
+    simd_lower += simd_cost[v] <= ceres_cost[v] * (1 + 1e-5) + 1e-12;
   }
   char buf[512];
   std::snprintf(buf, sizeof buf,
-                "Phong per-vertex fit, %d vertices x %d photos (synthetic, 1%% noise), Cauchy loss, same start\n\n"
-                "| solver | seconds | final cost (sum) | vertices at <= the other's cost |\n|---|---|---|---|\n"
+                "Phong per-vertex fit, %d vertices x %d photos (synthetic, 1%% noise, half-precision samples), Cauchy "
+                "loss, same start\n\n"
+                "| solver | seconds | final cost (sum) | vertices at <= the Ceres cost |\n|---|---|---|---|\n"
                 "| glint (projected LM, closed-form Jacobian) | %.3f | %.6f | %d of %d |\n"
-                "| ceres (LM, DENSE_QR, autodiff) | %.3f | %.6f | |\n\nspeed-up: %.1fx\n",
-                n, p, ours_s, sum_ours, ours_lower, n, ceres_s, sum_ceres, ceres_s / ours_s);
+                "| ceres (LM, DENSE_QR, autodiff) | %.3f | %.6f | |\n"
+                "| glint cpu-simd (float, %s, projected LM) | %.3f | %.6f | %d of %d (within 1e-5) |\n\n"
+                "speed-up over Ceres: glint %.1fx, glint cpu-simd %.1fx\n",
+                n, p, ours_s, sum_ours, ours_lower, n, ceres_s, sum_ceres, simd.IsaName(), simd_s, sum_simd,
+                simd_lower, n, ceres_s / ours_s, ceres_s / simd_s);
   out << buf;
   return 0;
 }

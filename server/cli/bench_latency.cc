@@ -60,8 +60,14 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
   std::vector<SimulatedPhoto> shots;
   for (int i = 0; i < photos; ++i) shots.push_back(big.Render(dirs[i], i));
   std::string note;
+  const std::string backend_name = args.Get("backend", "cpu");
+  GLINT_CHECK_INPUT(backend_name == "cpu" || backend_name == "cpu-simd" || backend_name == "gl" || backend_name == "auto",
+                    "--backend must be cpu, cpu-simd, gl or auto (got '" << backend_name << "')");
   std::unique_ptr<FitBackend> backend = gpu::CreateBackend(
-      args.Get("backend", "cpu") == "gl" ? Backend::kGl : args.Get("backend", "cpu") == "auto" ? Backend::kAuto : Backend::kCpu,
+      args.Get("backend", "cpu") == "gl"         ? Backend::kGl
+      : args.Get("backend", "cpu") == "auto"     ? Backend::kAuto
+      : args.Get("backend", "cpu") == "cpu-simd" ? Backend::kCpuSimd
+                                                 : Backend::kCpu,
       &note);
   FitterOptions fo;
   Fitter fitter(big.Capture().mesh, big.Capture().camera, fo);
@@ -69,6 +75,17 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
   PlannerOptions po;
   po.num_candidates = args.GetInt("candidates", po.num_candidates);
   std::vector<double> t_sample, t_fit, t_cov, t_bins, t_unc, t_total_bins, t_total_unc;
+  // Session setup, before the first photo (the mesh and camera are known then): the
+  // uncertainty planner's per-candidate shadow tests, kept in its cache.
+  PlannerCache plan_cache;
+  double setup_s = 0;
+  if (planner != "bins") {
+    po.method = PlannerMethod::kUncertainty;
+    const auto a = std::chrono::steady_clock::now();
+    SuggestLights(fitter.GetMesh(), fitter.GetCamera(), fitter.Geometry(), fitter.Photos(), fitter.Model(), fo.fit,
+                  fo.sampler, po, &plan_cache);
+    setup_s = Seconds(a, std::chrono::steady_clock::now());
+  }
   for (int i = 0; i < photos; ++i) {
     const Photo photo = PhotoFromImage(shots[i].image, PhotoOptions{}, shots[i].light.photo_path);
     const auto t0 = std::chrono::steady_clock::now();
@@ -86,11 +103,11 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
                     fo.sampler, po);
       bins = Seconds(a, std::chrono::steady_clock::now());
     }
-    if (planner != "bins" && (i % 8 == 7 || i == photos - 1)) {  // the slow planner on every 8th photo
+    if (planner != "bins") {
       po.method = PlannerMethod::kUncertainty;
       const auto a = std::chrono::steady_clock::now();
       SuggestLights(fitter.GetMesh(), fitter.GetCamera(), fitter.Geometry(), fitter.Photos(), fitter.Model(), fo.fit,
-                    fo.sampler, po);
+                    fo.sampler, po, &plan_cache);
       unc = Seconds(a, std::chrono::steady_clock::now());
       t_unc.push_back(unc);
     }
@@ -99,6 +116,7 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
     t_cov.push_back(Seconds(t2, t3));
     t_bins.push_back(bins);
     t_total_bins.push_back(Seconds(t0, t3) + bins);
+    if (unc > 0) t_total_unc.push_back(Seconds(t0, t3) + unc);
     err << "\rphoto " << (i + 1) << "/" << photos << std::flush;
   }
   err << "\n";
@@ -115,7 +133,15 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
   row("coverage summary", t_cov);
   if (planner != "uncertainty") row("next light, seed bins", t_bins);
   if (planner != "uncertainty") row("total with seed bins", t_total_bins);
-  if (planner != "bins") row("next light, uncertainty planner (every 8th photo)", t_unc);
+  if (planner != "bins") row("next light, uncertainty planner", t_unc);
+  if (planner != "bins") row("total with the uncertainty planner", t_total_unc);
+  if (planner != "bins") {
+    std::snprintf(buf, sizeof buf,
+                  "\nsession setup, once before the first photo: %.0f ms (the uncertainty planner's %d candidate shadow "
+                  "tests, cached; planner evaluated on %d area-sampled vertices)\n",
+                  1e3 * setup_s, po.num_candidates, po.max_plan_vertices);
+    out << buf;
+  }
   return 0;
 }
 

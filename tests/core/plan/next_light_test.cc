@@ -122,6 +122,53 @@ TEST(SuggestLights, AShadowedRegionDrawsTheSuggestionTowardsLightsThatReachIt) {
   EXPECT_LT(lit_fraction(RtiFromAzEl(180, 25)), 0.2);
 }
 
+// The cache (per-candidate shadow tests kept between calls) changes nothing; and an
+// area-proportional subset of vertices estimates the same gains and the same best
+// directions as every vertex.
+TEST(SuggestLights, CacheAndVertexSubsetKeepTheSuggestions) {
+  const CaptureRenderer r(SmallScene(BuiltinMesh::kConcave, 3, 128));
+  std::vector<Eigen::Vector3d> lights;
+  for (double az : {150.0, 170.0, 190.0, 210.0})
+    for (double el : {20.0, 35.0}) lights.push_back(RtiFromAzEl(az, el));
+  auto f = Session(r, lights);
+  int visible = 0;
+  for (int v = 0; v < f->GetMesh().NumVertices(); ++v) visible += f->Geometry().visible[v];
+  PlannerOptions all;
+  all.num_candidates = 96;
+  all.top_k = 5;
+  all.max_plan_vertices = 0;
+  auto plan = [&](const PlannerOptions& po, PlannerCache* cache) {
+    return SuggestLights(f->GetMesh(), f->GetCamera(), f->Geometry(), f->Photos(), f->Model(), FitOptions{},
+                         SamplerOptions{}, po, cache);
+  };
+  const PlanResult full = plan(all, nullptr);
+  PlannerCache cache;
+  const PlanResult cached1 = plan(all, &cache), cached2 = plan(all, &cache);
+  EXPECT_LE(cache.vertices.size(), static_cast<std::size_t>(visible));
+  EXPECT_GT(cache.vertices.size(), static_cast<std::size_t>(visible) / 2);
+  ASSERT_EQ(full.suggestions.size(), cached2.suggestions.size());
+  for (std::size_t i = 0; i < full.suggestions.size(); ++i) {
+    EXPECT_EQ(full.suggestions[i].dir_rti, cached1.suggestions[i].dir_rti);
+    EXPECT_EQ(full.suggestions[i].dir_rti, cached2.suggestions[i].dir_rti);
+    EXPECT_DOUBLE_EQ(full.suggestions[i].expected_gain, cached2.suggestions[i].expected_gain);
+  }
+  PlannerOptions sub = all;
+  sub.max_plan_vertices = visible / 4;
+  PlannerCache sub_cache;
+  const PlanResult part = plan(sub, &sub_cache);
+  EXPECT_LE(sub_cache.vertices.size(), static_cast<std::size_t>(sub.max_plan_vertices));
+  EXPECT_GT(sub_cache.vertices.size(), static_cast<std::size_t>(sub.max_plan_vertices) / 2);
+  ASSERT_FALSE(part.suggestions.empty());
+  // The subset's best direction is one of the full evaluation's top 5, and its gain
+  // estimate is within 15% of the full one.
+  bool among = false;
+  for (const auto& s : full.suggestions) among |= s.dir_rti == part.suggestions.front().dir_rti;
+  EXPECT_TRUE(among) << "subset best az " << part.suggestions.front().azel.azimuth_deg << " el "
+                     << part.suggestions.front().azel.elevation_deg;
+  EXPECT_NEAR(part.suggestions.front().gain_fraction, full.suggestions.front().gain_fraction,
+              0.15 * full.suggestions.front().gain_fraction);
+}
+
 TEST(SuggestLights, SaysStopWhenMorePhotosNoLongerHelp) {
   const CaptureRenderer r(SmallScene(BuiltinMesh::kSphere, 3, 96));
   auto few = Session(r, {{0.3, 0.2, 0.93}, {-0.5, 0.3, 0.8}});

@@ -25,6 +25,11 @@ TEST(BenchCeres, GlintReachesTheCostCeresReaches) {
   std::smatch ceres;
   ASSERT_TRUE(std::regex_search(s, ceres, std::regex(R"(ceres[^|]*\| [0-9.]+ \| ([0-9.]+) \|)"))) << t;
   EXPECT_LE(std::stod(costs[1]), std::stod(ceres[1]) * 1.001) << t;
+  // The vectorised float path reaches the same cost too.
+  std::smatch simd;
+  ASSERT_TRUE(std::regex_search(s, simd, std::regex(R"(cpu-simd[^|]*\| [0-9.]+ \| ([0-9.]+) \| (\d+) of)"))) << t;
+  EXPECT_LE(std::stod(simd[1]), std::stod(ceres[1]) * 1.001) << t;
+  EXPECT_GE(std::stoi(simd[2]), total * 90 / 100) << t;
 }
 
 }  // namespace
