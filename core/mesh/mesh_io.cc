@@ -203,6 +203,13 @@ bool ParsePlyHeader(std::istream& in, const std::string& path, PlyHeader* h) {
   GLINT_CHECK_INPUT(end_found, path << ": PLY header has no end_header (truncated or corrupt)");
   GLINT_CHECK_INPUT(h->format == "ascii" || h->format == "binary_little_endian" || h->format == "binary_big_endian",
                     path << ": unknown PLY format '" << h->format << "'");
+  for (const auto& e : h->elements) {
+    GLINT_CHECK_INPUT(e.count < (1LL << 31), path << ": PLY element '" << e.name << "' declares " << e.count
+                                                  << " items (more than 2^31: corrupt)");
+    // Items without properties take no bytes, so the size check below cannot bound them.
+    GLINT_CHECK_INPUT(e.count == 0 || !e.props.empty(), path << ": PLY element '" << e.name << "' declares " << e.count
+                                                              << " items but no properties (corrupt header)");
+  }
   // The smallest body the header allows: binary, each scalar's size and each list's
   // count; ascii, one character and one separator per value.
   const std::streampos body = in.tellg();

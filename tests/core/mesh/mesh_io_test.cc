@@ -369,6 +369,18 @@ TEST(ReadMeshErrors, HugeElementCountIsRefusedWithoutAllocating) {
   }
 }
 
+TEST(ReadMeshErrors, CountsNoFileCanBackAreRefused) {
+  TempDir dir;
+  // Items without properties take no bytes, so only the header can refuse them.
+  const std::string bare = dir.File("bare.ply");
+  WriteTextFile(bare, "ply\nformat binary_little_endian 1.0\nelement vertex 99999999999\nend_header\n");
+  ExpectReadMeshInputError(bare);
+  const std::string over = dir.File("over.ply");
+  WriteTextFile(over, "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                      "property float z\nelement face 99999999999\nend_header\n0 0 0\n1 0 0\n0 1 0\n");
+  ExpectReadMeshInputError(over);
+}
+
 TEST(ReadMeshErrors, PlyWithoutEndHeader) {
   TempDir dir;
   const std::string path = dir.File("noend.ply");
