@@ -6,10 +6,26 @@ packages=(build-essential cmake pkg-config
   libopencv-dev libopencv-contrib-dev libopenmesh-dev libglm-dev nlohmann-json3-dev
   libgtest-dev libeigen3-dev libepoxy-dev libegl-dev libegl-mesa0 libgl1-mesa-dri
   libcpp-httplib-dev libceres-dev)
+# The web console's end-to-end tests (tests/web): node runs them, Debian's chromium is the browser
+# (nodejs and npm from Debian unless a node with its npm is already installed).
+packages+=(chromium)
+command -v node > /dev/null || packages+=(nodejs)
+command -v npm > /dev/null || packages+=(npm)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
+# playwright-core (npm, pinned by tests/web/package-lock.json) for the web e2e tests.
+install_web_test_deps() {
+  local web_tests
+  web_tests="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/tests/web"
+  if [ ! -f "$web_tests/node_modules/playwright-core/package.json" ] && command -v npm > /dev/null; then
+    echo "install-deps: npm ci in tests/web (playwright-core)"
+    (cd "$web_tests" && npm ci --no-audit --no-fund --loglevel=error) ||
+      echo "install-deps: npm ci failed: the web e2e tests will skip"
+  fi
+}
+trap install_web_test_deps EXIT
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all packages present"
   exit 0

@@ -1,0 +1,383 @@
+// End-to-end tests of the web console (web/) in a real browser: Debian's chromium driven
+// by playwright-core, against a real glintd (simulated camera) on 127.0.0.1.
+//
+//   node tests/web/e2e.test.mjs --glintd BUILD/server/glintd --web web \
+//        --phong-reference BUILD/tests/web/glint_web_phong_reference --artifacts BUILD/web-artifacts
+//
+// Exits 77 (ctest: skipped, with the reason printed) when chromium or playwright-core
+// cannot be had. The browser may reach 127.0.0.1 only: every other request is aborted
+// and counted, and the test fails if the page tried any.
+import { spawn, spawnSync, execFileSync } from 'node:child_process';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import { test, after, before } from 'node:test';
+import assert from 'node:assert/strict';
+import { fileURLToPath, pathToFileURL } from 'node:url';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const root = path.resolve(here, '../..');
+const arg = (name, fallback) => {
+  const i = process.argv.indexOf(`--${name}`);
+  return i > 0 ? process.argv[i + 1] : fallback;
+};
+const opts = {
+  glintd: arg('glintd', path.join(root, 'build/server/glintd')),
+  web: path.resolve(arg('web', path.join(root, 'web'))),
+  phongReference: arg('phong-reference', path.join(root, 'build/tests/web/glint_web_phong_reference')),
+  artifacts: path.resolve(arg('artifacts', path.join(root, 'build/web-artifacts'))),
+  chromium: process.env.GLINT_CHROMIUM || '/usr/bin/chromium',
+  photos: 6,
+};
+
+function skip(reason) {
+  console.log(`SKIPPED: web e2e: ${reason}`);
+  process.exit(77);
+}
+
+// --- prerequisites (a missing one skips, visibly) ----------------------------
+if (Number(process.versions.node.split('.')[0]) < 18) skip(`node ${process.version} is too old (needs 18)`);
+if (!fs.existsSync(opts.chromium)) skip(`no chromium at ${opts.chromium} (apt-get install chromium)`);
+for (const [what, p] of [['glintd', opts.glintd], ['the Phong reference', opts.phongReference]])
+  if (!fs.existsSync(p)) throw new Error(`${what} not found at ${p} (build first)`);
+const pwEntry = path.join(here, 'node_modules/playwright-core/index.mjs');
+if (!fs.existsSync(pwEntry)) {
+  console.log('web e2e: playwright-core missing, running npm ci in tests/web');
+  const r = spawnSync('npm', ['ci', '--no-audit', '--no-fund'], { cwd: here, stdio: 'inherit' });
+  if (r.status !== 0 || !fs.existsSync(pwEntry)) skip('playwright-core is not installed and npm ci failed (no npm registry?)');
+}
+const { chromium } = await import(pathToFileURL(pwEntry).href);
+const { parsePly, parsePlyHeader } = await import(pathToFileURL(path.join(opts.web, 'js/ply.js')).href);
+
+fs.rmSync(opts.artifacts, { recursive: true, force: true });
+fs.mkdirSync(opts.artifacts, { recursive: true });
+
+const OPERATOR = 'op-e2e-token-0123456789abcdef';
+const VIEWER = 'viewer-e2e-token-0123456789ab';
+const dataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'glint-web-e2e-'));
+let daemon = null, base = '', port = 0, browser = null;
+const blocked = [];  // requests the page tried outside 127.0.0.1
+const pageErrors = [];
+
+async function startDaemon(fixedPort = 0) {
+  const args = ['--bind', '127.0.0.1', '--port', String(fixedPort), '--data-dir', dataDir, '--web-dir', opts.web,
+    '--demo-scene', path.join(here, 'scene.json'), '--planner', 'uncertainty', '--planner-candidates', '48',
+    '--tokens', `operator:${OPERATOR}:e2e-operator,viewer:${VIEWER}:e2e-viewer`];
+  const p = spawn(opts.glintd, args, { stdio: ['ignore', 'pipe', 'pipe'] });
+  const log = fs.createWriteStream(path.join(opts.artifacts, 'glintd.log'), { flags: 'a' });
+  p.stderr.pipe(log);
+  const found = await new Promise((resolve, reject) => {
+    let out = '';
+    const timer = setTimeout(() => reject(new Error(`glintd did not start within 30 s: ${out}`)), 30000);
+    p.stdout.on('data', (d) => {
+      out += d;
+      log.write(d);
+      const m = /listening on http:\/\/127\.0\.0\.1:(\d+)/.exec(out);
+      if (m) { clearTimeout(timer); resolve(Number(m[1])); }
+    });
+    p.on('exit', (code) => { clearTimeout(timer); reject(new Error(`glintd exited with ${code} before listening`)); });
+  });
+  daemon = p;
+  port = found;
+  base = `http://127.0.0.1:${port}`;
+}
+
+async function stopDaemon() {
+  if (!daemon) return;
+  const p = daemon;
+  daemon = null;
+  const exited = new Promise((r) => p.once('exit', r));
+  p.kill('SIGTERM');
+  const t = setTimeout(() => p.kill('SIGKILL'), 10000);
+  await exited;
+  clearTimeout(t);
+}
+
+async function newContext(viewport, token) {
+  const ctx = await browser.newContext({ viewport, deviceScaleFactor: 1, hasTouch: true, acceptDownloads: true });
+  await ctx.route('**/*', (route) => {
+    const u = new URL(route.request().url());
+    if (u.hostname === '127.0.0.1' || u.protocol === 'blob:' || u.protocol === 'data:') return route.continue();
+    blocked.push(route.request().url());
+    return route.abort('blockedbyclient');
+  });
+  if (token) await ctx.addInitScript((t) => localStorage.setItem('glint.token', t), token);
+  return ctx;
+}
+
+async function openPage(ctx, hash = '') {
+  const page = await ctx.newPage();
+  page.on('pageerror', (e) => pageErrors.push(String(e)));
+  page.on('console', (m) => { if (m.type() === 'error') pageErrors.push(`console: ${m.text()}`); });
+  await page.goto(`${base}/${hash}`);
+  await page.waitForSelector('body[data-ready=true]');
+  return page;
+}
+
+const shot = (page, name) => page.screenshot({ path: path.join(opts.artifacts, `${name}.png`), fullPage: true });
+const api = async (method, p, token, body) => {
+  const res = await fetch(`${base}/api/v1${p}`, {
+    method, headers: { ...(token ? { Authorization: `Bearer ${token}` } : {}), ...(body ? { 'Content-Type': 'application/json' } : {}) },
+    body: body ? JSON.stringify(body) : undefined,
+  });
+  return { status: res.status, json: await res.json().catch(() => null) };
+};
+const figure = async (page, id) => Number(await page.getAttribute(`#${id}`, 'data-value'));
+
+before(async () => {
+  await startDaemon();
+  browser = await chromium.launch({
+    executablePath: opts.chromium, headless: true,
+    args: ['--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1', '--no-proxy-server', '--disable-background-networking',
+      '--disable-component-update', '--disable-sync', '--no-first-run', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
+  });
+});
+
+after(async () => {
+  if (browser) await browser.close();
+  await stopDaemon();
+  fs.rmSync(dataDir, { recursive: true, force: true });
+});
+
+let sessionId = null;
+
+test('the page is served by glintd from web/ and loads nothing from elsewhere', async () => {
+  const ctx = await newContext({ width: 1280, height: 800 });
+  const page = await openPage(ctx);
+  const shader = await page.evaluate(async () => (await fetch('/shaders/phong.glsl')).text());
+  assert.equal(shader, fs.readFileSync(path.join(root, 'core/gpu/shaders/phong.glsl'), 'utf8'),
+    'web/shaders/phong.glsl must be core/gpu/shaders/phong.glsl');
+  await shot(page, '01-empty-console');
+  await ctx.close();
+});
+
+test("the page's GLSL Phong equals core/model/phong.h on sample values", async () => {
+  const ref = JSON.parse(execFileSync(opts.phongReference, { encoding: 'utf8' }));
+  assert.ok(ref.samples.length > 100);
+  const ctx = await newContext({ width: 800, height: 600 });
+  const page = await openPage(ctx);
+  const got = await page.evaluate(async (samples) => (await import('/js/viewer.js')).phongProbe(samples), ref.samples);
+  let worst = 0;
+  ref.samples.forEach((s, i) => {
+    const g = got[i];
+    // Float rounding of the cosines (a few ulps) moves the lobe by shininess * lobe / (R.E) per unit.
+    const cosTol = 4e-7;
+    assert.ok(Math.abs(g.n_dot_l - s.n_dot_l) <= cosTol && Math.abs(g.r_dot_e - s.r_dot_e) <= cosTol, `sample ${i}: cosines`);
+    const lobeTol = 1e-6 + 2e-4 * s.lobe + (s.r_dot_e > 0 ? s.shininess * s.lobe * cosTol / s.r_dot_e : 0);
+    const valueTol = 1e-6 + 2e-4 * Math.abs(s.value) + s.light * (s.albedo * cosTol + s.ks * lobeTol);
+    if (s.n_dot_l > 0) assert.ok(Math.abs(g.lobe - s.lobe) <= lobeTol, `sample ${i}: lobe ${g.lobe} vs ${s.lobe}`);
+    assert.ok(Math.abs(g.value - s.value) <= valueTol, `sample ${i}: value ${g.value} vs ${s.value} (tol ${valueTol})`);
+    worst = Math.max(worst, Math.abs(g.value - s.value) / Math.max(1e-6, Math.abs(s.value)));
+  });
+  // The edge cases give what the formula says, not just what C++ gives.
+  const n = ref.samples.length;
+  assert.equal(got[n - 6].value, 0, 'light behind the surface: 0');
+  assert.ok(Math.abs(got[n - 5].value - ref.samples[n - 5].light * (0.5 * Math.SQRT1_2 + 1.0)) < 1e-5, 'mirror: full lobe');
+  console.log(`phong parity: ${n} samples, worst relative difference ${worst.toExponential(2)}`);
+  await ctx.close();
+});
+
+test('an operator creates a demo session and captures from the page', async () => {
+  const ctx = await newContext({ width: 1280, height: 800 });
+  const page = await openPage(ctx);
+  assert.equal(await page.isDisabled('#new-session'), true, 'no token: read-only');
+  // Token entry.
+  await page.click('#token-button');
+  await page.fill('#token-input', OPERATOR);
+  await page.click('#token-dialog button[value=save]');
+  await page.waitForSelector('#role-state[data-role=operator]');
+  // New session from the demo scene.
+  await page.click('#new-session');
+  await page.fill('#session-form input[name=name]', 'e2e demo');
+  await shot(page, '02-new-session-dialog');
+  await page.click('#session-create');
+  await page.waitForFunction(() => document.querySelector('#session-select').selectedOptions[0]?.textContent.includes('e2e demo'));
+  sessionId = await page.inputValue('#session-select');
+  await page.waitForSelector('#stream-state[data-state=live]');
+  await page.waitForFunction(() => !document.querySelector('#capture').disabled);
+
+  const coverage = [], suggestions = [];
+  const fitDone = async (n) => {
+    await page.waitForFunction((k) => document.querySelectorAll('#photo-strip .thumb').length === k, n, { timeout: 60000 });
+    // The fit of photo n is in, and the suggestion planned for it is shown.
+    await page.waitForFunction((k) => document.querySelector('#fit-photos').textContent === String(k) &&
+      /v\d+/.test(document.querySelector('#fit-stage').textContent), n, { timeout: 60000 });
+    const s = await api('GET', `/sessions/${sessionId}`);
+    const plan = await api('GET', `/sessions/${sessionId}/suggestions`);
+    await page.waitForFunction((pv) => document.querySelector('#suggest-meta').textContent.includes(`v${pv}`) ||
+      document.querySelector('#suggest-meta').textContent.startsWith('enough'), plan.json.plan_version, { timeout: 60000 });
+    await page.waitForFunction((v) => Math.abs(Number(document.querySelector('#coverage-figure').dataset.value) - v) < 1e-9,
+      1 - s.json.coverage.area_fraction.none, { timeout: 30000 }).catch(() => {});
+    coverage.push(await figure(page, 'coverage-figure'));
+    suggestions.push(await page.$$eval('#suggestion-list li', (li) => li.map((x) => `${x.dataset.az},${x.dataset.el}`).join(';')));
+  };
+
+  // Photo 1 by the button, 2 by the keyboard, 3 from a light picked on the dome, the rest following the suggestion.
+  await page.click('#capture');
+  await fitDone(1);
+  await shot(page, '03-first-photo');
+  await page.keyboard.press('Space');
+  await fitDone(2);
+  const box = await page.locator('#dome').boundingBox();
+  // Tap left of centre, half-way to the rim: the lamp to the left, elevation about 60 deg.
+  const scale = Math.min(box.width, box.height) / 228;  // the dome's viewBox is 228 units, radius 100
+  await page.mouse.click(box.x + box.width / 2 - 50 * scale, box.y + box.height / 2);
+  const hint = await page.textContent('#capture-light');
+  assert.match(hint, /picked on the dome/);
+  await page.click('#capture');
+  await fitDone(3);
+  const photos = (await api('GET', `/sessions/${sessionId}/photos`)).json.photos;
+  const picked = photos.find((p) => p.number === 2).light_dir_rti;
+  assert.ok(picked[0] < -0.4 && Math.abs(picked[1]) < 0.1 && picked[2] > 0.8, `picked light ${picked}`);
+  for (let n = 4; n <= opts.photos; ++n) {
+    const want = (await api('GET', `/sessions/${sessionId}/suggestions`)).json.suggestions[0];
+    await page.keyboard.press('c');
+    await fitDone(n);
+    if (want) {
+      const got = (await api('GET', `/sessions/${sessionId}/photos`)).json.photos.find((p) => p.number === n - 1);
+      const dot = got.light_dir_rti.reduce((a, x, i) => a + x * want.light_dir_rti[i], 0);
+      assert.ok(dot > 0.9999, `photo ${n - 1} used suggestion 1 (${want.light_dir_rti} vs ${got.light_dir_rti})`);
+    }
+  }
+  console.log(`coverage after each photo: ${coverage.map((c) => (100 * c).toFixed(1)).join(', ')} %`);
+  assert.ok(coverage[coverage.length - 1] > coverage[0] + 0.02, `coverage rises: ${coverage}`);
+  assert.ok(new Set(suggestions.filter((s) => s)).size >= 2, `the suggestion changes: ${suggestions.join(' | ')}`);
+  const used = await page.$$eval('#dome .dome-used circle', (c) => c.length);
+  assert.equal(used, opts.photos, 'every used light is on the dome');
+  await shot(page, '04-console-landscape');
+  await page.setViewportSize({ width: 800, height: 1280 });
+  await page.waitForTimeout(300);
+  await shot(page, '05-console-portrait');
+  // Everything at the touch size.
+  for (const sel of ['#capture', '#remove-photo', '#new-session', '#token-button', '#download-ply'])
+    assert.ok((await page.locator(sel).boundingBox()).height >= 56, `${sel} is a big touch target`);
+  await ctx.close();
+});
+
+test('a bad photo is marked and removed, and the fit goes on without it', async () => {
+  const ctx = await newContext({ width: 1280, height: 800 }, OPERATOR);
+  const page = await openPage(ctx, `#session=${sessionId}`);
+  await page.waitForSelector('#role-state[data-role=operator]');
+  await page.waitForFunction((k) => document.querySelectorAll('#photo-strip .thumb').length === k, opts.photos);
+  await page.click('#photo-strip .thumb[data-number="1"]');
+  await page.waitForFunction(() => document.querySelector('#frame-meta').textContent.startsWith('#1 '));
+  await page.click('#remove-photo');
+  await shot(page, '06-remove-confirm');
+  await page.click('#confirm-ok');
+  await page.waitForFunction((k) => document.querySelectorAll('#photo-strip .thumb').length === k, opts.photos - 1);
+  const photos = (await api('GET', `/sessions/${sessionId}/photos`)).json.photos.map((p) => p.number);
+  assert.ok(!photos.includes(1) && photos.length === opts.photos - 1, `photo 1 removed: ${photos}`);
+  await page.waitForFunction((k) => document.querySelector('#fit-photos').textContent === String(k), opts.photos - 1, { timeout: 60000 });
+  assert.equal(await page.$$eval('#dome .dome-used circle', (c) => c.length), opts.photos - 1);
+  await ctx.close();
+});
+
+test('the fitted model downloads as PLY and JSON, and relights in WebGL', async () => {
+  const ctx = await newContext({ width: 1280, height: 800 }, OPERATOR);
+  const page = await openPage(ctx, `#session=${sessionId}`);
+  await page.waitForSelector('#download-ply:not(.disabled)');
+  const session = (await api('GET', `/sessions/${sessionId}`)).json;
+  for (const [sel, file] of [['#download-ply', 'model.ply'], ['#download-json', 'model.json']]) {
+    const [dl] = await Promise.all([page.waitForEvent('download'), page.click(sel)]);
+    const to = path.join(opts.artifacts, file);
+    await dl.saveAs(to);
+    const bytes = fs.readFileSync(to);
+    if (file.endsWith('.ply')) {
+      assert.equal(bytes.subarray(0, 4).toString(), 'ply\n');
+      const header = parsePlyHeader(new Uint8Array(bytes));
+      const vertex = header.elements.find((e) => e.name === 'vertex');
+      assert.equal(vertex.count, session.mesh.vertices, 'PLY vertex count = the mesh');
+      const ply = parsePly(bytes.buffer.slice(bytes.byteOffset, bytes.byteOffset + bytes.length));
+      for (const p of ['kd', 'ks', 'shininess', 'coverage', 'determined']) assert.ok(ply.columns[p], `PLY has ${p}`);
+      assert.equal(ply.indices.length, 3 * session.mesh.faces, 'PLY faces = the mesh');
+      assert.ok([...ply.columns.kd].some((v) => v > 0.1), 'some albedo was fitted');
+    } else {
+      const j = JSON.parse(bytes.toString());
+      assert.equal(j.num_vertices, session.mesh.vertices);
+    }
+  }
+  await page.click('#relight-load');
+  await page.waitForSelector('#relight[data-vertices]', { timeout: 30000 });
+  const canvas = page.locator('#relight');
+  await canvas.scrollIntoViewIfNeeded();
+  const stats = () => page.evaluate(() => {
+    const c = document.querySelector('#relight');
+    const gl = c.getContext('webgl2');
+    const px = new Uint8Array(c.width * c.height * 4);
+    gl.readPixels(0, 0, c.width, c.height, gl.RGBA, gl.UNSIGNED_BYTE, px);
+    let lit = 0, sumLeft = 0, sumRight = 0;
+    for (let y = 0; y < c.height; ++y)
+      for (let x = 0; x < c.width; ++x) {
+        const i = 4 * (y * c.width + x), v = px[i] + px[i + 1] + px[i + 2];
+        if (v > 90) ++lit;
+        if (x < c.width / 2) sumLeft += v; else sumRight += v;
+      }
+    return { lit: lit / (c.width * c.height), sumLeft, sumRight };
+  });
+  const b = await canvas.boundingBox();
+  await page.mouse.move(b.x + b.width * 0.1, b.y + b.height * 0.5);
+  await page.mouse.down();
+  await page.mouse.move(b.x + b.width * 0.12, b.y + b.height * 0.5);
+  await page.mouse.up();
+  const left = await stats();
+  await shot(page, '07-relight-left');
+  await page.mouse.move(b.x + b.width * 0.9, b.y + b.height * 0.5);
+  await page.mouse.down();
+  await page.mouse.move(b.x + b.width * 0.88, b.y + b.height * 0.5);
+  await page.mouse.up();
+  const right = await stats();
+  await canvas.screenshot({ path: path.join(opts.artifacts, '08-relight-right.png') });
+  assert.ok(left.lit > 0.05, `the model is drawn (${left.lit})`);
+  assert.ok(left.sumLeft > left.sumRight && right.sumRight > right.sumLeft,
+    `moving the light moves the shading (${JSON.stringify({ left, right })})`);
+  await ctx.close();
+});
+
+test('the read-only view shows everything and refuses capture', async () => {
+  const ctx = await newContext({ width: 1280, height: 800 });
+  const page = await openPage(ctx, `#session=${sessionId}`);
+  await page.waitForFunction((k) => document.querySelectorAll('#photo-strip .thumb').length === k, opts.photos - 1);
+  await page.waitForSelector('#coverage-image[src]');
+  assert.equal(await page.textContent('#role-state'), 'read-only');
+  for (const sel of ['#capture', '#new-session', '#remove-photo', '#use-suggestion'])
+    assert.equal(await page.isDisabled(sel), true, `${sel} disabled`);
+  await page.keyboard.press('Space');
+  await page.waitForTimeout(500);
+  // The server refuses too, without a token and with a viewer's.
+  const none = await page.evaluate(async (id) => (await fetch(`/api/v1/sessions/${id}/capture`, {
+    method: 'POST', headers: { 'Content-Type': 'application/json' }, body: '{"light_dir_rti": [0, 0, 1]}' })).status, sessionId);
+  assert.equal(none, 401);
+  assert.equal((await api('POST', `/sessions/${sessionId}/capture`, VIEWER, { light_dir_rti: [0, 0, 1] })).status, 403);
+  assert.equal((await api('GET', `/sessions/${sessionId}/photos`)).json.photos.length, opts.photos - 1, 'nothing was captured');
+  await shot(page, '09-read-only');
+  // A viewer's token: still read-only, and said so.
+  const vctx = await newContext({ width: 800, height: 1280 }, VIEWER);
+  const vpage = await openPage(vctx, `#session=${sessionId}`);
+  await vpage.waitForSelector('#role-state[data-role=viewer]');
+  assert.equal(await vpage.isDisabled('#capture'), true);
+  await vctx.close();
+  await ctx.close();
+});
+
+test('the live stream reconnects after the daemon restarts, and the session is still there', async () => {
+  const ctx = await newContext({ width: 1280, height: 800 }, OPERATOR);
+  const page = await openPage(ctx, `#session=${sessionId}`);
+  await page.waitForSelector('#stream-state[data-state=live]');
+  const keep = port;
+  await stopDaemon();
+  await page.waitForSelector('#stream-state[data-state=reconnecting]', { timeout: 15000 });
+  await page.waitForSelector('#problems .problem[data-key=stream]');
+  await shot(page, '10-reconnecting');
+  await startDaemon(keep);
+  await page.waitForSelector('#stream-state[data-state=live]', { timeout: 30000 });
+  await page.waitForFunction(() => !document.querySelector('#problems .problem[data-key=stream]'));
+  await page.waitForFunction(() => !document.querySelector('#capture').disabled, null, { timeout: 60000 });
+  await page.click('#capture');
+  await page.waitForFunction((k) => document.querySelectorAll('#photo-strip .thumb').length === k, opts.photos, { timeout: 60000 });
+  await ctx.close();
+});
+
+test('the page made no request outside 127.0.0.1 and threw no error', () => {
+  assert.deepEqual(blocked, []);
+  assert.deepEqual(pageErrors.filter((e) => !/Failed to load resource|net::ERR_/.test(e)), []);
+});

@@ -1,0 +1,1 @@
+../../core/gpu/shaders/phong.glsl
