@@ -5,7 +5,9 @@ set -euo pipefail
 packages=(build-essential cmake pkg-config
   libopencv-dev libopencv-contrib-dev libopenmesh-dev libglm-dev nlohmann-json3-dev
   libgtest-dev libeigen3-dev libepoxy-dev libegl-dev libegl-mesa0 libgl1-mesa-dri
-  libcpp-httplib-dev libceres-dev)
+  libcpp-httplib-dev libceres-dev
+  libaravis-dev aravis-tools aravis-tools-cli libusb-1.0-0-dev
+  libssl-dev curl)
 # The web console's end-to-end tests (tests/web): node runs them, Debian's chromium is the browser
 # (nodejs and npm from Debian unless a node with its npm is already installed).
 packages+=(chromium)
