@@ -114,7 +114,8 @@ async function openPage(ctx, hash = '') {
   return page;
 }
 
-const shot = (page, name) => page.screenshot({ path: path.join(opts.artifacts, `${name}.png`), fullPage: true });
+// What the tablet shows (the viewport); `full` adds the whole page below it.
+const shot = (page, name, full = false) => page.screenshot({ path: path.join(opts.artifacts, `${name}.png`), fullPage: full });
 const api = async (method, p, token, body) => {
   const res = await fetch(`${base}/api/v1${p}`, {
     method, headers: { ...(token ? { Authorization: `Bearer ${token}` } : {}), ...(body ? { 'Content-Type': 'application/json' } : {}) },
@@ -200,12 +201,11 @@ test('an operator creates a demo session and captures from the page', async () =
   const fitDone = async (n) => {
     await page.waitForFunction((k) => document.querySelectorAll('#photo-strip .thumb').length === k, n, { timeout: 60000 });
     // The fit of photo n is in, and the suggestion planned for it is shown.
-    await page.waitForFunction((k) => document.querySelector('#fit-photos').textContent === String(k) &&
-      /v\d+/.test(document.querySelector('#fit-stage').textContent), n, { timeout: 60000 });
+    await page.waitForFunction((k) => document.querySelector('#fit-photos').dataset.fitted === String(k), n, { timeout: 60000 });
     const s = await api('GET', `/sessions/${sessionId}`);
     const plan = await api('GET', `/sessions/${sessionId}/suggestions`);
-    await page.waitForFunction((pv) => document.querySelector('#suggest-meta').textContent.includes(`v${pv}`) ||
-      document.querySelector('#suggest-meta').textContent.startsWith('enough'), plan.json.plan_version, { timeout: 60000 });
+    await page.waitForFunction((pv) => Number(document.querySelector('#suggestion-list').dataset.planVersion) >= pv,
+      plan.json.plan_version, { timeout: 60000 });
     await page.waitForFunction((v) => Math.abs(Number(document.querySelector('#coverage-figure').dataset.value) - v) < 1e-9,
       1 - s.json.coverage.area_fraction.none, { timeout: 30000 }).catch(() => {});
     coverage.push(await figure(page, 'coverage-figure'));
@@ -245,12 +245,46 @@ test('an operator creates a demo session and captures from the page', async () =
   const used = await page.$$eval('#dome .dome-used circle', (c) => c.length);
   assert.equal(used, opts.photos, 'every used light is on the dome');
   await shot(page, '04-console-landscape');
+  await shot(page, '04-console-landscape-full', true);
   await page.setViewportSize({ width: 800, height: 1280 });
   await page.waitForTimeout(300);
   await shot(page, '05-console-portrait');
+  await shot(page, '05-console-portrait-full', true);
   // Everything at the touch size.
   for (const sel of ['#capture', '#remove-photo', '#new-session', '#token-button', '#download-ply'])
     assert.ok((await page.locator(sel).boundingBox()).height >= 56, `${sel} is a big touch target`);
+  await ctx.close();
+});
+
+test('an operator creates a session from an uploaded mesh and camera; bad files are refused by name', async () => {
+  const mesh = Buffer.from(await (await fetch(`${base}/api/v1/sessions/${sessionId}/mesh`)).arrayBuffer());
+  const camera = (await api('GET', `/sessions/${sessionId}/camera`)).json;
+  const ctx = await newContext({ width: 1280, height: 800 }, OPERATOR);
+  const page = await openPage(ctx, `#session=${sessionId}`);
+  await page.waitForSelector('#role-state[data-role=operator]');
+  await page.click('#new-session');
+  await page.fill('#session-form input[name=name]', 'e2e upload');
+  await page.check('#session-form input[value=upload]');
+  await page.setInputFiles('#session-form input[name=mesh]', { name: 'object.ply', mimeType: 'application/octet-stream', buffer: mesh });
+  // A camera file that is not JSON, then one with an unknown key: each refused, saying what is wrong.
+  await page.setInputFiles('#session-form input[name=camera]', { name: 'camera.json', mimeType: 'application/json', buffer: Buffer.from('{"model": "pinhole",') });
+  await page.click('#session-create');
+  await page.waitForFunction(() => /camera\.json: not valid JSON/.test(document.querySelector('#session-error').textContent));
+  await page.setInputFiles('#session-form input[name=camera]', { name: 'camera.json', mimeType: 'application/json',
+    buffer: Buffer.from(JSON.stringify({ ...camera, focal: 3 })) });
+  await page.click('#session-create');
+  await page.waitForFunction(() => /focal/.test(document.querySelector('#session-error').textContent));
+  await page.setInputFiles('#session-form input[name=camera]', { name: 'camera.json', mimeType: 'application/json', buffer: Buffer.from(JSON.stringify(camera)) });
+  await page.click('#session-create');
+  await page.waitForFunction(() => document.querySelector('#session-select').selectedOptions[0]?.textContent.includes('e2e upload'));
+  const id = await page.inputValue('#session-select');
+  const s = (await api('GET', `/sessions/${id}`)).json;
+  assert.equal(s.source, 'upload');
+  assert.equal(s.state, 'ready');
+  assert.equal(s.mesh.vertices, (await api('GET', `/sessions/${sessionId}`)).json.mesh.vertices);
+  await page.waitForFunction(() => !document.querySelector('#capture').disabled);
+  await page.click('#capture');
+  await page.waitForFunction(() => document.querySelector('#fit-photos').dataset.fitted === '1', null, { timeout: 60000 });
   await ctx.close();
 });
 
@@ -267,7 +301,7 @@ test('a bad photo is marked and removed, and the fit goes on without it', async 
   await page.waitForFunction((k) => document.querySelectorAll('#photo-strip .thumb').length === k, opts.photos - 1);
   const photos = (await api('GET', `/sessions/${sessionId}/photos`)).json.photos.map((p) => p.number);
   assert.ok(!photos.includes(1) && photos.length === opts.photos - 1, `photo 1 removed: ${photos}`);
-  await page.waitForFunction((k) => document.querySelector('#fit-photos').textContent === String(k), opts.photos - 1, { timeout: 60000 });
+  await page.waitForFunction((k) => document.querySelector('#fit-photos').dataset.fitted === String(k), opts.photos - 1, { timeout: 60000 });
   assert.equal(await page.$$eval('#dome .dome-used circle', (c) => c.length), opts.photos - 1);
   await ctx.close();
 });

@@ -211,7 +211,10 @@ async function refreshSession() {
 function renderSession() {
   const s = state.session;
   const fit = s && s.fit;
-  $('fit-photos').textContent = s ? String(s.num_photos) : '–';
+  const stored = state.photos.length;
+  $('fit-photos').textContent = s ? (fit && fit.num_photos !== stored ? `${fit.num_photos} fitted of ${stored}` : String(stored)) : '–';
+  $('fit-photos').dataset.fitted = fit ? String(fit.num_photos) : '0';
+  $('fit-photos').dataset.stored = String(stored);
   $('fit-rms').textContent = fit && fit.num_photos ? fit.rms_residual.toFixed(4) : '–';
   $('fit-stage').textContent = s ? (fit ? `${fit.stage} · v${fit.version}` : s.state.replace('_', ' ')) : '–';
   $('fit-ms').textContent = fit && fit.num_photos ? `${Math.round(fit.last_photo_ms)} ms` : '–';
@@ -223,6 +226,8 @@ function renderSession() {
   if (s && s.state === 'awaiting_mesh') setProblem('mesh', 'This session has no mesh yet: upload one (New session) before capturing.');
   else setProblem('mesh', '');
   if (s && s.coverage) renderCoverage(s.coverage);
+  const opt = s && [...$('session-select').options].find((o) => o.value === s.id);
+  if (opt) opt.textContent = `${s.name || s.id} · ${stored} photos`;
   $('photos-meta').textContent = s ? `${state.photos.length} kept` : '';
   updateControls();
 }
@@ -294,6 +299,7 @@ function renderSuggestions() {
     if (i === 0) li.className = 'best';
     return li;
   }));
+  list.dataset.planVersion = String(state.planVersion);
   $('suggest-meta').textContent = state.planStop ? `enough: ${state.planStop}` : state.suggestions.length ? `plan v${state.planVersion}` : '';
   updateControls();
 }
@@ -412,6 +418,7 @@ function onPhotoRemoved(n) {
   state.photos = state.photos.filter((p) => p.number !== n);
   if (state.selected === n) state.selected = null;
   renderPhotos();
+  renderSession();
   if (state.selected === null && state.photos.length) showPhoto(state.photos[state.photos.length - 1].number, false);
   refreshLights().catch(() => {});
   updateControls();
@@ -433,6 +440,7 @@ function onEvent(type, data) {
         state.photos.push(photo);
         state.photos.sort((a, b) => a.number - b.number);
         renderPhotos();
+        renderSession();
         showPhoto(photo.number, false);
       }
       refreshLights().catch(() => {});

@@ -33,10 +33,9 @@ export class EventStream {
         if (this.lastId !== null) headers['Last-Event-ID'] = String(this.lastId);
         const res = await fetch(`${this.api.base}/sessions/${this.sessionId}/events`,
           { headers, signal: this.controller.signal, cache: 'no-store' });
-        if (res.status === 404) {  // the session is gone: no point retrying
-          this.onState('closed', 'the session no longer exists');
-          return;
-        }
+        // 404: the daemon does not know the session (deleted, or a daemon that is stopping
+        // or still starting): keep asking, slowly; a deletion arrives as session_deleted.
+        if (res.status === 404) throw new Error('the daemon does not know this session (now)');
         if (!res.ok || !res.body) throw new Error(`HTTP ${res.status}`);
         this.onState('live', '');
         attempt = 0;
