@@ -59,26 +59,41 @@ let daemon = null, base = '', port = 0, browser = null;
 const blocked = [];  // requests the page tried outside 127.0.0.1
 const pageErrors = [];
 
-async function startDaemon(fixedPort = 0) {
-  const args = ['--bind', '127.0.0.1', '--port', String(fixedPort), '--data-dir', dataDir, '--web-dir', opts.web,
+// Starts glintd on 127.0.0.1 (port 0: a free one); resolves {proc, port} once it listens.
+async function spawnDaemon({ fixedPort = 0, dir = dataDir, extra = [], logName = 'glintd.log' } = {}) {
+  const args = ['--bind', '127.0.0.1', '--port', String(fixedPort), '--data-dir', dir, '--web-dir', opts.web,
     '--demo-scene', path.join(here, 'scene.json'), '--planner', 'uncertainty', '--planner-candidates', '48',
-    '--tokens', `operator:${OPERATOR}:e2e-operator,viewer:${VIEWER}:e2e-viewer`];
-  const p = spawn(opts.glintd, args, { stdio: ['ignore', 'pipe', 'pipe'] });
-  const log = fs.createWriteStream(path.join(opts.artifacts, 'glintd.log'), { flags: 'a' });
-  p.stderr.pipe(log);
+    '--tokens', `operator:${OPERATOR}:e2e-operator,viewer:${VIEWER}:e2e-viewer`, ...extra];
+  const proc = spawn(opts.glintd, args, { stdio: ['ignore', 'pipe', 'pipe'] });
+  const log = fs.createWriteStream(path.join(opts.artifacts, logName), { flags: 'a' });
+  proc.stderr.pipe(log);
   const found = await new Promise((resolve, reject) => {
     let out = '';
     const timer = setTimeout(() => reject(new Error(`glintd did not start within 30 s: ${out}`)), 30000);
-    p.stdout.on('data', (d) => {
+    proc.stdout.on('data', (d) => {
       out += d;
       log.write(d);
       const m = /listening on http:\/\/127\.0\.0\.1:(\d+)/.exec(out);
       if (m) { clearTimeout(timer); resolve(Number(m[1])); }
     });
-    p.on('exit', (code) => { clearTimeout(timer); reject(new Error(`glintd exited with ${code} before listening`)); });
+    proc.on('exit', (code) => { clearTimeout(timer); reject(new Error(`glintd exited with ${code} before listening`)); });
   });
-  daemon = p;
-  port = found;
+  return { proc, port: found };
+}
+
+async function killDaemon(proc) {
+  if (proc.exitCode !== null || proc.signalCode !== null) return;
+  const exited = new Promise((r) => proc.once('exit', r));
+  proc.kill('SIGTERM');
+  const t = setTimeout(() => proc.kill('SIGKILL'), 10000);
+  await exited;
+  clearTimeout(t);
+}
+
+async function startDaemon(fixedPort = 0) {
+  const d = await spawnDaemon({ fixedPort });
+  daemon = d.proc;
+  port = d.port;
   base = `http://127.0.0.1:${port}`;
 }
 
@@ -86,11 +101,7 @@ async function stopDaemon() {
   if (!daemon) return;
   const p = daemon;
   daemon = null;
-  const exited = new Promise((r) => p.once('exit', r));
-  p.kill('SIGTERM');
-  const t = setTimeout(() => p.kill('SIGKILL'), 10000);
-  await exited;
-  clearTimeout(t);
+  await killDaemon(p);
 }
 
 async function newContext(viewport, token) {
@@ -250,6 +261,7 @@ test('an operator creates a demo session and captures from the page', async () =
   await page.waitForTimeout(300);
   await shot(page, '05-console-portrait');
   await shot(page, '05-console-portrait-full', true);
+  assert.ok(await page.evaluate(() => document.documentElement.scrollWidth <= window.innerWidth), 'portrait: nothing wider than the screen');
   // Everything at the touch size.
   for (const sel of ['#capture', '#remove-photo', '#new-session', '#token-button', '#download-ply'])
     assert.ok((await page.locator(sel).boundingBox()).height >= 56, `${sel} is a big touch target`);
@@ -405,10 +417,43 @@ test('the live stream reconnects after the daemon restarts, and the session is s
   await startDaemon(keep);
   await page.waitForSelector('#stream-state[data-state=live]', { timeout: 30000 });
   await page.waitForFunction(() => !document.querySelector('#problems .problem[data-key=stream]'));
+  // Every photo is back (replayed from disk), then capture goes on.
+  await page.waitForFunction((k) => document.querySelectorAll('#photo-strip .thumb').length === k &&
+    document.querySelector('#fit-photos').dataset.fitted === String(k), opts.photos - 1, { timeout: 60000 });
   await page.waitForFunction(() => !document.querySelector('#capture').disabled, null, { timeout: 60000 });
   await page.click('#capture');
   await page.waitForFunction((k) => document.querySelectorAll('#photo-strip .thumb').length === k, opts.photos, { timeout: 60000 });
   await ctx.close();
+});
+
+test('a full disk is shown as a storage problem, and the photo is refused whole', async () => {
+  const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'glint-web-e2e-full-'));
+  // The daemon keeps ~9.5 TB free: every photo is refused with 507, as on a full disk.
+  const full = await spawnDaemon({ dir, extra: ['--min-free-mb', '9000000'], logName: 'glintd-full-disk.log' });
+  try {
+    const fullBase = `http://127.0.0.1:${full.port}`;
+    const created = await fetch(`${fullBase}/api/v1/sessions`, { method: 'POST',
+      headers: { Authorization: `Bearer ${OPERATOR}`, 'Content-Type': 'application/json' }, body: '{"source": "demo", "name": "full disk"}' });
+    assert.equal(created.status, 201);
+    const id = (await created.json()).id;
+    const ctx = await newContext({ width: 1280, height: 800 }, OPERATOR);
+    const page = await ctx.newPage();
+    page.on('pageerror', (e) => pageErrors.push(String(e)));
+    await page.goto(`${fullBase}/#session=${id}`);
+    await page.waitForSelector('body[data-ready=true]');
+    await page.waitForFunction(() => !document.querySelector('#capture').disabled);
+    await page.click('#capture');
+    await page.waitForSelector('#problems .problem[data-key=storage]');
+    assert.match(await page.textContent('#problems .problem[data-key=storage]'), /disk full.*nothing of this photo was stored/);
+    assert.equal(await page.$$eval('#photo-strip .thumb', (t) => t.length), 0);
+    const photos = await (await fetch(`${fullBase}/api/v1/sessions/${id}/photos`)).json();
+    assert.equal(photos.photos.length, 0);
+    await shot(page, '11-storage-problem');
+    await ctx.close();
+  } finally {
+    await killDaemon(full.proc);
+    fs.rmSync(dir, { recursive: true, force: true });
+  }
 });
 
 test('the page made no request outside 127.0.0.1 and threw no error', () => {

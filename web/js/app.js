@@ -194,6 +194,8 @@ async function refreshAll() {
     state.photos = photos.photos;
     renderSession();
     renderPhotos();
+    clearTimeout(replayTimer);
+    if (session.state === 'replaying') replayTimer = setTimeout(() => refreshSession().catch(() => {}), 1000);
     await Promise.all([refreshLights(), refreshSuggestions(true), refreshCoverage(true)]);
     if (state.photos.length && state.selected === null) showPhoto(state.photos[state.photos.length - 1].number, false);
   } catch (e) {
@@ -201,11 +203,26 @@ async function refreshAll() {
   }
 }
 
+// A reopened session replays its stored photos into the fit without events: while it
+// does, the photo list is re-read (every second) until the replay is done.
+let replayTimer = null;
 async function refreshSession() {
   if (!state.id) return;
-  const s = await api.session(state.id);
+  const id = state.id;
+  const wasReplaying = state.session && state.session.state === 'replaying';
+  const s = await api.session(id);
+  if (id !== state.id) return;
   state.session = s;
+  if (s.state === 'replaying' || wasReplaying) {
+    const { photos } = await api.photos(id);
+    if (id !== state.id) return;
+    state.photos = photos;
+    renderPhotos();
+    refreshLights().catch(() => {});
+  }
   renderSession();
+  clearTimeout(replayTimer);
+  if (s.state === 'replaying') replayTimer = setTimeout(() => refreshSession().catch(() => {}), 1000);
 }
 
 function renderSession() {
@@ -216,7 +233,8 @@ function renderSession() {
   $('fit-photos').dataset.fitted = fit ? String(fit.num_photos) : '0';
   $('fit-photos').dataset.stored = String(stored);
   $('fit-rms').textContent = fit && fit.num_photos ? fit.rms_residual.toFixed(4) : '–';
-  $('fit-stage').textContent = s ? (fit ? `${fit.stage} · v${fit.version}` : s.state.replace('_', ' ')) : '–';
+  $('fit-stage').textContent = !s ? '–' : s.state === 'replaying' ? `replaying stored photos ${s.replay.done}/${s.replay.total}`
+    : fit ? `${fit.stage} · v${fit.version}` : s.state.replace('_', ' ');
   $('fit-ms').textContent = fit && fit.num_photos ? `${Math.round(fit.last_photo_ms)} ms` : '–';
   $('fit-queue').textContent = fit && fit.queue_depth !== undefined ? String(fit.queue_depth) : '–';
   $('fit-backend').textContent = fit && fit.backend ? fit.backend : '–';
