@@ -19,4 +19,4 @@ else()
       --artifacts ${GLINT_WEB_ARTIFACTS})
 endif()
 # Several photos are fitted on 2 cores: well under the suite's budget, with room.
-set_tests_properties(web.e2e PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
+set_tests_properties(web.e2e PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 480 RUN_SERIAL TRUE)

@@ -422,7 +422,9 @@ test('the live stream reconnects after the daemon restarts, and the session is s
     document.querySelector('#fit-photos').dataset.fitted === String(k), opts.photos - 1, { timeout: 60000 });
   await page.waitForFunction(() => !document.querySelector('#capture').disabled, null, { timeout: 60000 });
   await page.click('#capture');
-  await page.waitForFunction((k) => document.querySelectorAll('#photo-strip .thumb').length === k, opts.photos, { timeout: 60000 });
+  // The new daemon's events reach the page (its fit of the new photo arrives only by the stream).
+  await page.waitForFunction((k) => document.querySelectorAll('#photo-strip .thumb').length === k &&
+    document.querySelector('#fit-photos').dataset.fitted === String(k), opts.photos, { timeout: 60000 });
   await ctx.close();
 });
 

@@ -143,7 +143,8 @@ function captureDirection() {
 
 function updateCaptureHint() {
   const { dir, why } = captureDirection();
-  $('capture-light').textContent = state.session ? `Next capture: lamp at ${fmtDir(dir)} (${why})` : '';
+  $('capture-light').textContent = !state.session ? ''
+    : canChange() ? `Next capture: lamp at ${fmtDir(dir)} (${why})` : 'Read-only: an operator token (Token) is needed to capture.';
 }
 
 // --- the session -------------------------------------------------------------

@@ -1,7 +1,9 @@
 // The session's Server-Sent Events stream (GET /api/v1/sessions/{id}/events), read with
 // fetch so the bearer token can travel in a header (EventSource cannot send one).
-// Reconnects with back-off, resuming after the last event id it saw (Last-Event-ID),
-// so no event is missed across a dropped connection the daemon still remembers.
+// Reconnects with back-off. It does not resume with Last-Event-ID: glintd numbers its
+// events from 1 again after a restart, so an old id would hide every new event. Instead
+// the console re-reads the session once the stream is live again (onState 'live' after
+// 'reconnecting'), which covers whatever happened while it was down.
 
 export class EventStream {
   // onEvent(type, data, id); onState('connecting' | 'live' | 'reconnecting' | 'closed', detail)
@@ -30,7 +32,6 @@ export class EventStream {
       this.controller = new AbortController();
       try {
         const headers = this.api.headers({ Accept: 'text/event-stream' });
-        if (this.lastId !== null) headers['Last-Event-ID'] = String(this.lastId);
         const res = await fetch(`${this.api.base}/sessions/${this.sessionId}/events`,
           { headers, signal: this.controller.signal, cache: 'no-store' });
         // 404: the daemon does not know the session (deleted, or a daemon that is stopping
