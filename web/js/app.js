@@ -176,6 +176,10 @@ async function openSession(id) {
   Object.assign(state, { id, session: null, photos: [], lights: [], suggestions: [], planVersion: -1,
     coverageVersion: -1, fit: null, picked: null, selected: null, stream: null });
   dome.setPicked(null);
+  relightModelVersion = -1;  // the view shows the previous session's model until loaded again
+  relight.ready = false;
+  $('relight-empty').hidden = false;
+  $('relight').removeAttribute('data-vertices');
   history.replaceState(null, '', id ? `#session=${encodeURIComponent(id)}` : '#');
   renderPhotos();
   renderSuggestions();
