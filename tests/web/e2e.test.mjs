@@ -300,6 +300,29 @@ test('an operator creates a session from an uploaded mesh and camera; bad files 
   await ctx.close();
 });
 
+test('the live view previews under the next light without storing, and viewers see the last frame', async () => {
+  const ctx = await newContext({ width: 1280, height: 800 }, OPERATOR);
+  const page = await openPage(ctx, `#session=${sessionId}`);
+  await page.waitForSelector('#role-state[data-role=operator]');
+  await page.waitForFunction(() => !document.querySelector('#capture').disabled);
+  const before = (await api('GET', `/sessions/${sessionId}/photos`)).json.photos.length;
+  await page.click('#view-live');
+  await page.waitForFunction(() => /preview under .* not stored/.test(document.querySelector('#frame-meta').textContent), null, { timeout: 30000 });
+  const first = Number(await page.getAttribute('#frame-image', 'data-frame-id'));
+  await page.waitForFunction((f) => Number(document.querySelector('#frame-image').dataset.frameId) > f, first, { timeout: 30000 });
+  await shot(page, '05b-live-preview');
+  assert.equal((await api('GET', `/sessions/${sessionId}/photos`)).json.photos.length, before, 'previews are never stored');
+  // A viewer's live view: the camera's last frame, no preview (that needs an operator).
+  const vctx = await newContext({ width: 1280, height: 800 });
+  const vpage = await openPage(vctx, `#session=${sessionId}`);
+  await vpage.click('#view-live');
+  await vpage.waitForFunction(() => /the camera's last frame/.test(document.querySelector('#frame-meta').textContent), null, { timeout: 30000 });
+  await vctx.close();
+  await page.click('#view-photo');
+  await page.waitForFunction(() => document.querySelector('#frame-title').textContent === 'Last photo');
+  await ctx.close();
+});
+
 test('a bad photo is marked and removed, and the fit goes on without it', async () => {
   const ctx = await newContext({ width: 1280, height: 800 }, OPERATOR);
   const page = await openPage(ctx, `#session=${sessionId}`);

@@ -87,4 +87,15 @@ export class Api {
   coverage(id) { return this.get(`/sessions/${id}/coverage`); }
   suggestions(id) { return this.get(`/sessions/${id}/suggestions`); }
   modelPly(id) { return this.arrayBuffer(`/sessions/${id}/model.ply`); }
+  // The live view: a preview frame under a light (operator; shown, never stored), or
+  // the last frame the camera delivered (anyone). Both as {url, frameId}.
+  async preview(lightDirRti) {
+    const res = await this.request('POST', '/camera/preview',
+      { body: JSON.stringify({ light_dir_rti: lightDirRti }), contentType: 'application/json' });
+    return { url: URL.createObjectURL(await res.blob()), frameId: res.headers.get('X-Glint-Frame-Id') };
+  }
+  async lastFrame() {
+    const res = await this.request('GET', '/camera/frame.png');
+    return { url: URL.createObjectURL(await res.blob()), frameId: res.headers.get('X-Glint-Frame-Id') };
+  }
 }

@@ -357,7 +357,7 @@ function renderPhotos() {
     return b;
   }));
   $('photos-meta').textContent = state.session ? `${state.photos.length} kept` : '';
-  if (!state.photos.length) {
+  if (!state.photos.length && !live.on) {
     $('frame-image').removeAttribute('src');
     $('frame-empty').hidden = false;
     $('frame-meta').textContent = '';
@@ -367,10 +367,16 @@ function renderPhotos() {
 async function showPhoto(number, userChose) {
   const p = state.photos.find((x) => x.number === number);
   if (!p) return;
+  if (userChose && live.on) setLive(false);
   state.selected = number;
+  if (live.on) {  // the live view keeps the frame panel; the strip still marks the photo
+    for (const t of document.querySelectorAll('.thumb')) t.classList.toggle('selected', Number(t.dataset.number) === number);
+    updateControls();
+    return;
+  }
   for (const t of document.querySelectorAll('.thumb')) t.classList.toggle('selected', Number(t.dataset.number) === number);
   const latest = state.photos.length && state.photos[state.photos.length - 1].number === number;
-  $('frame-title').textContent = latest ? 'Last frame' : `Photo #${number}`;
+  $('frame-title').textContent = latest ? 'Last photo' : `Photo #${number}`;
   $('frame-meta').textContent = `#${p.number} · ${fmtDir(p.light_dir_rti)} · ${p.width}×${p.height} · ${p.bit_depth}-bit · ${p.source}`;
   try {
     let url = thumbUrls.get(number);
@@ -534,6 +540,62 @@ async function pollHealth() {
   }
 }
 
+// --- live view -----------------------------------------------------------------
+// Operators: previews under the light the next capture would use (POST /camera/preview,
+// never stored), one after another. Viewers: the camera's last frame, every 2 s.
+const live = { on: false, timer: null, url: null, busy: false };
+
+function setLive(on) {
+  live.on = on;
+  $('view-live').setAttribute('aria-pressed', String(on));
+  $('view-photo').setAttribute('aria-pressed', String(!on));
+  $('frame-image').closest('.frame-box').classList.toggle('live', on);
+  clearTimeout(live.timer);
+  if (on) {
+    $('frame-title').textContent = 'Live';
+    $('frame-meta').textContent = 'waiting for the camera…';
+    liveTick();
+  } else {
+    if (live.url) { URL.revokeObjectURL(live.url); live.url = null; }
+    $('frame-image').removeAttribute('src');
+    const n = state.selected ?? (state.photos.length ? state.photos[state.photos.length - 1].number : null);
+    if (n !== null) { state.selected = null; showPhoto(n, false); }
+    else { $('frame-title').textContent = 'Last photo'; $('frame-meta').textContent = ''; $('frame-empty').hidden = false; }
+  }
+}
+
+async function liveTick() {
+  if (!live.on) return;
+  let wait = 2000;
+  if (!state.capturing && !live.busy) {
+    live.busy = true;
+    try {
+      const operator = canChange() && state.session && state.session.state === 'ready';
+      const dir = captureDirection().dir;
+      const f = operator ? await api.preview(dir) : await api.lastFrame();
+      if (!live.on) { URL.revokeObjectURL(f.url); return; }
+      if (live.url) URL.revokeObjectURL(live.url);
+      live.url = f.url;
+      $('frame-image').src = f.url;
+      $('frame-empty').hidden = true;
+      $('frame-title').textContent = 'Live';
+      $('frame-meta').textContent = operator ? `preview under ${fmtDir(dir)} · frame ${f.frameId} · not stored`
+        : `the camera's last frame · frame ${f.frameId}`;
+      $('frame-image').dataset.frameId = f.frameId || '';
+      setProblem('camera', '');
+      wait = operator ? 400 : 2000;
+    } catch (e) {
+      if (e instanceof ApiError && e.code === 'no_frame') $('frame-meta').textContent = 'no frame from the camera yet';
+      else if (e instanceof ApiError && (e.code === 'camera_error' || e.code === 'camera_timeout')) setProblem('camera', `Camera: ${e.message}`);
+      else if (e instanceof ApiError && (e.status === 401 || e.status === 403)) reportError('Live view', e);
+      wait = 3000;
+    } finally {
+      live.busy = false;
+    }
+  }
+  if (live.on) live.timer = setTimeout(liveTick, wait);
+}
+
 // --- relight view ------------------------------------------------------------
 
 const relight = new RelightView($('relight'), { onLight: (d) => { $('relight-light').textContent = `light ${fmtDir(d)}`; } });
@@ -609,6 +671,8 @@ const dome = new Dome($('dome'), { onPick: (d) => pick(d) });
 
 function wire() {
   $('capture').addEventListener('click', capture);
+  $('view-live').addEventListener('click', () => setLive(true));
+  $('view-photo').addEventListener('click', () => setLive(false));
   $('remove-photo').addEventListener('click', removeSelected);
   $('use-suggestion').addEventListener('click', () => { if (state.suggestions.length) pick(state.suggestions[0].light_dir_rti); });
   $('session-select').addEventListener('change', (e) => { if (e.target.value) openSession(e.target.value); });
