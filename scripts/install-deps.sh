@@ -8,10 +8,26 @@ packages=(build-essential cmake pkg-config
   libcpp-httplib-dev libceres-dev zlib1g-dev
   libaravis-dev aravis-tools aravis-tools-cli libusb-1.0-0-dev
   libssl-dev curl)
+# The web console's end-to-end tests (tests/web): node runs them, Debian's chromium is the browser
+# (nodejs and npm from Debian unless a node with its npm is already installed).
+packages+=(chromium)
+command -v node > /dev/null || packages+=(nodejs)
+command -v npm > /dev/null || packages+=(npm)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
+# playwright-core (npm, pinned by tests/web/package-lock.json) for the web e2e tests.
+install_web_test_deps() {
+  local web_tests
+  web_tests="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/tests/web"
+  if [ ! -f "$web_tests/node_modules/playwright-core/package.json" ] && command -v npm > /dev/null; then
+    echo "install-deps: npm ci in tests/web (playwright-core)"
+    (cd "$web_tests" && npm ci --no-audit --no-fund --loglevel=error) ||
+      echo "install-deps: npm ci failed: the web e2e tests will skip"
+  fi
+}
+trap install_web_test_deps EXIT
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all packages present"
   exit 0
