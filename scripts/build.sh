@@ -7,6 +7,7 @@ launcher=()
 # ccache, when installed, makes rebuilds in other checkouts of the tree cheap.
 if command -v ccache > /dev/null; then
   export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$(dirname "$root")}"
+  export CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-1}"  # -g builds: do not key the cache on the build folder
   launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
 fi
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo "${launcher[@]}" > /dev/null

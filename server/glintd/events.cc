@@ -46,4 +46,9 @@ bool EventLog::Closed() const {
   return closed_;
 }
 
+uint64_t EventLog::IdFromWallClock() {
+  return static_cast<uint64_t>(
+      std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+}
+
 }  // namespace glint::glintd

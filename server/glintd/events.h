@@ -27,7 +27,11 @@ std::string FormatSse(const Event& e);
 
 class EventLog {
  public:
-  explicit EventLog(std::size_t capacity = 1000) : capacity_(capacity) {}
+  // `first_id`: the first event's id. A session starts at the wall clock's microseconds,
+  // so ids stay increasing across daemon restarts and a client resuming with an id
+  // from before the restart gets every new event.
+  explicit EventLog(std::size_t capacity = 1000, uint64_t first_id = 1) : capacity_(capacity), next_id_(first_id) {}
+  static uint64_t IdFromWallClock();
   uint64_t Publish(const std::string& type, const proto::Json& data);
   // Events with id > after; waits up to `timeout` for the first one. Empty on timeout
   // or once closed.

@@ -107,7 +107,7 @@ class Session {
   std::string id_;
   SessionConfig config_;
   Metrics* metrics_;
-  EventLog events_;
+  EventLog events_{1000, EventLog::IdFromWallClock()};
 
   mutable std::mutex mu_;
   proto::SessionRecord record_;

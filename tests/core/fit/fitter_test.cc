@@ -12,6 +12,7 @@
 
 #include "core/render/renderer.h"
 #include "core/util/error.h"
+#include "tests/core/fit/rendered_capture.h"
 #include "tests/core/fit/synthetic_samples.h"
 #include "tests/core/test_helpers.h"
 
@@ -23,21 +24,8 @@ using glint::testing::MakeIcosphere;
 
 const PhongParams kTruth = PhongParams::FromAlbedo({0.6, 0.4, 0.2}, 0.4, 40.0);
 
-struct Capture {
-  Mesh mesh;
-  Camera camera;
-  std::vector<Photo> photos;
-  std::vector<LightSpec> lights;
-};
-
-Photo PhotoOf(const cv::Mat& rgb) {
-  Photo p;
-  p.rgb = rgb;
-  p.unusable = cv::Mat::zeros(rgb.rows, rgb.cols, CV_8U);
-  p.bit_depth = 32;
-  p.encoding = PhotoEncoding::kLinear;
-  return p;
-}
+using Capture = glint::testing::RenderedCapture;
+using glint::testing::PhotoOf;
 
 // Small shadow maps keep the test fast (a convex sphere casts no shadow anyway).
 FitterOptions Options() {
@@ -46,26 +34,9 @@ FitterOptions Options() {
   return o;
 }
 
-// A sphere under 36 lights spread over a 65 degree cone around the view axis
-// (dense enough that front vertices see the highlight in several photos).
+// A sphere under 36 lights spread over a 65 degree cone around the view axis.
 const Capture& SphereCapture() {
-  static const Capture capture = [] {
-    Capture c;
-    c.mesh = MakeIcosphere(3);
-    c.camera = LookAtCamera({0, 0, 4}, {0, 0, 0}, {0, 1, 0}, 64, 64, 40);
-    const std::vector<PhongParams> params(c.mesh.NumVertices(), kTruth);
-    RenderOptions ro;
-    ro.cast_shadows = false;
-    const int n = 36;
-    for (int i = 0; i < n; ++i) {
-      LightSpec l;
-      l.photo_path = "sphere_" + std::to_string(i) + ".png";
-      l.dir_rti = glint::testing::AroundAxis(Eigen::Vector3d::UnitZ(), 65.0 * std::sqrt((i + 0.5) / n), 137.508 * i);
-      c.lights.push_back(l);
-      c.photos.push_back(PhotoOf(RenderPhong(c.mesh, params, c.camera, l, ro)));
-    }
-    return c;
-  }();
+  static const Capture capture = glint::testing::RenderSphereCapture(kTruth, 36, 65.0);
   return capture;
 }
 

@@ -12,67 +12,15 @@
 #include "core/fit/sampler.h"
 #include "core/photo/photo.h"
 #include "core/sim/simulator.h"
+#include "tests/core/fit/parity_scenes.h"
 #include "core/sim/synthetic_samples.h"
 
 namespace glint {
 namespace {
 
-struct Case {
-  const char* name;
-  Scene scene;
-};
+using glint::testing::ParityCase;
 
-Scene Base() {
-  Scene s;
-  s.seed = 3;
-  s.mesh.builtin = BuiltinMesh::kSphere;
-  s.mesh.subdivisions = 4;
-  s.material.kind = MaterialKind::kPatches;
-  s.material.axis = 0;
-  s.material.bands = 3;
-  s.material.patches = {PhongParams::FromAlbedo({0.6, 0.35, 0.2}, 0.35, 50),
-                        PhongParams::FromAlbedo({0.2, 0.35, 0.5}, 0.2, 12),
-                        PhongParams::FromAlbedo({0.5, 0.5, 0.5}, 0.0, 1)};
-  s.camera.width = s.camera.height = 200;
-  s.lights.count = 24;
-  s.effects.cast_shadows = CastShadowsEffect{};
-  s.effects.specular = SpecularEffect{};
-  s.effects.sensor_noise = SensorNoiseEffect{0.01, 0.0};
-  return s;
-}
-
-std::vector<Case> Cases() {
-  std::vector<Case> out;
-  out.push_back({"sphere", Base()});
-  Scene bumpy = Base();
-  bumpy.mesh.builtin = BuiltinMesh::kBumpySphere;  // cast shadows, varied normals
-  out.push_back({"bumpy_shadowed", bumpy});
-  Scene concave = Base();
-  concave.mesh.builtin = BuiltinMesh::kConcave;  // deep cast shadows
-  concave.mesh.subdivisions = 3;
-  out.push_back({"concave_shadowed", concave});
-  Scene sat = Base();
-  sat.effects.saturation = SaturationEffect{2.5};  // saturated highlights
-  out.push_back({"saturated", sat});
-  Scene grazing = Base();
-  grazing.lights.min_elevation_deg = 2;  // many lights near the horizon: grazing samples
-  grazing.lights.max_elevation_deg = 20;
-  out.push_back({"grazing", grazing});
-  Scene diffuse = Base();
-  diffuse.effects.specular.reset();  // pure diffuse: ks = 0 everywhere
-  out.push_back({"pure_diffuse", diffuse});
-  Scene noisy = Base();
-  noisy.effects.sensor_noise = SensorNoiseEffect{0.08, 0.0};  // heavy noise
-  out.push_back({"heavy_noise", noisy});
-  Scene few = Base();
-  few.lights.count = 2;  // two photos
-  out.push_back({"two_photos", few});
-  Scene black = Base();
-  black.material.kind = MaterialKind::kUniform;
-  black.material.uniform = PhongParams::FromAlbedo({0, 0, 0}, 0.5, 200);  // black albedo, pure lobe
-  out.push_back({"black_mirrorish", black});
-  return out;
-}
+std::vector<ParityCase> Cases() { return glint::testing::ParityCases(); }
 
 struct Sampled {
   Mesh mesh;
@@ -108,7 +56,7 @@ class SimdParity : public ::testing::TestWithParam<SimdIsa> {
 // the albedo is determined, ks within max(5e-3 + 2%, 1.5 sigma) where both determine
 // it, ln(shininess) within max(0.05, 1.5 sigma) where both determine it.
 TEST_P(SimdParity, EqualsTheDoubleReferenceOnSimulatedScenes) {
-  for (const Case& c : Cases()) {
+  for (const ParityCase& c : Cases()) {
     SCOPED_TRACE(c.name);
     const Sampled s = SampleScene(c.scene);
     const FitOptions fo;
@@ -214,7 +162,7 @@ TEST_P(SimdParity, FixedCyclesReachTheReferenceCost) {
 
 // Warm-started bounded refinement per photo, then convergence, equals a full fit.
 TEST_P(SimdParity, IncrementalWarmStartMatchesAFullFit) {
-  const SimulatedCapture cap = Simulate(Base());
+  const SimulatedCapture cap = Simulate(glint::testing::ParityBaseScene());
   const SamplerOptions so;
   const VertexGeometry geom = ComputeVertexGeometry(cap.mesh, cap.camera, so);
   std::vector<PhotoSamples> photos;
@@ -249,7 +197,7 @@ INSTANTIATE_TEST_SUITE_P(Isa, SimdParity, ::testing::Values(SimdIsa::kSse2, Simd
 
 // Through the Fitter's public API, as the CLI and the daemon use it.
 TEST(SimdBackend, DrivesTheFitterAndNamesItself) {
-  const SimulatedCapture cap = Simulate(Base());
+  const SimulatedCapture cap = Simulate(glint::testing::ParityBaseScene());
   FitterOptions fo;
   Fitter ref(cap.mesh, cap.camera, fo), fast(cap.mesh, cap.camera, fo);
   auto backend = CreateCpuSimdBackend();

@@ -12,6 +12,7 @@
 #include "core/fit/sampler.h"
 #include "core/photo/photo.h"
 #include "core/sim/simulator.h"
+#include "tests/core/fit/parity_scenes.h"
 
 namespace glint::gpu {
 namespace {
@@ -53,50 +54,11 @@ TEST(GlPhong, GlslFormulaEqualsTheCppOne) {
   }
 }
 
-struct Case {
-  const char* name;
-  Scene scene;
-};
+using glint::testing::ParityCase;
 
-Scene Base() {
-  Scene s;
-  s.seed = 3;
-  s.mesh.builtin = BuiltinMesh::kSphere;
-  s.mesh.subdivisions = 4;
-  s.material.kind = MaterialKind::kPatches;
-  s.material.axis = 0;
-  s.material.bands = 3;
-  s.material.patches = {PhongParams::FromAlbedo({0.6, 0.35, 0.2}, 0.35, 50),
-                        PhongParams::FromAlbedo({0.2, 0.35, 0.5}, 0.2, 12),
-                        PhongParams::FromAlbedo({0.5, 0.5, 0.5}, 0.0, 1)};
-  s.camera.width = s.camera.height = 200;
-  s.lights.count = 24;
-  s.effects.cast_shadows = CastShadowsEffect{};
-  s.effects.specular = SpecularEffect{};
-  s.effects.sensor_noise = SensorNoiseEffect{0.01, 0.0};
-  return s;
-}
-
-std::vector<Case> Cases() {
-  std::vector<Case> out;
-  out.push_back({"sphere", Base()});
-  Scene bumpy = Base();
-  bumpy.mesh.builtin = BuiltinMesh::kBumpySphere;  // cast shadows, varied normals
-  out.push_back({"bumpy_shadowed", bumpy});
-  Scene sat = Base();
-  sat.effects.saturation = SaturationEffect{2.5};  // saturated highlights
-  out.push_back({"saturated", sat});
-  Scene noisy = Base();
-  noisy.effects.sensor_noise = SensorNoiseEffect{0.08, 0.0};  // heavy noise
-  out.push_back({"heavy_noise", noisy});
-  Scene few = Base();
-  few.lights.count = 2;  // two photos
-  out.push_back({"two_photos", few});
-  Scene black = Base();
-  black.material.kind = MaterialKind::kUniform;
-  black.material.uniform = PhongParams::FromAlbedo({0, 0, 0}, 0.5, 200);  // black albedo, pure lobe
-  out.push_back({"black_mirrorish", black});
-  return out;
+// The six scenes this test was written for (the vectorised CPU test runs all nine).
+std::vector<ParityCase> Cases() {
+  return glint::testing::ParityCases({"sphere", "bumpy_shadowed", "saturated", "heavy_noise", "two_photos", "black_mirrorish"});
 }
 
 // Stated tolerance (README "GPU path"): discrete decisions (coverage class, lobe kept
@@ -108,7 +70,7 @@ std::vector<Case> Cases() {
 // stop at different points within the parameter's own uncertainty).
 TEST(GlFit, ParityWithTheCpuReference) {
   REQUIRE_GL();
-  for (const Case& c : Cases()) {
+  for (const ParityCase& c : Cases()) {
     SCOPED_TRACE(c.name);
     const SimulatedCapture cap = Simulate(c.scene);
     const SamplerOptions so;
@@ -156,7 +118,7 @@ TEST(GlFit, ParityWithTheCpuReference) {
 
 TEST(GlFit, IncrementalWarmStartMatchesAFullFit) {
   REQUIRE_GL();
-  const SimulatedCapture cap = Simulate(Base());
+  const SimulatedCapture cap = Simulate(glint::testing::ParityBaseScene());
   const SamplerOptions so;
   const VertexGeometry geom = ComputeVertexGeometry(cap.mesh, cap.camera, so);
   std::vector<PhotoSamples> photos;

@@ -22,6 +22,20 @@ TEST(EventLog, DeliversInOrderAfterAnId) {
   EXPECT_EQ(log.LastId(), 7u);
 }
 
+TEST(EventLog, IdsFromTheWallClockIncreaseAcrossRestarts) {
+  EventLog before(10, EventLog::IdFromWallClock());
+  const uint64_t last_before = before.Publish("a", proto::Json::object());
+  before.Publish("b", proto::Json::object());
+  std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  EventLog after(10, EventLog::IdFromWallClock());  // the daemon restarted
+  const uint64_t first_after = after.Publish("c", proto::Json::object());
+  EXPECT_GT(first_after, last_before + 1);
+  // A client resuming with the last id it saw before the restart gets the new event.
+  const auto got = after.WaitAfter(last_before + 1, std::chrono::milliseconds(0));
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].type, "c");
+}
+
 TEST(EventLog, WakesWaitersAndCloses) {
   EventLog log;
   std::thread t([&] {
