@@ -29,6 +29,13 @@ Eigen::Vector3d CheckedLightDir(const Eigen::Vector3d& v, const std::string& wha
   return WithCode("invalid_light_direction", [&] { return ValidateLightDir(v, what); });
 }
 
+std::vector<double> AsNumbers(const Json& j, const std::string& what) {
+  GLINT_CHECK_INPUT(j.is_array(), what << ": expected an array of numbers");
+  std::vector<double> out;
+  for (std::size_t i = 0; i < j.size(); ++i) out.push_back(AsNumber(j[i], what + "[" + std::to_string(i) + "]"));
+  return out;
+}
+
 }  // namespace
 
 const char* SessionSourceName(SessionSource s) {
@@ -37,6 +44,64 @@ const char* SessionSourceName(SessionSource s) {
     case SessionSource::kUpload: return "upload";
   }
   return "?";
+}
+
+const char* LightOriginName(LightOrigin o) {
+  switch (o) {
+    case LightOrigin::kGiven: return "given";
+    case LightOrigin::kDetected: return "detected";
+    case LightOrigin::kOverride: return "override";
+  }
+  return "?";
+}
+
+Json SphereRecordToJson(const SphereRecord& r) {
+  const DetectedSphere& s = r.sphere;
+  Json rim = Json::array();
+  for (const auto& p : s.rim_px) rim.push_back(Json{p.x(), p.y()});
+  return Json{{"format", "glint-sphere"},
+              {"version", 1},
+              {"center_px", Json{s.circle.center_px.x(), s.circle.center_px.y()}},
+              {"radius_px", s.circle.radius_px},
+              {"manual", s.manual},
+              {"contrast", s.contrast},
+              {"edge_rms_px", s.edge_rms_px},
+              {"aspect", s.aspect},
+              {"edge_coverage", s.edge_coverage},
+              {"rim_px", rim},
+              {"detected_from", r.detected_from},
+              {"set_utc", r.set_utc}};
+}
+
+SphereRecord SphereRecordFromJson(const Json& j, const std::string& what) {
+  ObjectReader r(j, what);
+  GLINT_CHECK_INPUT(r.String("format") == "glint-sphere", r.Path("format") << ": must be \"glint-sphere\"");
+  GLINT_CHECK_INPUT(r.Int("version") == 1, r.Path("version") << ": only version 1 is known");
+  SphereRecord out;
+  DetectedSphere& s = out.sphere;
+  const std::vector<double> c = AsNumbers(r.Raw("center_px"), r.Path("center_px"));
+  GLINT_CHECK_INPUT(c.size() == 2, r.Path("center_px") << ": expected [x, y]");
+  s.circle.center_px = Eigen::Vector2d(c[0], c[1]);
+  s.circle.radius_px = r.Number("radius_px");
+  GLINT_CHECK_INPUT(s.circle.radius_px > 0, r.Path("radius_px") << ": must be > 0");
+  s.manual = r.Bool("manual", false);
+  s.contrast = r.Number("contrast", 0);
+  s.edge_rms_px = r.Number("edge_rms_px", 0);
+  s.aspect = r.Number("aspect", 1);
+  s.edge_coverage = r.Number("edge_coverage", 0);
+  if (r.Has("rim_px")) {
+    const Json& rim = r.Raw("rim_px");
+    GLINT_CHECK_INPUT(rim.is_array(), r.Path("rim_px") << ": expected an array of [x, y]");
+    for (std::size_t i = 0; i < rim.size(); ++i) {
+      const std::vector<double> p = AsNumbers(rim[i], r.Path("rim_px") + "[" + std::to_string(i) + "]");
+      GLINT_CHECK_INPUT(p.size() == 2, r.Path("rim_px") << "[" << i << "]: expected [x, y]");
+      s.rim_px.emplace_back(p[0], p[1]);
+    }
+  }
+  out.detected_from = r.String("detected_from", "");
+  out.set_utc = r.String("set_utc", "");
+  r.Finish();
+  return out;
 }
 
 const char* PhotoSourceName(PhotoSource s) {
@@ -69,6 +134,13 @@ PhotoSource ParsePhotoSource(const std::string& s, const std::string& what) {
   if (s == "upload") return PhotoSource::kUpload;
   if (s == "camera") return PhotoSource::kCamera;
   GLINT_THROW_INPUT(what << ": must be \"upload\" or \"camera\" (got \"" << s << "\")");
+}
+
+LightOrigin ParseLightOrigin(const std::string& s, const std::string& what) {
+  if (s == "given") return LightOrigin::kGiven;
+  if (s == "detected") return LightOrigin::kDetected;
+  if (s == "override") return LightOrigin::kOverride;
+  GLINT_THROW_INPUT(what << ": must be \"given\", \"detected\" or \"override\" (got \"" << s << "\")");
 }
 
 std::string CheckedSessionId(const std::string& id, const std::string& what) {
@@ -132,7 +204,9 @@ Json PhotoRecordToJson(const PhotoRecord& p) {
          {"number", p.number},
          {"file", p.file},
          {"source", PhotoSourceName(p.source)},
-         {"light_dir_rti", Vec3Json(p.light_dir_rti)},
+         {"light_dir_rti", p.Fittable() ? Vec3Json(p.light_dir_rti) : Json()},
+         {"light_origin", LightOriginName(p.light_origin)},
+         {"light_flag", p.light_flag},
          {"intensity", p.intensity},
          {"color", Vec3Json(p.color)},
          {"width", p.width},
@@ -147,6 +221,17 @@ Json PhotoRecordToJson(const PhotoRecord& p) {
                       {"timestamp_ns", p.frame->timestamp_ns},
                       {"exposure_us", p.frame->exposure_us},
                       {"gain_db", p.frame->gain_db}};
+  if (p.detection) {
+    const LightDetection& d = *p.detection;
+    j["detection"] = Json{{"status", d.status},
+                          {"highlight_px", d.highlight_px ? Json{d.highlight_px->x(), d.highlight_px->y()} : Json()},
+                          {"light_dir_rti", d.light_dir_rti ? Vec3Json(*d.light_dir_rti) : Json()},
+                          {"peak", d.peak},
+                          {"spot_pixels", d.spot_pixels},
+                          {"candidates", d.candidates},
+                          {"saturated_core", d.saturated_core},
+                          {"message", d.message}};
+  }
   return j;
 }
 
@@ -161,7 +246,30 @@ PhotoRecord PhotoRecordFromJson(const Json& j, const std::string& what) {
   GLINT_CHECK_INPUT(!p.file.empty() && p.file.find('/') == std::string::npos && p.file.find("..") == std::string::npos,
                     r.Path("file") << ": must be a plain file name");
   p.source = ParsePhotoSource(r.String("source"), r.Path("source"));
-  p.light_dir_rti = CheckedLightDir(r.Vec3("light_dir_rti"), r.Path("light_dir_rti"));
+  p.light_flag = r.String("light_flag", "");
+  if (p.light_flag.empty() || !r.Raw("light_dir_rti").is_null())
+    p.light_dir_rti = CheckedLightDir(r.Vec3("light_dir_rti"), r.Path("light_dir_rti"));
+  p.light_origin = ParseLightOrigin(r.String("light_origin", "given"), r.Path("light_origin"));
+  if (r.Has("detection")) {
+    ObjectReader d(r.Raw("detection"), r.Path("detection"));
+    LightDetection det;
+    det.status = d.String("status");
+    const Json& px = d.Raw("highlight_px");
+    if (!px.is_null()) {
+      const std::vector<double> v = AsNumbers(px, d.Path("highlight_px"));
+      GLINT_CHECK_INPUT(v.size() == 2, d.Path("highlight_px") << ": expected [x, y]");
+      det.highlight_px = Eigen::Vector2d(v[0], v[1]);
+    }
+    if (!d.Raw("light_dir_rti").is_null())
+      det.light_dir_rti = CheckedLightDir(d.Vec3("light_dir_rti"), d.Path("light_dir_rti"));
+    det.peak = d.Number("peak", 0);
+    det.spot_pixels = d.Int("spot_pixels", 0);
+    det.candidates = d.Int("candidates", 0);
+    det.saturated_core = d.Bool("saturated_core", false);
+    det.message = d.String("message", "");
+    d.Finish();
+    p.detection = det;
+  }
   p.intensity = r.Number("intensity", 1.0);
   p.color = r.Vec3("color", Eigen::Vector3d::Ones());
   p.width = r.Int("width");

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/calib/chrome_sphere.h"
 #include "core/camera/camera.h"
 #include "core/fit/vertex_model.h"
 #include "core/plan/coverage.h"
@@ -66,6 +67,34 @@ struct FrameInfo {
   double gain_db = 0;
 };
 
+enum class LightOrigin {
+  kGiven,      // with the upload or capture request
+  kDetected,   // from the highlight on the session's chrome sphere
+  kOverride,   // typed by the user afterwards (PUT .../photos/N/light)
+};
+const char* LightOriginName(LightOrigin o);  // "given", "detected", "override"
+
+// What the chrome sphere's highlight gave for one photo (core/calib's Highlight).
+struct LightDetection {
+  std::string status;                  // HighlightStatusName: "ok", "no_highlight", ...
+  std::optional<Eigen::Vector2d> highlight_px;  // centre of the highlight (none when not found)
+  std::optional<Eigen::Vector3d> light_dir_rti; // the direction it gave (also for a flagged photo when any)
+  double peak = 0;                     // linear peak value in the spot
+  int spot_pixels = 0;
+  int candidates = 0;                  // lamp-like spots seen
+  bool saturated_core = false;
+  std::string message;                 // empty when ok
+};
+
+// sphere.json in the session folder: the chrome sphere, set once (detected or manual).
+struct SphereRecord {
+  DetectedSphere sphere;               // circle, validation figures, rim points (detected)
+  std::string detected_from;           // "manual", "photo 3", "capture"
+  std::string set_utc;                 // ISO 8601
+};
+Json SphereRecordToJson(const SphereRecord& r);
+SphereRecord SphereRecordFromJson(const Json& j, const std::string& what);
+
 // photos/NNNN.json beside photos/NNNN.<ext>: the record that commits a photo (it is
 // written last), and the photo object of the API.
 struct PhotoRecord {
@@ -82,6 +111,12 @@ struct PhotoRecord {
   std::string sha256;                 // of the image file, hex
   std::string received_utc;           // ISO 8601
   std::optional<FrameInfo> frame;     // kCamera
+  LightOrigin light_origin = LightOrigin::kGiven;  // where light_dir_rti came from
+  std::optional<LightDetection> detection;         // the sphere's figures (when detection ran)
+  std::string light_flag;             // why the photo has no usable direction (empty: it has one);
+                                      // a flagged photo is stored and listed but not fitted, and
+                                      // its light_dir_rti is meaningless (written as null)
+  bool Fittable() const { return light_flag.empty(); }
 };
 Json PhotoRecordToJson(const PhotoRecord& r);
 PhotoRecord PhotoRecordFromJson(const Json& j, const std::string& what);

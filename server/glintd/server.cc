@@ -44,7 +44,10 @@ struct ApiError : std::runtime_error {
 int StatusForCode(const std::string& code) {
   static const std::map<std::string, int> kStatus = {
       {"session_exists", 409},     {"session_has_photos", 409}, {"session_not_ready", 409},
-      {"image_size_mismatch", 422}, {"payload_too_large", 413}, {"unsupported_media_type", 415}};
+      {"image_size_mismatch", 422},
+      {"no_sphere", 409},          {"sphere_not_found", 422},   {"circle_outside_image", 422},
+      {"region_outside_image", 422},
+      {"photo_not_found", 404}, {"payload_too_large", 413}, {"unsupported_media_type", 415}};
   auto it = kStatus.find(code);
   return it == kStatus.end() ? 400 : it->second;
 }
@@ -246,6 +249,19 @@ struct GlintdServer::Impl {
     if (!s.WaitForFit(std::chrono::seconds(120)))
       throw ApiError(504, "fit_timeout", "the change is stored, but the fit did not take it within 120 s");
     (*out)["session"] = s.ToJson();
+  }
+
+  // One frame from the camera's owner thread, with the capture's time limit.
+  Frame CaptureFrame(const CaptureRequest& cr) {
+    auto future = camera->Capture(cr);
+    const int wait_ms = options.camera.frame_timeout_ms * (1 + std::max(0, options.camera.reconnect_attempts)) + 10000;
+    if (future.wait_for(std::chrono::milliseconds(wait_ms)) != std::future_status::ready)
+      throw ApiError(504, "camera_timeout", "the camera did not deliver a frame within " + std::to_string(wait_ms) + " ms");
+    try {
+      return future.get();
+    } catch (const std::future_error&) {
+      throw ApiError(503, "camera_error", "the camera thread stopped before the capture");
+    }
   }
 
   // Decodes an uploaded image and checks it against the session's camera.
@@ -507,15 +523,20 @@ struct GlintdServer::Impl {
           if (name != "image" && name != "meta")
             throw proto::CodedInputError("unknown_key", "form part \"" + name + "\" is not known (image, meta)");
         if (!req.has_file("image")) throw ApiError(400, "missing_image", "image: the form has no \"image\" part");
-        if (!req.has_file("meta"))
-          throw ApiError(400, "missing_light", "meta: the form has no \"meta\" part ({\"light_dir_rti\": [x, y, z]})");
+        const bool sphere = s->Sphere().has_value();  // without a direction, it is detected from the sphere
+        if (!req.has_file("meta") && !sphere)
+          throw ApiError(400, "missing_light", "meta: the form has no \"meta\" part ({\"light_dir_rti\": [x, y, z]}) "
+                                               "and the session has no chrome sphere to detect it from");
         bytes = req.get_file_value("image").content;
-        light = proto::LightRequestFromJson(proto::ParseJson(req.get_file_value("meta").content, "meta"), "meta", true);
+        if (req.has_file("meta"))
+          light = proto::LightRequestFromJson(proto::ParseJson(req.get_file_value("meta").content, "meta"), "meta",
+                                              !sphere);
       } else {
-        if (!req.has_param("light"))
+        if (!req.has_param("light") && !s->Sphere())
           throw ApiError(400, "missing_light",
-                         "light: give ?light=x,y,z with the raw image body, or a multipart form with image and meta");
-        light.light_dir_rti = proto::ParseLightDirText(req.get_param_value("light"), "light");
+                         "light: give ?light=x,y,z with the raw image body, or a multipart form with image and meta "
+                         "(or set the session's chrome sphere to detect it)");
+        if (req.has_param("light")) light.light_dir_rti = proto::ParseLightDirText(req.get_param_value("light"), "light");
         bytes = req.body;
       }
       IncomingPhoto in;
@@ -561,35 +582,44 @@ struct GlintdServer::Impl {
       SendJson(res, 200, j);
     });
 
+    // Capture. {"light_dir_rti"?, "intensity"?, "color"?, "light_source"?: "given" | "sphere"}:
+    // "given" (the default with a direction) stores the direction as given; "sphere" (the
+    // default without one) detects it from the session's chrome sphere, and a direction
+    // given with it only tells the camera where the rig put the lamp (the simulator renders
+    // under it).
     Route("POST", S + "/capture", Role::kOperator, [this](const auto& req, auto& res) {
       auto s = FindSession(req.matches[1]);
       const bool wait = WantsFitWait(req);
-      const Json body = req.body.empty() ? Json::object() : proto::ParseJson(req.body, "request");
-      const auto light = proto::LightRequestFromJson(body, "request", false);
-      if (!light.light_dir_rti)
-        throw ApiError(400, "missing_light",
-                       "request.light_dir_rti: required (detecting the light from the chrome sphere needs the "
-                       "calibration, which this daemon does not have yet)");
+      Json body = req.body.empty() ? Json::object() : proto::ParseJson(req.body, "request");
+      if (!body.is_object()) throw proto::CodedInputError("invalid_input", "request: expected a JSON object");
+      std::string source;
+      if (body.contains("light_source")) {
+        if (!body["light_source"].is_string() ||
+            (body["light_source"] != "given" && body["light_source"] != "sphere"))
+          throw ApiError(400, "invalid_input", "request.light_source: must be \"given\" or \"sphere\"");
+        source = body["light_source"].get<std::string>();
+        body.erase("light_source");
+      }
+      auto light = proto::LightRequestFromJson(body, "request", false);
+      if (source.empty()) source = light.light_dir_rti ? "given" : "sphere";
+      if (source == "given" && !light.light_dir_rti)
+        throw ApiError(400, "missing_light", "request.light_dir_rti: required with \"light_source\": \"given\"");
+      if (source == "sphere" && !s->Sphere())
+        throw ApiError(light.light_dir_rti ? 409 : 400, light.light_dir_rti ? "no_sphere" : "missing_light",
+                       "request.light_dir_rti: not given, and session " + s->Id() +
+                           " has no chrome sphere to detect it from (PUT .../sphere first)");
       if (!s->GetCamera() || !s->GetMesh())
         throw ApiError(409, "session_not_ready", "session " + s->Id() + " needs a camera and a mesh before capture");
       CaptureRequest cr;
       cr.light_dir_rti = light.light_dir_rti;
-      auto future = camera->Capture(cr);
-      const int wait_ms = options.camera.frame_timeout_ms * (1 + std::max(0, options.camera.reconnect_attempts)) + 10000;
-      if (future.wait_for(std::chrono::milliseconds(wait_ms)) != std::future_status::ready)
-        throw ApiError(504, "camera_timeout", "the camera did not deliver a frame within " + std::to_string(wait_ms) + " ms");
-      Frame frame;
-      try {
-        frame = future.get();
-      } catch (const std::future_error&) {
-        throw ApiError(503, "camera_error", "the camera thread stopped before the capture");
-      }
+      const Frame frame = CaptureFrame(cr);
       IncomingPhoto in;
       in.image = NormaliseFrame(frame);
       in.bit_depth = in.image.depth() == CV_16U ? 16 : 8;
       in.bytes = EncodePng(in.image);
       in.ext = "png";
       in.light = light;
+      if (source == "sphere") in.light.light_dir_rti.reset();
       in.source = proto::PhotoSource::kCamera;
       in.frame = proto::FrameInfo{frame.frame_id, frame.timestamp_ns, frame.exposure_us, frame.gain_db};
       const proto::PhotoRecord rec = s->AddPhoto(in);
@@ -599,18 +629,91 @@ struct GlintdServer::Impl {
       SendJson(res, 201, j);
     });
 
+    // The user's direction for one photo (one the sphere could not give, or gave wrong).
+    Route("PUT", S + "/photos/{number}/light", Role::kOperator, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      const bool wait = WantsFitWait(req);
+      const int number = std::stoi(req.matches[2]);
+      const auto light = proto::LightRequestFromJson(ParseBody(req, "request"), "request", true);
+      const auto rec = s->OverrideLight(number, *light.light_dir_rti);
+      if (!rec) throw ApiError(404, "photo_not_found", "session " + s->Id() + " has no photo " + std::to_string(number));
+      Json j{{"photo", proto::PhotoRecordToJson(*rec)}};
+      MaybeWaitForFit(wait, *s, &j);
+      SendJson(res, 200, j);
+    });
+
+    // The chrome sphere, set once: {"circle": {"center_px": [x, y], "radius_px": r}} (by hand),
+    // {"photo": N} (found in a stored photo) or {"capture": {light request}} (found in a
+    // fresh frame, not stored), the last two with "region"?: [x, y, width, height].
+    Route("PUT", S + "/sphere", Role::kOperator, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      const Json body = ParseBody(req, "request");
+      proto::ObjectReader r(body, "request");
+      const int modes = r.Has("circle") + r.Has("photo") + r.Has("capture");
+      if (modes != 1)
+        throw ApiError(400, "invalid_input", "request: give exactly one of \"circle\", \"photo\" or \"capture\"");
+      std::optional<cv::Rect> region;
+      if (r.Has("region")) {
+        const std::vector<double> v = r.Numbers("region");
+        if (v.size() != 4) throw ApiError(400, "invalid_input", "request.region: expected [x, y, width, height] in pixels");
+        region = cv::Rect(static_cast<int>(std::lround(v[0])), static_cast<int>(std::lround(v[1])),
+                          static_cast<int>(std::lround(v[2])), static_cast<int>(std::lround(v[3])));
+      }
+      proto::SphereRecord rec;
+      if (r.Has("circle")) {
+        if (region) throw ApiError(400, "invalid_input", "request.region: only with \"photo\" or \"capture\"");
+        proto::ObjectReader c(r.Raw("circle"), r.Path("circle"));
+        const std::vector<double> center = c.Numbers("center_px");
+        if (center.size() != 2) throw ApiError(400, "invalid_input", "request.circle.center_px: expected [x, y]");
+        ImageCircle circle;
+        circle.center_px = Eigen::Vector2d(center[0], center[1]);
+        circle.radius_px = c.Number("radius_px");
+        c.Finish();
+        r.Finish();
+        rec = s->SetManualSphere(circle);
+      } else if (r.Has("photo")) {
+        const int number = r.Int("photo");
+        r.Finish();
+        const auto p = s->FindPhoto(number);
+        if (!p) throw ApiError(404, "photo_not_found", "session " + s->Id() + " has no photo " + std::to_string(number));
+        const cv::Mat image = cv::imread(p->image_path, cv::IMREAD_UNCHANGED);
+        if (image.empty()) throw StorageError(p->image_path + ": cannot be decoded");
+        rec = s->DetectSphere(image, region, "photo " + std::to_string(number));
+      } else {
+        const auto light = proto::LightRequestFromJson(r.Raw("capture"), r.Path("capture"), false);
+        r.Finish();
+        if (!s->GetCamera()) throw ApiError(409, "session_not_ready", "session " + s->Id() + " has no camera yet");
+        CaptureRequest cr;
+        cr.light_dir_rti = light.light_dir_rti;
+        const Frame frame = CaptureFrame(cr);
+        rec = s->DetectSphere(NormaliseFrame(frame), region, "the captured frame");
+      }
+      SendJson(res, 200, Json{{"sphere", proto::SphereRecordToJson(rec)}});
+    });
+
+    Route("GET", S + "/sphere", Role::kViewer, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      const auto rec = s->Sphere();
+      if (!rec) throw ApiError(404, "no_sphere", "session " + s->Id() + " has no chrome sphere (PUT .../sphere)");
+      SendJson(res, 200, Json{{"sphere", proto::SphereRecordToJson(*rec)}});
+    });
+
     Route("GET", S + "/lights", Role::kViewer, [this](const auto& req, auto& res) {
       auto s = FindSession(req.matches[1]);
       Json list = Json::array();
       for (const auto& p : s->Photos()) {
+        const bool ok = p.record.Fittable();  // a flagged photo has no direction until the user gives it
         const AzEl ae = AzElFromRti(p.record.light_dir_rti);
         list.push_back(Json{{"number", p.record.number},
-                            {"light_dir_rti", {p.record.light_dir_rti.x(), p.record.light_dir_rti.y(),
-                                               p.record.light_dir_rti.z()}},
-                            {"azimuth_deg", ae.azimuth_deg},
-                            {"elevation_deg", ae.elevation_deg},
+                            {"light_dir_rti", ok ? Json{p.record.light_dir_rti.x(), p.record.light_dir_rti.y(),
+                                                        p.record.light_dir_rti.z()}
+                                                 : Json()},
+                            {"azimuth_deg", ok ? Json(ae.azimuth_deg) : Json()},
+                            {"elevation_deg", ok ? Json(ae.elevation_deg) : Json()},
                             {"intensity", p.record.intensity},
-                            {"source", proto::PhotoSourceName(p.record.source)}});
+                            {"source", proto::PhotoSourceName(p.record.source)},
+                            {"light_origin", proto::LightOriginName(p.record.light_origin)},
+                            {"light_flag", p.record.light_flag}});
       }
       SendJson(res, 200, Json{{"lights", list}});
     });

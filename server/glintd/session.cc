@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
+#include <sstream>
 
 #include "core/gpu/gl_backend.h"
 #include "core/mesh/mesh_io.h"
@@ -11,6 +12,7 @@
 namespace glint::glintd {
 
 namespace fs = std::filesystem;
+using proto::LightOrigin;
 
 const char* SessionStateName(SessionState s) {
   switch (s) {
@@ -52,6 +54,10 @@ Session::Session(SessionStore* store, std::string id, SessionConfig config, Metr
     MeshReport report;
     mesh_ = std::make_shared<const Mesh>(ReadMesh(store_->SessionDir(id_) + "/" + record_.mesh_file, &report));
   }
+  calib_.Check();
+  const std::string sphere_path = store_->SessionDir(id_) + "/sphere.json";
+  if (fs::exists(sphere_path))
+    sphere_ = proto::SphereRecordFromJson(proto::ParseJson(ReadFileBytes(sphere_path), sphere_path), sphere_path);
   std::vector<SessionStore::StoredPhoto> stored = store_->ReadPhotos(id_, &replay_problems_);
   std::lock_guard<std::mutex> lock(mu_);
   if (mesh_ && camera_) {
@@ -93,6 +99,15 @@ void Session::Replay(std::vector<SessionStore::StoredPhoto> photos) {
   for (auto& sp : photos) {
     if (stop_) return;
     const std::string what = sp.image_path;
+    if (!sp.record.Fittable()) {  // flagged: listed, not fitted, until the user gives its direction
+      std::lock_guard<std::mutex> lock(mu_);
+      photos_.push_back(sp);
+      std::sort(photos_.begin(), photos_.end(), [](const auto& a, const auto& b) {
+        return a.record.number < b.record.number;
+      });
+      ++replay_done_;
+      continue;
+    }
     try {
       cv::Mat image = cv::imread(sp.image_path, cv::IMREAD_UNCHANGED);
       GLINT_CHECK_INPUT(!image.empty(), what << ": cannot be decoded");
@@ -221,8 +236,138 @@ MeshReport Session::SetMesh(const std::string& bytes, const std::string& ext) {
   return report;
 }
 
+void Session::StoreSphereLocked(const proto::SphereRecord& rec) {
+  store_->WriteSessionFile(id_, "sphere.json", proto::SphereRecordToJson(rec).dump(2) + "\n");
+  sphere_ = rec;
+  events_.Publish("sphere_set", proto::SphereRecordToJson(rec));
+}
+
+proto::SphereRecord Session::DetectSphere(const cv::Mat& image, const std::optional<cv::Rect>& region,
+                                          const std::string& detected_from) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (!camera_) throw proto::CodedInputError("session_not_ready", "session " + id_ + " has no camera yet");
+  if (image.cols != camera_->width || image.rows != camera_->height)
+    throw proto::CodedInputError("image_size_mismatch", "image: " + std::to_string(image.cols) + "x" +
+                                                            std::to_string(image.rows) + " pixels, but the camera is " +
+                                                            std::to_string(camera_->width) + "x" +
+                                                            std::to_string(camera_->height));
+  if (region) {
+    const cv::Rect all(0, 0, image.cols, image.rows);
+    if (region->width <= 0 || region->height <= 0 || (*region & all) != *region)
+      throw proto::CodedInputError("region_outside_image",
+                                   "region: [" + std::to_string(region->x) + ", " + std::to_string(region->y) + ", " +
+                                       std::to_string(region->width) + ", " + std::to_string(region->height) +
+                                       "] is not inside the " + std::to_string(image.cols) + "x" +
+                                       std::to_string(image.rows) + " image");
+  }
+  const Photo photo = DecodeForFit(image, 0, "image");
+  ChromeSphereOptions opt = calib_.sphere;
+  opt.region = region;
+  const SphereSearch found = FindChromeSpheres(SphereDetectionImage({photo.rgb}), opt);
+  if (found.spheres.empty())
+    throw proto::CodedInputError("sphere_not_found", "no chrome sphere found in " + detected_from +
+                                                         (region ? " inside the region" : "") + ": " + found.failure +
+                                                         " (give a region around it, or the circle by hand)");
+  proto::SphereRecord rec;
+  rec.sphere = found.spheres.front();
+  rec.detected_from = detected_from;
+  rec.set_utc = UtcNow();
+  StoreSphereLocked(rec);
+  return rec;
+}
+
+proto::SphereRecord Session::SetManualSphere(const ImageCircle& circle) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (!camera_) throw proto::CodedInputError("session_not_ready", "session " + id_ + " has no camera yet");
+  const Eigen::Vector2d& c = circle.center_px;
+  const double r = circle.radius_px;
+  if (!std::isfinite(c.x()) || !std::isfinite(c.y()) || !std::isfinite(r) || r < 3 || c.x() - r < -0.5 ||
+      c.y() - r < -0.5 || c.x() + r > camera_->width - 0.5 || c.y() + r > camera_->height - 0.5) {
+    std::ostringstream ss;
+    ss << "circle: centre (" << c.x() << ", " << c.y() << ") radius " << r
+       << " px is not a circle of radius >= 3 px inside the " << camera_->width << "x" << camera_->height << " image";
+    throw proto::CodedInputError("circle_outside_image", ss.str());
+  }
+  proto::SphereRecord rec;
+  rec.sphere.circle = circle;
+  rec.sphere.manual = true;
+  rec.detected_from = "manual";
+  rec.set_utc = UtcNow();
+  StoreSphereLocked(rec);
+  return rec;
+}
+
+std::optional<proto::SphereRecord> Session::Sphere() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return sphere_;
+}
+
+void Session::DetectLightLocked(const Photo& photo, const std::string& name, proto::PhotoRecord* rec) const {
+  if (!sphere_)
+    throw proto::CodedInputError("no_sphere", "light_dir_rti: not given, and session " + id_ +
+                                                  " has no chrome sphere to detect it from (PUT .../sphere first)");
+  const PhotoLightResult r = LightFromPhoto(photo, name, {sphere_->sphere}, calib_.view, &*camera_, calib_);
+  proto::LightDetection d;
+  if (!r.per_sphere.empty()) {
+    const Highlight& h = r.per_sphere.front().highlight;
+    d.status = HighlightStatusName(h.status);
+    if (std::isfinite(h.center_px.x())) d.highlight_px = h.center_px;
+    d.peak = h.peak;
+    d.spot_pixels = h.spot_pixels;
+    d.candidates = h.candidates;
+    d.saturated_core = h.saturated_core;
+    d.message = h.message;
+  }
+  d.light_dir_rti = r.light_dir_rti;
+  rec->detection = d;
+  rec->light_origin = LightOrigin::kDetected;
+  if (r.usable && r.light_dir_rti) {
+    rec->light_dir_rti = *r.light_dir_rti;
+    rec->light_flag.clear();
+  } else {
+    rec->light_flag = r.flags.empty() ? std::string("no usable highlight") : r.flags;
+  }
+}
+
+std::optional<proto::PhotoRecord> Session::OverrideLight(int number, const Eigen::Vector3d& light_dir_rti,
+                                                        std::shared_future<int>* fit_future) {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = std::find_if(photos_.begin(), photos_.end(), [&](const auto& p) { return p.record.number == number; });
+  if (it == photos_.end()) return std::nullopt;
+  if (!fit_)
+    throw proto::CodedInputError("session_not_ready", "session " + id_ + " has no fit yet (mesh and camera needed)");
+  // Decode first: a stored image the fit cannot read leaves the record as it was.
+  cv::Mat image = cv::imread(it->image_path, cv::IMREAD_UNCHANGED);
+  if (image.empty()) throw StorageError(it->image_path + ": cannot be decoded");
+  Photo photo = DecodeForFit(image, it->record.bit_depth, it->image_path);
+  proto::PhotoRecord rec = it->record;
+  rec.light_dir_rti = light_dir_rti.normalized();
+  rec.light_origin = LightOrigin::kOverride;
+  rec.light_flag.clear();
+  store_->RewritePhotoRecord(id_, rec);
+  it->record = rec;
+  auto fo = std::find(fit_order_.begin(), fit_order_.end(), number);
+  if (fo != fit_order_.end()) {  // already fitted under the detected direction: replace it there
+    const int index = static_cast<int>(fo - fit_order_.begin());
+    fit_order_.erase(fo);
+    pending_removes_.push_back(fit_->RemovePhoto(index).share());
+  }
+  LightSpec light;
+  light.photo_path = it->image_path;
+  light.dir_rti = rec.light_dir_rti;
+  light.intensity = rec.intensity;
+  light.color = rec.color;
+  std::shared_future<int> f = fit_->AddPhoto(std::move(photo), light).share();
+  fit_order_.push_back(number);
+  pending_adds_.push_back(f);
+  if (fit_future) *fit_future = f;
+  proto::Json ev = proto::PhotoRecordToJson(rec);
+  ev["session"] = id_;
+  events_.Publish("photo_light_set", ev);
+  return rec;
+}
+
 proto::PhotoRecord Session::AddPhoto(const IncomingPhoto& in, std::shared_future<int>* fit_future) {
-  assert(in.light.light_dir_rti);
   std::lock_guard<std::mutex> lock(mu_);
   if (!camera_ || !mesh_ || !fit_)
     throw proto::CodedInputError("session_not_ready",
@@ -236,7 +381,7 @@ proto::PhotoRecord Session::AddPhoto(const IncomingPhoto& in, std::shared_future
   proto::PhotoRecord rec;
   rec.number = next_number_;
   rec.source = in.source;
-  rec.light_dir_rti = *in.light.light_dir_rti;
+  if (in.light.light_dir_rti) rec.light_dir_rti = *in.light.light_dir_rti;
   rec.intensity = in.light.intensity;
   rec.color = in.light.color;
   rec.width = in.image.cols;
@@ -247,6 +392,7 @@ proto::PhotoRecord Session::AddPhoto(const IncomingPhoto& in, std::shared_future
   rec.frame = in.frame;
   // Decode for the fit before storing, so a photo the fit cannot read is refused whole.
   Photo photo = DecodeForFit(in.image, in.bit_depth, "image");
+  if (!in.light.light_dir_rti) DetectLightLocked(photo, "photo " + std::to_string(rec.number), &rec);
   const std::string image_path = store_->StorePhoto(id_, in.bytes, in.ext, &rec);
   ++next_number_;
   photos_.push_back(SessionStore::StoredPhoto{rec, image_path});
@@ -254,6 +400,7 @@ proto::PhotoRecord Session::AddPhoto(const IncomingPhoto& in, std::shared_future
   proto::Json ev = proto::PhotoRecordToJson(rec);
   ev["session"] = id_;
   events_.Publish("photo_stored", ev);
+  if (!rec.Fittable()) return rec;  // flagged: stored, not fitted until its direction is given
   LightSpec light;
   light.photo_path = image_path;
   light.dir_rti = rec.light_dir_rti;
@@ -352,6 +499,10 @@ proto::Json Session::ToJson() const {
                                   {"vertices", mesh_->NumVertices()},
                                   {"faces", mesh_->NumFaces()}}
                     : proto::Json();
+  int flagged = 0;
+  for (const auto& p : photos_) flagged += !p.record.Fittable();
+  j["num_flagged"] = flagged;
+  j["sphere"] = sphere_ ? proto::SphereRecordToJson(*sphere_) : proto::Json();
   j["replay"] = proto::Json{{"done", replay_done_.load()}, {"total", replay_total_.load()},
                             {"problems", replay_problems_}};
   if (fit_) {

@@ -13,6 +13,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "core/calib/light_calibration.h"
 #include "core/live/live_fit.h"
 #include "core/photo/photo.h"
 #include "proto/api_json.h"
@@ -41,7 +42,7 @@ struct IncomingPhoto {
   std::string bytes;            // the file as it will be stored (lossless)
   std::string ext;              // "png", "tif" or "jpg"
   cv::Mat image;                // decoded (as cv::imdecode returns it)
-  proto::LightRequest light;    // light_dir_rti set
+  proto::LightRequest light;    // light_dir_rti unset: detected from the session's chrome sphere
   proto::PhotoSource source = proto::PhotoSource::kUpload;
   std::optional<proto::FrameInfo> frame;
   int bit_depth = 0;            // of the file (8, 16, 32)
@@ -75,6 +76,25 @@ class Session {
   // it into the fit and returns its record. `fit` (optional) receives the future of
   // its fit index.
   proto::PhotoRecord AddPhoto(const IncomingPhoto& photo, std::shared_future<int>* fit = nullptr);
+  // A photo without a light direction gets it from the session's chrome sphere
+  // (CodedInputError "no_sphere" when none is set). When the highlight gives no usable
+  // direction the photo is still stored, flagged (record.light_flag) and kept out of
+  // the fit until OverrideLight gives its direction.
+
+  // The chrome sphere: found in `image` (as imdecode returns it), optionally inside
+  // `region` (CodedInputError "sphere_not_found" with the reason when none passes
+  // validation), or a manual circle (CodedInputError "circle_outside_image").
+  // Stored durably as sphere.json, replacing a previous one; photos already stored
+  // keep their directions.
+  proto::SphereRecord DetectSphere(const cv::Mat& image, const std::optional<cv::Rect>& region,
+                                   const std::string& detected_from);
+  proto::SphereRecord SetManualSphere(const ImageCircle& circle);
+  std::optional<proto::SphereRecord> Sphere() const;
+  // The user's direction for a photo (flagged, or detected wrongly): the record is
+  // rewritten durably (light_origin "override", flag cleared) and the photo enters
+  // the fit (replacing its previous direction there). nullopt when there is no such photo.
+  std::optional<proto::PhotoRecord> OverrideLight(int number, const Eigen::Vector3d& light_dir_rti,
+                                                  std::shared_future<int>* fit = nullptr);
   // Moves a photo into removed/ and refits without it. false when there is no such photo.
   bool RemovePhoto(int number, std::shared_future<void>* fit = nullptr);
 
@@ -101,11 +121,14 @@ class Session {
   void StartFitLocked();  // mu_ held; mesh_ and camera_ set
   void Replay(std::vector<SessionStore::StoredPhoto> photos);
   void OnSnapshot(const FitSnapshot& s);
+  void StoreSphereLocked(const proto::SphereRecord& rec);
+  void DetectLightLocked(const Photo& photo, const std::string& name, proto::PhotoRecord* rec) const;
   Photo DecodeForFit(const cv::Mat& image, int bit_depth, const std::string& what) const;
 
   SessionStore* store_;
   std::string id_;
   SessionConfig config_;
+  LightCalibrationOptions calib_;  // defaults: perspective view rays from the session camera
   Metrics* metrics_;
   EventLog events_;
 
@@ -113,6 +136,7 @@ class Session {
   proto::SessionRecord record_;
   std::optional<Camera> camera_;
   std::shared_ptr<const Mesh> mesh_;
+  std::optional<proto::SphereRecord> sphere_;
   std::vector<SessionStore::StoredPhoto> photos_;  // committed, in number order
   std::vector<int> fit_order_;                     // photo numbers in the fit's index order
   std::vector<std::shared_future<int>> pending_adds_;

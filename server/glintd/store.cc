@@ -263,6 +263,12 @@ std::string SessionStore::StorePhoto(const std::string& id, const std::string& i
   return image_path;
 }
 
+void SessionStore::RewritePhotoRecord(const std::string& id, const proto::PhotoRecord& record) {
+  const std::string json_path = PhotosDir(id) + "/" + PhotoBase(record.number) + ".json";
+  if (!fs::exists(json_path)) throw StorageError(json_path + ": no such photo record");
+  WriteFileDurably(json_path, proto::PhotoRecordToJson(record).dump(2) + "\n", options_.write);
+}
+
 std::vector<SessionStore::StoredPhoto> SessionStore::ReadPhotos(const std::string& id,
                                                                 std::vector<std::string>* problems) const {
   const fs::path dir = PhotosDir(id);

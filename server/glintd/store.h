@@ -5,6 +5,7 @@
 //   DATA/sessions/<id>/camera.json         camera model and pose (README "Camera")
 //   DATA/sessions/<id>/mesh.ply|mesh.obj   the mesh, as uploaded (or the demo scene's)
 //   DATA/sessions/<id>/scene.json          demo sessions: the scene the simulated camera renders
+//   DATA/sessions/<id>/sphere.json         the chrome sphere (proto::SphereRecord), once set
 //   DATA/sessions/<id>/photos/0007.png     a photo, lossless (the uploaded bytes, or the camera's
 //                                          frame as 8/16-bit PNG)
 //   DATA/sessions/<id>/photos/0007.json    its record (proto::PhotoRecord); written last, so a
@@ -91,6 +92,9 @@ class SessionStore {
   // then nothing of this photo remains.
   std::string StorePhoto(const std::string& id, const std::string& image_bytes, const std::string& ext,
                          proto::PhotoRecord* record);
+  // Rewrites a committed photo's record (the light given after detection failed),
+  // durably; the image is untouched. StorageError when the photo is absent.
+  void RewritePhotoRecord(const std::string& id, const proto::PhotoRecord& record);
   // Committed photos in number order, each with the path of its image. Removes stray
   // temporaries and images without a record (an interrupted store: never acknowledged);
   // a record that cannot be read is reported in *problems and skipped, never deleted.

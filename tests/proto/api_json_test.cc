@@ -123,6 +123,66 @@ TEST(PhotoRecord, RoundTripsAndIsStrict) {
   EXPECT_TRUE(ThrowsInputError([&] { PhotoRecordFromJson(j, "r"); }, {"r.extra"}));
 }
 
+TEST(PhotoRecord, FlaggedAndDetectedLightsRoundTrip) {
+  PhotoRecord p;
+  p.number = 3;
+  p.file = "0003.png";
+  p.width = p.height = 10;
+  p.channels = 3;
+  p.bit_depth = 16;
+  p.light_origin = LightOrigin::kDetected;
+  p.light_flag = "sphere: no_highlight: nothing stands out";
+  LightDetection d;
+  d.status = "no_highlight";
+  d.message = "nothing stands out";
+  p.detection = d;
+  Json j = PhotoRecordToJson(p);
+  EXPECT_TRUE(j["light_dir_rti"].is_null());  // a flagged photo has no direction
+  PhotoRecord q = PhotoRecordFromJson(j, "r");
+  EXPECT_FALSE(q.Fittable());
+  EXPECT_EQ(q.light_flag, p.light_flag);
+  EXPECT_EQ(q.light_origin, LightOrigin::kDetected);
+  ASSERT_TRUE(q.detection);
+  EXPECT_EQ(q.detection->status, "no_highlight");
+  EXPECT_FALSE(q.detection->highlight_px);
+  // Usable: a direction is required, the detection's figures kept.
+  p.light_flag.clear();
+  p.light_dir_rti = Eigen::Vector3d(0, 0.6, 0.8);
+  p.detection->status = "ok";
+  p.detection->highlight_px = Eigen::Vector2d(12.5, 30.25);
+  p.detection->light_dir_rti = p.light_dir_rti;
+  q = PhotoRecordFromJson(PhotoRecordToJson(p), "r");
+  EXPECT_TRUE(q.Fittable());
+  EXPECT_NEAR((*q.detection->highlight_px - Eigen::Vector2d(12.5, 30.25)).norm(), 0, 1e-12);
+  j = PhotoRecordToJson(p);
+  j["light_dir_rti"] = nullptr;
+  EXPECT_TRUE(ThrowsInputError([&] { PhotoRecordFromJson(j, "r"); }, {"r.light_dir_rti"}));
+  j = PhotoRecordToJson(p);
+  j["light_origin"] = "guessed";
+  EXPECT_TRUE(ThrowsInputError([&] { PhotoRecordFromJson(j, "r"); }, {"r.light_origin"}));
+}
+
+TEST(SphereRecord, RoundTripsAndIsStrict) {
+  SphereRecord r;
+  r.sphere.circle.center_px = Eigen::Vector2d(40.25, 200.5);
+  r.sphere.circle.radius_px = 21.75;
+  r.sphere.contrast = 0.4;
+  r.sphere.rim_px = {Eigen::Vector2d(1, 2), Eigen::Vector2d(3, 4)};
+  r.detected_from = "photo 2";
+  const SphereRecord s = SphereRecordFromJson(SphereRecordToJson(r), "sphere.json");
+  EXPECT_EQ(s.sphere.circle.center_px, r.sphere.circle.center_px);
+  EXPECT_EQ(s.sphere.circle.radius_px, 21.75);
+  ASSERT_EQ(s.sphere.rim_px.size(), 2u);
+  EXPECT_EQ(s.sphere.rim_px[1], Eigen::Vector2d(3, 4));
+  EXPECT_EQ(s.detected_from, "photo 2");
+  Json j = SphereRecordToJson(r);
+  j["radius_px"] = -1;
+  EXPECT_TRUE(ThrowsInputError([&] { SphereRecordFromJson(j, "s"); }, {"s.radius_px"}));
+  j = SphereRecordToJson(r);
+  j["center_px"] = Json{1};
+  EXPECT_TRUE(ThrowsInputError([&] { SphereRecordFromJson(j, "s"); }, {"s.center_px"}));
+}
+
 TEST(SessionRecord, RoundTrips) {
   SessionRecord r{"vase-1", "the vase", SessionSource::kUpload, "2026-12-13T21:00:00Z", "mesh.obj"};
   const SessionRecord s = SessionRecordFromJson(SessionRecordToJson(r), "session.json");
