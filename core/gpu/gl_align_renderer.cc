@@ -6,28 +6,12 @@
 #include <cmath>
 
 #include "core/gpu/gl_context.h"
+#include "core/gpu/gl_program.h"
 #include "core/gpu/shaders.h"
 #include "core/util/error.h"
 
 namespace glint::gpu {
 namespace {
-
-GLuint CompileStage(GLenum stage, const std::string& source, std::string* why) {
-  const GLuint sh = glCreateShader(stage);
-  const char* src = source.c_str();
-  glShaderSource(sh, 1, &src, nullptr);
-  glCompileShader(sh);
-  GLint ok = 0;
-  glGetShaderiv(sh, GL_COMPILE_STATUS, &ok);
-  if (!ok) {
-    char log[4096];
-    glGetShaderInfoLog(sh, sizeof log, nullptr, log);
-    *why = std::string("alignment shader does not compile: ") + log;
-    glDeleteShader(sh);
-    return 0;
-  }
-  return sh;
-}
 
 class GlAlignRenderer : public AlignRenderer {
  public:
@@ -46,27 +30,10 @@ class GlAlignRenderer : public AlignRenderer {
     r->context_ = GlContext::Create(why);
     if (!r->context_) return nullptr;
     const std::string header = "#version 450 core\n";
-    const GLuint vs = CompileStage(GL_VERTEX_SHADER, header + shaders::kShader_align_render_vert, why);
-    if (!vs) return nullptr;
-    const GLuint fs = CompileStage(GL_FRAGMENT_SHADER, header + shaders::kShader_align_render_frag, why);
-    if (!fs) {
-      glDeleteShader(vs);
-      return nullptr;
-    }
-    r->program_ = glCreateProgram();
-    glAttachShader(r->program_, vs);
-    glAttachShader(r->program_, fs);
-    glLinkProgram(r->program_);
-    glDeleteShader(vs);
-    glDeleteShader(fs);
-    GLint ok = 0;
-    glGetProgramiv(r->program_, GL_LINK_STATUS, &ok);
-    if (!ok) {
-      char log[4096];
-      glGetProgramInfoLog(r->program_, sizeof log, nullptr, log);
-      *why = std::string("alignment program does not link: ") + log;
-      return nullptr;
-    }
+    r->program_ = LinkProgram({{GL_VERTEX_SHADER, header + shaders::kShader_align_render_vert},
+                               {GL_FRAGMENT_SHADER, header + shaders::kShader_align_render_frag}},
+                              "alignment", why);
+    if (!r->program_) return nullptr;
     // Vertex data: position, normal, visibility (invalid vertices are in no face).
     std::vector<float> attrib(static_cast<std::size_t>(mesh.NumVertices()) * 7, 0.0f);
     for (int i = 0; i < mesh.NumVertices(); ++i) {

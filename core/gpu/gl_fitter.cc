@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "core/fit/robust_fit.h"
+#include "core/gpu/gl_program.h"
 #include "core/gpu/shaders.h"
 #include "core/util/parallel.h"
 
@@ -17,32 +18,7 @@ namespace {
 constexpr const char* kHeader = "#version 450 core\n";
 
 unsigned Compile(const std::string& source, std::string* why) {
-  const GLuint sh = glCreateShader(GL_COMPUTE_SHADER);
-  const char* src = source.c_str();
-  glShaderSource(sh, 1, &src, nullptr);
-  glCompileShader(sh);
-  GLint ok = 0;
-  glGetShaderiv(sh, GL_COMPILE_STATUS, &ok);
-  if (!ok) {
-    char log[4096];
-    glGetShaderInfoLog(sh, sizeof log, nullptr, log);
-    *why = std::string("compute shader does not compile: ") + log;
-    glDeleteShader(sh);
-    return 0;
-  }
-  const GLuint prog = glCreateProgram();
-  glAttachShader(prog, sh);
-  glLinkProgram(prog);
-  glDeleteShader(sh);
-  glGetProgramiv(prog, GL_LINK_STATUS, &ok);
-  if (!ok) {
-    char log[4096];
-    glGetProgramInfoLog(prog, sizeof log, nullptr, log);
-    *why = std::string("compute program does not link: ") + log;
-    glDeleteProgram(prog);
-    return 0;
-  }
-  return prog;
+  return LinkProgram({{GL_COMPUTE_SHADER, source}}, "compute", why);
 }
 
 uint16_t Half(float v) { return Eigen::numext::bit_cast<uint16_t>(Eigen::half(v)); }

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "core/mesh/mesh.h"
+#include "core/util/error.h"
 #include "core/sim/builtin_meshes.h"
 
 namespace glint::testing {
@@ -47,6 +48,18 @@ inline std::string SharedDataFile(const std::string& relative) {
     GTEST_SKIP() << "shared data file " << (relative)                                                \
                  << " not found (set GLINT_SHARED_DATA_DIR to the shared/data folder)";              \
   }
+
+// The message of the InputError `f` throws ("" with a test failure when it throws none).
+template <typename F>
+std::string InputErrorOf(F f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no InputError";
+  return "";
+}
 
 // A fresh, empty directory under ::testing::TempDir(), removed when the object dies.
 class TempDir {

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "core/util/error.h"
+#include "tests/core/test_helpers.h"
 
 namespace glint {
 namespace {
@@ -23,16 +24,7 @@ CameraOptions SimOptions() {
   return o;
 }
 
-// The message of the InputError `f` throws ("" when it throws none).
-template <typename F>
-std::string InputErrorOf(F f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
+using glint::testing::InputErrorOf;
 
 TEST(CameraOptions, DefaultsWithASceneAreValid) { EXPECT_NO_THROW(SimOptions().Check()); }
 

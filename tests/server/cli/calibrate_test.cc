@@ -35,16 +35,7 @@ const char* kScene = R"({
               "quantization": {"bits": 8, "srgb": true}}
 })";
 
-template <typename F>
-std::string InputErrorOf(F f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no InputError";
-  return "";
-}
+using glint::testing::InputErrorOf;
 
 struct Streams {
   std::ostringstream out, err;

@@ -38,17 +38,7 @@ const char* kScene = R"({
   "effects": {"cast_shadows": {}, "specular": {}}
 })";
 
-// The message of the InputError `f` throws ("" with a test failure when it throws none).
-template <typename F>
-std::string InputErrorOf(F f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no InputError";
-  return "";
-}
+using glint::testing::InputErrorOf;
 
 struct Streams {
   std::ostringstream out, err;
