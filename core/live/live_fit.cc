@@ -116,7 +116,7 @@ struct LiveFit::Impl {
     s->version = prev->version + 1;
     if (with_plan && options.plan) {
       s->plan = SuggestLights(mesh, fitter->GetCamera(), geom, fitter->Photos(), s->model, options.fitter.fit,
-                              options.fitter.sampler, options.planner);
+                              options.fitter.sampler, options.planner, &plan_cache);
       s->plan_version = s->version;
     } else {
       s->plan = prev->plan;
@@ -268,6 +268,8 @@ struct LiveFit::Impl {
   std::vector<LightSpec> lights;          // worker thread only
   std::vector<double> areas;              // constant
   int steps_since_photo = 0;              // worker thread only
+  PlannerCache plan_cache;                // worker thread only: shadow tests (made by the first, photo-less
+                                          // plan at start-up) and per-vertex gains kept between plans
 
   mutable std::mutex mu;
   mutable std::condition_variable work_cv, snap_cv, idle_cv;

@@ -3,7 +3,9 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstring>
 #include <map>
 #include <mutex>
 
@@ -88,6 +90,70 @@ double Score(const Mat5& h, const PlanParams& p) {
   const double ks = term(cov(3, 3), p.tau[1]);
   const double shin = p.shininess_matters ? term(cov(4, 4), p.tau[2]) : 0.0;
   return (albedo + ks + shin) / 3.0;
+}
+
+// The same information in closed form. Each albedo channel enters only its own
+// sample rows, so the 5x5 matrix is block-arrowhead: a diagonal 3x3 albedo block, its
+// coupling to (ks, ln alpha) and a 2x2 block. Kept as those 12 numbers; the
+// covariance's diagonal follows from the 2x2 Schur complement.
+struct Info5 {
+  double d[3] = {0, 0, 0};                // H(c, c)
+  double b[3][2] = {{0, 0}, {0, 0}, {0, 0}};  // H(c, 3), H(c, 4)
+  double e[3] = {0, 0, 0};                // H(3, 3), H(3, 4), H(4, 4)
+};
+
+// AddSampleInfo on Info5 (the same Jacobian).
+inline void AddSampleInfo5(const PlanParams& p, double nl, double re, const Eigen::Vector3d& light, double inv_var,
+                           double cos_cone, Info5* h) {
+  const double lobe = re > cos_cone ? SpecularLobe(re, p.alpha) : 0.0;
+  const double log_re = (lobe > 0 && re < 1) ? std::log(re) : 0.0;
+  for (int c = 0; c < 3; ++c) {
+    const double j0 = light[c] * nl, j3 = light[c] * lobe, j4 = light[c] * p.ks * lobe * log_re * p.alpha;
+    const double x0 = inv_var * j0, x3 = inv_var * j3, x4 = inv_var * j4;
+    h->d[c] += x0 * j0;
+    h->b[c][0] += x0 * j3;
+    h->b[c][1] += x0 * j4;
+    h->e[0] += x3 * j3;
+    h->e[1] += x3 * j4;
+    h->e[2] += x4 * j4;
+  }
+}
+
+// Score on Info5: the same prior, variances and terms. The terms are summed as one
+// logarithm of the product of (1 + ratio) over the parameters below kNothingRatio
+// (the others count 1), and the albedo's worst channel is its largest ratio.
+inline double Score5(const Info5& h, const PlanParams& p) {
+  constexpr double kPrior = 1e-6;
+  double s00 = h.e[0] + kPrior, s01 = h.e[1], s11 = h.e[2] + kPrior;
+  double inv_d[3];
+  for (int c = 0; c < 3; ++c) {
+    inv_d[c] = 1.0 / (h.d[c] + kPrior);
+    s00 -= h.b[c][0] * h.b[c][0] * inv_d[c];
+    s01 -= h.b[c][0] * h.b[c][1] * inv_d[c];
+    s11 -= h.b[c][1] * h.b[c][1] * inv_d[c];
+  }
+  const double inv_det = 1.0 / (s00 * s11 - s01 * s01);
+  const double var_ks = s11 * inv_det, var_shin = s00 * inv_det;
+  double r_albedo = 0;
+  bool albedo_unknown = false;
+  for (int c = 0; c < 3; ++c) {
+    const double u0 = h.b[c][0] * inv_d[c], u1 = h.b[c][1] * inv_d[c];
+    const double var = inv_d[c] + (u0 * (s11 * u0 - s01 * u1) + u1 * (s00 * u1 - s01 * u0)) * inv_det;
+    const double r = var / (p.albedo_tau[c] * p.albedo_tau[c]);
+    if (!(r >= 0) || !(r < kNothingRatio)) albedo_unknown = true;  // NaN, negative, Inf or beyond: 1
+    else r_albedo = std::max(r_albedo, r);
+  }
+  double unknown = 0, product = 1;
+  auto add = [&](double r) {
+    if (r >= 0 && r < kNothingRatio) product *= 1 + r;
+    else unknown += 1;
+  };
+  if (albedo_unknown) unknown += 1;
+  else product *= 1 + r_albedo;
+  add(var_ks / (p.tau[1] * p.tau[1]));
+  if (p.shininess_matters) add(var_shin / (p.tau[2] * p.tau[2]));
+  static const double kNothing = std::log1p(kNothingRatio);
+  return (unknown + std::log(product) / kNothing) / 3.0;
 }
 
 std::vector<LightSuggestion> PickTop(std::vector<LightSuggestion> all, const PlannerOptions& o) {
@@ -179,44 +245,523 @@ std::vector<Eigen::Vector3d> CandidateDirections(const PlannerOptions& o) {
   return out;
 }
 
-PlanResult SuggestLights(const Mesh& mesh, const Camera& camera, const VertexGeometry& geom,
-                         const std::vector<PhotoSamples>& photos, const std::vector<VertexModel>& model,
-                         const FitOptions& fo, const SamplerOptions& so, const PlannerOptions& po,
-                         PlannerCache* cache) {
-  po.Check();
-  PlanResult result;
-  const std::vector<Eigen::Vector3d> cands = CandidateDirections(po);
-  if (cands.empty()) {
-    result.stop = true;
-    result.reason = "the rig limits allow no light direction";
-    return result;
-  }
+// ---------------------------------------------------------------------------
+// The cache and the two evaluations.
+
+struct PlannerCache::State {
+  // The mesh: its areas, checked by object and, when the object changes, by content.
+  const Mesh* mesh = nullptr;
+  int num_vertices = 0;
+  uint64_t mesh_fingerprint = 0;
+  std::vector<double> area;  // VertexAreas(mesh)
+
+  // The evaluated vertices (this call's selection) and what stands behind them.
+  std::vector<int> vertices;
+  std::vector<double> weight;   // area each stands for
+  std::vector<Eigen::Vector3d> normal, view;  // geom of the evaluated vertices
+
+  // Shadow tests, per candidate: 1 when vertices[i] is in cast shadow. Valid for the key.
+  std::vector<Eigen::Vector3d> shadow_cands_world;
+  std::vector<int> shadow_vertices;
+  std::vector<Eigen::Vector3d> shadow_normal;
+  ShadowMapOptions shadow_options;
+  bool shadow_cast = true;
+  bool shadow_valid = false;
+  std::vector<std::vector<uint8_t>> occluded;  // [candidate][i]
+
+  // kIncremental: per vertex, the candidates that light it (N.L above the grazing
+  // limit and not in cast shadow), as rows of a sparse matrix.
+  bool pairs_valid = false;
+  double pairs_cos_grazing = 2;
+  std::vector<uint32_t> row;    // [i] .. [i + 1]: vertex i's entries
+  std::vector<uint16_t> cand;   // candidate index of each entry
+
+  // kIncremental: the photos folded into the information, and per vertex its state.
+  struct PhotoKey {
+    Eigen::Vector3d light_dir_world, light_rgb;
+    const uint8_t* flags_data = nullptr;
+    std::size_t flags_size = 0;
+    bool operator==(const PhotoKey& o) const {
+      return light_dir_world == o.light_dir_world && light_rgb == o.light_rgb && flags_data == o.flags_data &&
+             flags_size == o.flags_size;
+    }
+  };
+  std::vector<PhotoKey> folded;
+  std::vector<uint8_t> info_valid;  // [i]: info[i] holds photos `folded` at params[i]
+  std::vector<PlanParams> params;
+  std::vector<Info5> info;
+  std::vector<double> score;
+  // Gains per entry (weight * (score - score with the candidate's sample)), valid for
+  // the evaluation key below; empty when the pairs are too many to keep.
+  std::vector<double> contrib;
+  std::vector<uint8_t> contrib_valid;  // [i]
+  double key_inv_var = 0, key_cos_cone = 0;
+  Eigen::Vector3d key_light_rgb = Eigen::Vector3d::Zero();
+
+  PlannerCache::CallStats stats;
+};
+
+PlannerCache::PlannerCache() = default;
+PlannerCache::~PlannerCache() = default;
+PlannerCache::PlannerCache(PlannerCache&&) noexcept = default;
+PlannerCache& PlannerCache::operator=(PlannerCache&&) noexcept = default;
+
+const std::vector<int>& PlannerCache::PlanVertices() const {
+  static const std::vector<int> kNone;
+  return state ? state->vertices : kNone;
+}
+
+PlannerCache::CallStats PlannerCache::LastCall() const { return state ? state->stats : CallStats{}; }
+
+namespace {
+
+// Most candidate-vertex gains kept between calls (8 bytes each); beyond, every call
+// evaluates every pair (max_plan_vertices = 0 on a large mesh).
+constexpr std::size_t kMaxKeptPairs = std::size_t{8} << 20;
+
+// A content fingerprint of the mesh (positions, faces, validity), computed when the
+// Mesh object differs from the cached one.
+uint64_t MeshFingerprint(const Mesh& mesh) {
+  uint64_t h = 0x9E3779B97F4A7C15ull ^ static_cast<uint64_t>(mesh.NumVertices());
+  auto mix = [&h](uint64_t x) {
+    h ^= x + 0x9E3779B97F4A7C15ull + (h << 6) + (h >> 2);
+    h *= 0xFF51AFD7ED558CCDull;
+  };
+  auto mix_bytes = [&](const void* data, std::size_t bytes) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    std::size_t i = 0;
+    for (; i + 8 <= bytes; i += 8) {
+      uint64_t x;
+      std::memcpy(&x, p + i, 8);
+      mix(x);
+    }
+    uint64_t tail = 0;
+    std::memcpy(&tail, p + i, bytes - i);
+    mix(tail ^ bytes);
+  };
+  mix_bytes(mesh.positions.data(), mesh.positions.size() * sizeof(mesh.positions[0]));
+  mix_bytes(mesh.faces.data(), mesh.faces.size() * sizeof(mesh.faces[0]));
+  mix_bytes(mesh.valid.data(), mesh.valid.size() * sizeof(mesh.valid[0]));
+  return h;
+}
+
+bool SameShadowOptions(const ShadowMapOptions& a, const ShadowMapOptions& b) {
+  return a.resolution == b.resolution && a.slope_bias == b.slope_bias && a.constant_bias == b.constant_bias &&
+         a.max_bias == b.max_bias;
+}
+
+bool SameParams(const PlanParams& a, const PlanParams& b) {
+  return a.albedo == b.albedo && a.ks == b.ks && a.alpha == b.alpha && a.shininess_matters == b.shininess_matters &&
+         a.tau == b.tau && a.albedo_tau == b.albedo_tau;
+}
+
+// Binds the state to the mesh (areas), recomputing only when the mesh differs.
+void BindMesh(const Mesh& mesh, PlannerCache::State* st) {
   const int n = mesh.NumVertices();
-  const std::vector<double> area = VertexAreas(mesh);
-  std::vector<int> verts;
+  if (st->mesh == &mesh && st->num_vertices == n && !st->area.empty()) return;
+  const uint64_t fp = MeshFingerprint(mesh);
+  const bool same = st->num_vertices == n && st->mesh_fingerprint == fp && !st->area.empty();
+  st->mesh = &mesh;
+  st->num_vertices = n;
+  if (same) return;
+  st->mesh_fingerprint = fp;
+  st->area = VertexAreas(mesh);
+  st->shadow_valid = false;
+  st->pairs_valid = false;
+}
+
+// The visible vertices with area (and their total area).
+double VisibleVertices(const Mesh& mesh, const VertexGeometry& geom, const std::vector<double>& area,
+                       std::vector<int>* verts) {
+  verts->clear();
   double visible_area = 0;
-  for (int v = 0; v < n; ++v) {
+  for (int v = 0; v < mesh.NumVertices(); ++v) {
     if (!geom.visible[v] || (!mesh.valid.empty() && !mesh.valid[v]) || area[v] <= 0) continue;
-    verts.push_back(v);
+    verts->push_back(v);
     visible_area += area[v];
   }
-  if (verts.empty()) {
-    result.stop = true;
-    result.reason = "the camera sees no part of the mesh";
-    return result;
-  }
-  auto world_dir = [&](const Eigen::Vector3d& rti) { return camera.LightDirWorldFromRti(rti); };
-  std::vector<LightSuggestion> all;
+  return visible_area;
+}
 
-  if (po.method == PlannerMethod::kSeedBins) {
+// The evaluated vertices and the area each stands for: every visible vertex with its
+// own area, or a systematic area-proportional sample of max_plan_vertices draws (a
+// vertex drawn k times stands for k equal shares of the visible area).
+void SelectPlanVertices(const std::vector<double>& area, double visible_area, int max_plan_vertices,
+                        std::vector<int>* verts, std::vector<double>* weight) {
+  weight->clear();
+  if (max_plan_vertices > 0 && static_cast<int>(verts->size()) > max_plan_vertices) {
+    const int m = max_plan_vertices;
+    const double share = visible_area / m;
+    std::vector<int> sel;
+    double cum = 0;
+    int next = 0;
+    for (int v : *verts) {
+      cum += area[v];
+      int k = 0;
+      while (next < m && (next + 0.5) * share < cum) {
+        ++k;
+        ++next;
+      }
+      if (k > 0) {
+        sel.push_back(v);
+        weight->push_back(k * share);
+      }
+    }
+    *verts = std::move(sel);
+  } else {
+    for (int v : *verts) weight->push_back(area[v]);
+  }
+}
+
+// The per-candidate shadow tests of the evaluated vertices, kept while the mesh, the
+// candidates (in the world frame), the vertices and the shadow options are the same.
+// `parallel`: the candidates split over the threads (each shadow map's rasterisation
+// also is); else one after the other, as the reference did.
+void EnsureShadowTests(const Mesh& mesh, const VertexGeometry& geom, const std::vector<Eigen::Vector3d>& cands_world,
+                       const ShadowMapOptions& smo, bool cast_shadows, bool parallel, PlannerCache::State* st) {
+  std::vector<Eigen::Vector3d> normal(st->vertices.size());
+  for (std::size_t i = 0; i < st->vertices.size(); ++i) normal[i] = geom.normal_world[st->vertices[i]];
+  if (st->shadow_valid && st->shadow_cands_world == cands_world && st->shadow_vertices == st->vertices &&
+      st->shadow_normal == normal && SameShadowOptions(st->shadow_options, smo) && st->shadow_cast == cast_shadows)
+    return;
+  st->stats.shadow_tests_computed = true;
+  st->shadow_cands_world = cands_world;
+  st->shadow_vertices = st->vertices;
+  st->shadow_normal = std::move(normal);
+  st->shadow_options = smo;
+  st->shadow_cast = cast_shadows;
+  st->occluded.assign(cands_world.size(), std::vector<uint8_t>(st->vertices.size(), 0));
+  st->pairs_valid = false;
+  if (cast_shadows) {
+    ParallelFor(cands_world.size(), [&](std::size_t b, std::size_t e) {
+      for (std::size_t ci = b; ci < e; ++ci) {
+        const Eigen::Vector3d& l = cands_world[ci];
+        const ShadowMap shadow(mesh, l, smo);
+        std::vector<uint8_t>& occ = st->occluded[ci];
+        for (std::size_t i = 0; i < st->vertices.size(); ++i) {
+          const int v = st->vertices[i];
+          const double nl = geom.normal_world[v].dot(l);
+          occ[i] = nl > 0 && shadow.Occluded(mesh.positions[v].cast<double>(), nl) ? 1 : 0;
+        }
+      }
+    }, parallel ? 1 : cands_world.size());
+  }
+  st->shadow_valid = true;
+}
+
+// ---- the reference evaluation (every call: info rebuilt, LDLT per pair) ----
+
+std::vector<LightSuggestion> EvaluateReference(const VertexGeometry& geom, const std::vector<PhotoSamples>& photos,
+                                               const std::vector<VertexModel>& model, const FitOptions& fo,
+                                               const SamplerOptions& so, const PlannerOptions& po,
+                                               const std::vector<Eigen::Vector3d>& cands,
+                                               const std::vector<Eigen::Vector3d>& cands_world, double visible_area,
+                                               const PlannerCache::State& st) {
+  const std::vector<int>& verts = st.vertices;
+  const std::vector<double>& weight = st.weight;
+  // Current information per vertex from its usable samples, at the plan parameters.
+  std::vector<Mat5> info(verts.size());
+  std::vector<PlanParams> pp(verts.size());
+  std::vector<double> score(verts.size());
+  const double inv_var = 1.0 / (po.noise_sigma * po.noise_sigma);
+  const double cos_cone = std::cos(fo.specular_cone_deg * kDeg);
+  ParallelFor(verts.size(), [&](std::size_t b, std::size_t e) {
+    std::vector<VertexSample> samples;
+    for (std::size_t i = b; i < e; ++i) {
+      const int v = verts[i];
+      pp[i] = MakePlanParams(model[v], fo, po);
+      GatherVertexSamples(geom, photos, v, &samples);
+      Mat5 h = Mat5::Zero();
+      for (const auto& s : samples)
+        if (IsUsable(s) && s.n_dot_l > 0) AddSampleInfo(pp[i], s.n_dot_l, s.r_dot_e, s.light, inv_var, cos_cone, &h);
+      info[i] = h;
+      score[i] = Score(h, pp[i]);
+    }
+  });
+  const double cos_grazing = std::cos(so.grazing_light_deg * kDeg);
+  const Eigen::Vector3d light_rgb = photos.empty() ? Eigen::Vector3d::Ones() : photos.back().light_rgb;
+  std::vector<LightSuggestion> all;
+  for (std::size_t ci = 0; ci < cands.size(); ++ci) {
+    const Eigen::Vector3d& c = cands[ci];
+    const Eigen::Vector3d& l = cands_world[ci];
+    const std::vector<uint8_t>& occluded = st.occluded[ci];
+    std::mutex mu;
+    double gain = 0;
+    ParallelFor(verts.size(), [&](std::size_t b, std::size_t e) {
+      double g = 0;
+      for (std::size_t i = b; i < e; ++i) {
+        if (score[i] <= 0) continue;
+        const int v = verts[i];
+        const Eigen::Vector3d& nrm = geom.normal_world[v];
+        const double nl = nrm.dot(l);
+        if (nl < cos_grazing) continue;
+        const double re = Reflect(l, nrm).dot(geom.view_dir_world[v]);
+        // A sample that would saturate brings nothing.
+        const double peak = (pp[i].albedo.maxCoeff() * nl + pp[i].ks * SpecularLobe(re, pp[i].alpha)) *
+                            light_rgb.maxCoeff();
+        if (peak >= 0.98) continue;
+        if (occluded[i]) continue;
+        Mat5 h = info[i];
+        AddSampleInfo(pp[i], nl, re, light_rgb, inv_var, cos_cone, &h);
+        g += weight[i] * (score[i] - Score(h, pp[i]));
+      }
+      std::lock_guard<std::mutex> lock(mu);
+      gain += g;
+    }, 512);
+    LightSuggestion s;
+    s.dir_rti = c;
+    s.azel = AzElFromRti(c);
+    s.expected_gain = gain;
+    s.gain_fraction = gain / visible_area;
+    all.push_back(s);
+  }
+  return all;
+}
+
+// ---- the incremental evaluation ----
+
+// One vertex's gain for each candidate that lights it, written to out[k] for the
+// entries k of its row.
+void VertexGains(const PlannerCache::State& st, std::size_t i, const std::vector<Eigen::Vector3d>& cands_world,
+                 const Eigen::Vector3d& light_rgb, double inv_var, double cos_cone, double* out) {
+  const uint32_t k0 = st.row[i], k1 = st.row[i + 1];
+  const double score = st.score[i];
+  if (!(score > 0)) {
+    std::fill(out, out + (k1 - k0), 0.0);
+    return;
+  }
+  const PlanParams& p = st.params[i];
+  const Info5& h0 = st.info[i];
+  const Eigen::Vector3d& nrm = st.normal[i];
+  const Eigen::Vector3d& e = st.view[i];
+  const double w = st.weight[i];
+  const double amax = p.albedo.maxCoeff(), lmax = light_rgb.maxCoeff();
+  // (a N.L + ks lobe) S stays below 0.98 whatever the lobe (<= 1): no saturation test needed.
+  const double sat_slack = 0.98 * (1 - 1e-12);
+  for (uint32_t k = k0; k < k1; ++k) {
+    const Eigen::Vector3d& l = cands_world[st.cand[k]];
+    const double nl = nrm.dot(l);
+    const double re = Reflect(l, nrm).dot(e);
+    if ((amax * nl + p.ks) * lmax >= sat_slack) {
+      const double peak = (amax * nl + p.ks * SpecularLobe(re, p.alpha)) * lmax;
+      if (peak >= 0.98) {
+        out[k - k0] = 0;
+        continue;
+      }
+    }
+    Info5 h = h0;
+    AddSampleInfo5(p, nl, re, light_rgb, inv_var, cos_cone, &h);
+    out[k - k0] = w * (score - Score5(h, p));
+  }
+}
+
+std::vector<LightSuggestion> EvaluateIncremental(const VertexGeometry& geom, const std::vector<PhotoSamples>& photos,
+                                                 const std::vector<VertexModel>& model, const FitOptions& fo,
+                                                 const SamplerOptions& so, const PlannerOptions& po,
+                                                 const std::vector<Eigen::Vector3d>& cands,
+                                                 const std::vector<Eigen::Vector3d>& cands_world,
+                                                 double visible_area, PlannerCache::State* st) {
+  const std::size_t nv = st->vertices.size(), nc = cands.size();
+  const double inv_var = 1.0 / (po.noise_sigma * po.noise_sigma);
+  const double cos_cone = std::cos(fo.specular_cone_deg * kDeg);
+  const double cos_grazing = std::cos(so.grazing_light_deg * kDeg);
+  const Eigen::Vector3d light_rgb = photos.empty() ? Eigen::Vector3d::Ones() : photos.back().light_rgb;
+
+  // The candidates lighting each vertex (from the shadow tests and the grazing limit).
+  if (!st->pairs_valid || st->pairs_cos_grazing != cos_grazing) {
+    st->row.assign(nv + 1, 0);
+    st->cand.clear();
+    for (std::size_t i = 0; i < nv; ++i) {
+      const Eigen::Vector3d& nrm = st->normal[i];
+      for (std::size_t ci = 0; ci < nc; ++ci)
+        if (!(nrm.dot(cands_world[ci]) < cos_grazing) && !st->occluded[ci][i])
+          st->cand.push_back(static_cast<uint16_t>(ci));
+      st->row[i + 1] = static_cast<uint32_t>(st->cand.size());
+    }
+    st->pairs_valid = true;
+    st->pairs_cos_grazing = cos_grazing;
+    st->info_valid.assign(nv, 0);
+    st->folded.clear();
+    st->contrib.clear();
+  }
+  // The vertex state is for these vertices (a new selection or geometry drops it).
+  if (st->info_valid.size() != nv) {
+    st->info_valid.assign(nv, 0);
+    st->folded.clear();
+  }
+  st->params.resize(nv);
+  st->info.resize(nv);
+  st->score.resize(nv);
+  // Photos: folded ones must be the same, else everything is refolded.
+  std::vector<PlannerCache::State::PhotoKey> keys(photos.size());
+  for (std::size_t p = 0; p < photos.size(); ++p)
+    keys[p] = {photos[p].light_dir_world, photos[p].light_rgb, photos[p].flags.data(), photos[p].flags.size()};
+  bool prefix = st->folded.size() <= keys.size();
+  for (std::size_t p = 0; prefix && p < st->folded.size(); ++p) prefix = st->folded[p] == keys[p];
+  if (!prefix) {
+    std::fill(st->info_valid.begin(), st->info_valid.end(), 0);
+    st->folded.clear();
+  }
+  const std::size_t first_new = st->folded.size();
+  // Gains kept per entry when they fit; valid while the evaluation key holds.
+  const bool keep = st->cand.size() <= kMaxKeptPairs;
+  if (keep) {
+    if (st->contrib.size() != st->cand.size() || st->key_inv_var != inv_var || st->key_cos_cone != cos_cone ||
+        st->key_light_rgb != light_rgb) {
+      st->contrib.assign(st->cand.size(), 0.0);
+      st->contrib_valid.assign(nv, 0);
+    }
+    st->key_inv_var = inv_var;
+    st->key_cos_cone = cos_cone;
+    st->key_light_rgb = light_rgb;
+  } else {
+    st->contrib.clear();
+    st->contrib_valid.assign(nv, 0);
+  }
+  // Per vertex: new plan parameters refold every photo; the same ones fold in the new
+  // photos only; a vertex with neither keeps its gains.
+  std::vector<uint8_t> evaluate(nv, 0);
+  ParallelFor(nv, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const int v = st->vertices[i];
+      const PlanParams pp = MakePlanParams(model[v], fo, po);
+      const bool refold = !st->info_valid[i] || !SameParams(pp, st->params[i]);
+      const std::size_t from = refold ? 0 : first_new;
+      if (refold) {
+        st->params[i] = pp;
+        st->info[i] = Info5{};
+      }
+      bool changed = refold;
+      const Eigen::Vector3d& nrm = geom.normal_world[v];
+      const Eigen::Vector3d& ev = geom.view_dir_world[v];
+      for (std::size_t p = from; p < photos.size(); ++p) {
+        const PhotoSamples& ps = photos[p];
+        if ((ps.flags[v] & kSampleUnusable) != 0) continue;
+        const double nl = nrm.dot(ps.light_dir_world);
+        if (!(nl > 0)) continue;
+        const double re = Reflect(ps.light_dir_world, nrm).dot(ev);
+        AddSampleInfo5(st->params[i], nl, re, ps.light_rgb, inv_var, cos_cone, &st->info[i]);
+        changed = true;
+      }
+      if (changed) st->score[i] = Score5(st->info[i], st->params[i]);
+      st->info_valid[i] = 1;
+      evaluate[i] = changed || !keep || !st->contrib_valid[i];
+    }
+  }, 256);
+  st->folded = keys;
+
+  // Gains: the changed vertices' entries recomputed; summed per candidate in blocks of
+  // vertices, the blocks added in order (the same sums whatever the thread count).
+  constexpr std::size_t kBlock = 512;
+  const std::size_t blocks = (nv + kBlock - 1) / kBlock;
+  std::vector<double> block_gain(blocks * nc, 0.0);
+  std::atomic<int> evaluated{0};
+  ParallelFor(blocks, [&](std::size_t b0, std::size_t b1) {
+    std::vector<double> scratch;
+    for (std::size_t bk = b0; bk < b1; ++bk) {
+      double* g = &block_gain[bk * nc];
+      int count = 0;
+      for (std::size_t i = bk * kBlock; i < std::min(nv, (bk + 1) * kBlock); ++i) {
+        const uint32_t k0 = st->row[i], k1 = st->row[i + 1];
+        double* out;
+        if (keep) {
+          out = &st->contrib[k0];
+        } else {
+          scratch.resize(k1 - k0);
+          out = scratch.data();
+        }
+        if (evaluate[i]) {
+          VertexGains(*st, i, cands_world, light_rgb, inv_var, cos_cone, out);
+          ++count;
+          if (keep) st->contrib_valid[i] = 1;
+        }
+        for (uint32_t k = k0; k < k1; ++k) g[st->cand[k]] += out[k - k0];
+      }
+      evaluated += count;
+    }
+  }, 1);
+  st->stats.vertices_evaluated = evaluated.load();
+  st->stats.vertices_reused = static_cast<int>(nv) - st->stats.vertices_evaluated;
+  std::vector<LightSuggestion> all;
+  for (std::size_t ci = 0; ci < nc; ++ci) {
+    double gain = 0;
+    for (std::size_t bk = 0; bk < blocks; ++bk) gain += block_gain[bk * nc + ci];
+    LightSuggestion s;
+    s.dir_rti = cands[ci];
+    s.azel = AzElFromRti(cands[ci]);
+    s.expected_gain = gain;
+    s.gain_fraction = gain / visible_area;
+    all.push_back(s);
+  }
+  return all;
+}
+
+// ---- the seed's bins ----
+
+struct BinKey {
+  int band = -1, az = 0;
+  Eigen::Vector3d want_rti = Eigen::Vector3d::Zero();
+};
+
+// Where vertex v wants the light (the seed's notion of lacking coverage: too few lit
+// samples for the diffuse part, or no light near the mirror direction for the
+// specular part) and its bin; band -1: it wants none the rig allows. `lit_order`:
+// the candidates by decreasing distance to the lights used (ties by index), with
+// their world directions.
+BinKey WantedBin(int v, const VertexModel& m, const Camera& camera, const VertexGeometry& geom, const FitOptions& fo,
+                 const PlannerOptions& po, const std::vector<Eigen::Vector3d>& cands,
+                 const std::vector<int>& lit_order, const std::vector<Eigen::Vector3d>& cands_world, int bands) {
+  const double cos_lit = std::cos(45.0 * kDeg);
+  const Eigen::Vector3d& nrm = geom.normal_world[v];
+  const Eigen::Vector3d& e = geom.view_dir_world[v];
+  BinKey key;
+  Eigen::Vector3d want_rti = Eigen::Vector3d::Zero();
+  if (m.num_usable < fo.min_diffuse_samples) {
+    // A well-lit direction far from the lights used so far.
+    for (int k : lit_order)
+      if (!(nrm.dot(cands_world[k]) < cos_lit)) {
+        want_rti = cands[k];
+        break;
+      }
+  } else if (m.num_specular == 0) {
+    want_rti = camera.RtiFromLightDirWorld(Reflect(e, nrm));
+  }
+  if (want_rti.norm() < 0.5 || !po.limits.Allows(want_rti)) return key;
+  const AzEl a = AzElFromRti(want_rti);
+  key.band = std::min(bands - 1, static_cast<int>(a.elevation_deg / po.bin_size_deg));
+  const double el_mid = (key.band + 0.5) * po.bin_size_deg;
+  const int naz = std::max(1, static_cast<int>(std::round(360.0 * std::cos(el_mid * kDeg) / po.bin_size_deg)));
+  key.az = std::min(naz - 1, static_cast<int>(a.azimuth_deg / 360.0 * naz));
+  key.want_rti = want_rti;
+  return key;
+}
+
+std::vector<LightSuggestion> SeedBins(const Camera& camera, const VertexGeometry& geom,
+                                      const std::vector<PhotoSamples>& photos, const std::vector<VertexModel>& model,
+                                      const FitOptions& fo, const PlannerOptions& po,
+                                      const std::vector<Eigen::Vector3d>& cands, const std::vector<int>& verts,
+                                      const std::vector<double>& area, double visible_area) {
+  std::vector<Eigen::Vector3d> used;
+  for (const auto& p : photos) used.push_back(camera.RtiFromLightDirWorld(p.light_dir_world));
+  const int bands = std::max(1, static_cast<int>(std::ceil(90.0 / po.bin_size_deg)));
+  std::vector<LightSuggestion> all;
+  auto emit = [&](double bin_area, const Eigen::Vector3d& sum) {
+    LightSuggestion s;
+    Eigen::Vector3d d = sum.normalized();
+    if (!po.limits.Allows(d) || !po.limits.reachable.empty()) d = Nearest(cands, d);
+    s.dir_rti = d;
+    s.azel = AzElFromRti(d);
+    s.expected_gain = bin_area;
+    s.gain_fraction = bin_area / visible_area;
+    all.push_back(s);
+  };
+  if (po.evaluation == PlannerEvaluation::kReference) {
     // Wanted directions: the mirror of the view for vertices without a determined
     // lobe; a well-lit direction far from the lights used so far for vertices
     // without a determined albedo.
-    std::vector<Eigen::Vector3d> used;
-    for (const auto& p : photos) used.push_back(camera.RtiFromLightDirWorld(p.light_dir_world));
-    const int bands = std::max(1, static_cast<int>(std::ceil(90.0 / po.bin_size_deg)));
     std::map<std::pair<int, int>, std::pair<double, Eigen::Vector3d>> bins;
     const double cos_lit = std::cos(45.0 * kDeg);
+    auto world_dir = [&](const Eigen::Vector3d& rti) { return camera.LightDirWorldFromRti(rti); };
     for (int v : verts) {
       const VertexModel& m = model[v];
       const Eigen::Vector3d& nrm = geom.normal_world[v];
@@ -250,126 +795,111 @@ PlanResult SuggestLights(const Mesh& mesh, const Camera& camera, const VertexGeo
       it->second.first += area[v];
       it->second.second += area[v] * want_rti;
     }
-    for (const auto& [key, value] : bins) {
-      LightSuggestion s;
-      Eigen::Vector3d d = value.second.normalized();
-      if (!po.limits.Allows(d) || !po.limits.reachable.empty()) d = Nearest(cands, d);
-      s.dir_rti = d;
-      s.azel = AzElFromRti(d);
-      s.expected_gain = value.first;
-      s.gain_fraction = value.first / visible_area;
-      all.push_back(s);
-    }
+    for (const auto& [key, value] : bins) emit(value.first, value.second);
+    return all;
+  }
+  // The same, with what does not depend on the vertex computed once: each candidate's
+  // distance to the lights used (a vertex takes the farthest candidate that lights it
+  // well, the first by index among equals), the candidates' world directions; the
+  // vertices split over the threads and the bins summed in vertex order.
+  std::vector<Eigen::Vector3d> cands_world(cands.size());
+  std::vector<double> dmin(cands.size(), 180.0);
+  std::vector<int> lit_order;
+  for (std::size_t k = 0; k < cands.size(); ++k) {
+    cands_world[k] = camera.LightDirWorldFromRti(cands[k]);
+    for (const auto& u : used) dmin[k] = std::min(dmin[k], AngleDeg(cands[k], u));
+    if (dmin[k] > -1) lit_order.push_back(static_cast<int>(k));  // (a NaN distance never wins)
+  }
+  std::stable_sort(lit_order.begin(), lit_order.end(), [&](int a, int b) { return dmin[a] > dmin[b]; });
+  std::vector<BinKey> keys(verts.size());
+  ParallelFor(verts.size(), [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i)
+      keys[i] = WantedBin(verts[i], model[verts[i]], camera, geom, fo, po, cands, lit_order, cands_world, bands);
+  }, 2048);
+  int max_naz = 1;
+  for (const auto& k : keys) max_naz = std::max(max_naz, k.az + 1);
+  std::vector<double> bin_area(static_cast<std::size_t>(bands) * max_naz, 0.0);
+  std::vector<Eigen::Vector3d> bin_sum(bin_area.size(), Eigen::Vector3d::Zero());
+  std::vector<uint8_t> touched(bin_area.size(), 0);
+  for (std::size_t i = 0; i < verts.size(); ++i) {
+    if (keys[i].band < 0) continue;
+    const std::size_t idx = static_cast<std::size_t>(keys[i].band) * max_naz + keys[i].az;
+    bin_area[idx] += area[verts[i]];
+    bin_sum[idx] += area[verts[i]] * keys[i].want_rti;
+    touched[idx] = 1;
+  }
+  for (std::size_t idx = 0; idx < bin_area.size(); ++idx)
+    if (touched[idx]) emit(bin_area[idx], bin_sum[idx]);
+  return all;
+}
+
+}  // namespace
+
+PlanResult SuggestLights(const Mesh& mesh, const Camera& camera, const VertexGeometry& geom,
+                         const std::vector<PhotoSamples>& photos, const std::vector<VertexModel>& model,
+                         const FitOptions& fo, const SamplerOptions& so, const PlannerOptions& po,
+                         PlannerCache* cache) {
+  po.Check();
+  PlanResult result;
+  const std::vector<Eigen::Vector3d> cands = CandidateDirections(po);
+  if (cands.empty()) {
+    result.stop = true;
+    result.reason = "the rig limits allow no light direction";
+    return result;
+  }
+  PlannerCache local;
+  PlannerCache& pc = cache ? *cache : local;
+  if (!pc.state) pc.state = std::make_unique<PlannerCache::State>();
+  PlannerCache::State& st = *pc.state;
+  st.stats = {};
+  // The reference computes the areas every call and keys the shadow tests on the mesh
+  // object, as it always did.
+  const bool reference = po.evaluation == PlannerEvaluation::kReference;
+  std::vector<double> fresh_area;
+  if (reference) {
+    fresh_area = VertexAreas(mesh);
+    if (st.mesh != &mesh || st.num_vertices != mesh.NumVertices()) st.shadow_valid = false;
+    st.mesh = &mesh;
+    st.num_vertices = mesh.NumVertices();
+    st.area.clear();  // (a later incremental call recomputes them)
   } else {
-    // The evaluated vertices and the area each stands for: every visible vertex with
-    // its own area, or a systematic area-proportional sample of max_plan_vertices
-    // draws (a vertex drawn k times stands for k equal shares of the visible area).
-    std::vector<double> weight;
-    if (po.max_plan_vertices > 0 && static_cast<int>(verts.size()) > po.max_plan_vertices) {
-      const int m = po.max_plan_vertices;
-      const double share = visible_area / m;
-      std::vector<int> sel;
-      double cum = 0;
-      int next = 0;
-      for (int v : verts) {
-        cum += area[v];
-        int k = 0;
-        while (next < m && (next + 0.5) * share < cum) {
-          ++k;
-          ++next;
-        }
-        if (k > 0) {
-          sel.push_back(v);
-          weight.push_back(k * share);
-        }
-      }
-      verts = std::move(sel);
-    } else {
-      for (int v : verts) weight.push_back(area[v]);
+    BindMesh(mesh, &st);
+  }
+  const std::vector<double>& area = reference ? fresh_area : st.area;
+  std::vector<int> verts;
+  const double visible_area = VisibleVertices(mesh, geom, area, &verts);
+  if (verts.empty()) {
+    result.stop = true;
+    result.reason = "the camera sees no part of the mesh";
+    return result;
+  }
+  std::vector<LightSuggestion> all;
+  if (po.method == PlannerMethod::kSeedBins) {
+    all = SeedBins(camera, geom, photos, model, fo, po, cands, verts, area, visible_area);
+  } else {
+    SelectPlanVertices(area, visible_area, po.max_plan_vertices, &verts, &st.weight);
+    if (st.vertices != verts) {
+      st.vertices = std::move(verts);
+      st.info_valid.clear();
+      st.pairs_valid = false;
     }
-    // Current information per vertex from its usable samples, at the plan parameters.
-    std::vector<Mat5> info(verts.size());
-    std::vector<PlanParams> pp(verts.size());
-    std::vector<double> score(verts.size());
-    const double inv_var = 1.0 / (po.noise_sigma * po.noise_sigma);
-    const double cos_cone = std::cos(fo.specular_cone_deg * kDeg);
-    ParallelFor(verts.size(), [&](std::size_t b, std::size_t e) {
-      std::vector<VertexSample> samples;
-      for (std::size_t i = b; i < e; ++i) {
-        const int v = verts[i];
-        pp[i] = MakePlanParams(model[v], fo, po);
-        GatherVertexSamples(geom, photos, v, &samples);
-        Mat5 h = Mat5::Zero();
-        for (const auto& s : samples)
-          if (IsUsable(s) && s.n_dot_l > 0) AddSampleInfo(pp[i], s.n_dot_l, s.r_dot_e, s.light, inv_var, cos_cone, &h);
-        info[i] = h;
-        score[i] = Score(h, pp[i]);
-      }
-    });
-    const double cos_grazing = std::cos(so.grazing_light_deg * kDeg);
+    st.normal.resize(st.vertices.size());
+    st.view.resize(st.vertices.size());
+    bool same_geometry = true;
+    for (std::size_t i = 0; i < st.vertices.size(); ++i) {
+      const int v = st.vertices[i];
+      same_geometry &= st.normal[i] == geom.normal_world[v] && st.view[i] == geom.view_dir_world[v];
+      st.normal[i] = geom.normal_world[v];
+      st.view[i] = geom.view_dir_world[v];
+    }
+    if (!same_geometry) st.info_valid.clear();
+    std::vector<Eigen::Vector3d> cands_world(cands.size());
+    for (std::size_t ci = 0; ci < cands.size(); ++ci) cands_world[ci] = camera.LightDirWorldFromRti(cands[ci]);
     ShadowMapOptions smo = so.shadow;
     smo.resolution = po.shadow_resolution;
-    const Eigen::Vector3d light_rgb = photos.empty() ? Eigen::Vector3d::Ones() : photos.back().light_rgb;
-    PlannerCache local;
-    PlannerCache& pc = cache ? *cache : local;
-    const bool reuse = pc.mesh == &mesh && pc.num_vertices == n && pc.shadow_resolution == smo.resolution &&
-                       pc.cast_shadows == so.cast_shadows && pc.candidates == cands && pc.vertices == verts;
-    if (!reuse) {
-      pc.mesh = &mesh;
-      pc.num_vertices = n;
-      pc.shadow_resolution = smo.resolution;
-      pc.cast_shadows = so.cast_shadows;
-      pc.candidates = cands;
-      pc.vertices = verts;
-      pc.occluded.assign(cands.size(), std::vector<uint8_t>(verts.size(), 0));
-      if (so.cast_shadows) {
-        for (std::size_t ci = 0; ci < cands.size(); ++ci) {
-          const Eigen::Vector3d l = world_dir(cands[ci]);
-          const ShadowMap shadow(mesh, l, smo);
-          ParallelFor(verts.size(), [&](std::size_t b, std::size_t e) {
-            for (std::size_t i = b; i < e; ++i) {
-              const int v = verts[i];
-              const double nl = geom.normal_world[v].dot(l);
-              pc.occluded[ci][i] = nl > 0 && shadow.Occluded(mesh.positions[v].cast<double>(), nl) ? 1 : 0;
-            }
-          }, 1024);
-        }
-      }
-    }
-    for (std::size_t ci = 0; ci < cands.size(); ++ci) {
-      const Eigen::Vector3d& c = cands[ci];
-      const Eigen::Vector3d l = world_dir(c);
-      const std::vector<uint8_t>& occluded = pc.occluded[ci];
-      std::mutex mu;
-      double gain = 0;
-      ParallelFor(verts.size(), [&](std::size_t b, std::size_t e) {
-        double g = 0;
-        for (std::size_t i = b; i < e; ++i) {
-          if (score[i] <= 0) continue;
-          const int v = verts[i];
-          const Eigen::Vector3d& nrm = geom.normal_world[v];
-          const double nl = nrm.dot(l);
-          if (nl < cos_grazing) continue;
-          const double re = Reflect(l, nrm).dot(geom.view_dir_world[v]);
-          // A sample that would saturate brings nothing.
-          const double peak = (pp[i].albedo.maxCoeff() * nl + pp[i].ks * SpecularLobe(re, pp[i].alpha)) *
-                              light_rgb.maxCoeff();
-          if (peak >= 0.98) continue;
-          if (occluded[i]) continue;
-          Mat5 h = info[i];
-          AddSampleInfo(pp[i], nl, re, light_rgb, inv_var, cos_cone, &h);
-          g += weight[i] * (score[i] - Score(h, pp[i]));
-        }
-        std::lock_guard<std::mutex> lock(mu);
-        gain += g;
-      }, 512);
-      LightSuggestion s;
-      s.dir_rti = c;
-      s.azel = AzElFromRti(c);
-      s.expected_gain = gain;
-      s.gain_fraction = gain / visible_area;
-      all.push_back(s);
-    }
+    EnsureShadowTests(mesh, geom, cands_world, smo, so.cast_shadows, !reference, &st);
+    all = reference ? EvaluateReference(geom, photos, model, fo, so, po, cands, cands_world, visible_area, st)
+              : EvaluateIncremental(geom, photos, model, fo, so, po, cands, cands_world, visible_area, &st);
   }
   result.suggestions = PickTop(std::move(all), po);
   if (result.suggestions.empty() || result.suggestions.front().gain_fraction < po.stop_gain) {

@@ -4,6 +4,7 @@
 // image plane from the image's right (0) through up (90), counter-clockwise as the
 // camera sees it; elevation from the image plane (0) to the camera's axis (90).
 #include <Eigen/Core>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -42,8 +43,19 @@ enum class PlannerMethod {
   kUncertainty,  // expected reduction of area-weighted parameter uncertainty, with cast shadows
 };
 
+// How the uncertainty planner evaluates its candidates. Both compute the same gains
+// (within rounding; tests/core/plan/next_light_test.cc holds them equal).
+enum class PlannerEvaluation {
+  kIncremental,  // closed-form 5x5 updates (the information is block-arrowhead); with a PlannerCache
+                 // each vertex's information and its gain per candidate are kept, and only the
+                 // vertices whose plan parameters or samples changed are evaluated again
+  kReference,    // the direct evaluation: every vertex's information rebuilt and a 5x5 LDLT solve
+                 // per candidate and vertex, every call (the check of kIncremental; bench-latency's old path)
+};
+
 struct PlannerOptions {
   PlannerMethod method = PlannerMethod::kUncertainty;
+  PlannerEvaluation evaluation = PlannerEvaluation::kIncremental;  // uncertainty method: the fast evaluation
   RigLimits limits;
   int num_candidates = 160;       // Fibonacci candidates over the allowed elevations (unless reachable)
   int top_k = 3;                  // suggestions returned
@@ -76,24 +88,44 @@ struct PlanResult {
   std::string reason;                        // why stop (or empty)
 };
 
-// What the uncertainty planner can keep between calls of one session (the mesh and
-// camera do not change): the vertices it evaluates and, per candidate direction,
-// which of them that light's shadow map occludes. Used only while the mesh, the
-// candidates, the vertex selection and the shadow options are the same; rebuilt
-// otherwise. Not thread-safe: one per planner thread.
-struct PlannerCache {
-  const Mesh* mesh = nullptr;
-  int num_vertices = 0;
-  int shadow_resolution = 0;
-  bool cast_shadows = true;
-  std::vector<Eigen::Vector3d> candidates;
-  std::vector<int> vertices;                   // the evaluated vertices
-  std::vector<std::vector<uint8_t>> occluded;  // [candidate][i]: 1 when vertices[i] is in cast shadow
+// What the planner keeps between calls of one session (the mesh and camera do not
+// change): the vertex areas, the evaluated vertices and, per candidate direction,
+// which of them that light's shadow map occludes (the costly part, computed once, on
+// the first call); for PlannerEvaluation::kIncremental also each evaluated vertex's
+// information from the photos so far and its gain for every candidate, so that a call
+// re-evaluates only the vertices whose plan parameters (PlanParams: the model values
+// the information is evaluated at) or usable samples changed.
+// Checked on every call and rebuilt when anything it depends on differs: the mesh
+// (object and content fingerprint), the camera (candidate directions in the world
+// frame, vertex normals and view directions), the vertex selection, the shadow and
+// noise options, the light colour. Photos are assumed to only be appended (as a
+// Fitter does); fewer photos, or a changed light or sample buffer of a photo already
+// folded in, refolds every vertex. Not thread-safe: one per planner thread.
+class PlannerCache {
+ public:
+  PlannerCache();
+  ~PlannerCache();
+  PlannerCache(PlannerCache&&) noexcept;
+  PlannerCache& operator=(PlannerCache&&) noexcept;
+
+  // The vertices the uncertainty planner evaluated in the last call (mesh indices).
+  const std::vector<int>& PlanVertices() const;
+  // What the last uncertainty-planner call did (for tests and benchmarks).
+  struct CallStats {
+    bool shadow_tests_computed = false;  // the per-candidate shadow tests were (re)computed
+    int vertices_evaluated = 0;          // vertices whose gains were (re)computed
+    int vertices_reused = 0;             // vertices whose cached gains were kept
+  };
+  CallStats LastCall() const;
+
+  struct State;                   // defined in next_light.cc
+  std::unique_ptr<State> state;   // created on first use
 };
 
 // Suggests the next lights for a session: its mesh, camera, the samples so far and
 // the current fit. Never returns a direction the rig limits forbid. With a cache
-// (optional) the candidates' shadow tests are computed once per session.
+// (optional; one per session) the candidates' shadow tests are computed once per
+// session and, with PlannerEvaluation::kIncremental, only what changed is evaluated.
 PlanResult SuggestLights(const Mesh& mesh, const Camera& camera, const VertexGeometry& geom,
                          const std::vector<PhotoSamples>& photos, const std::vector<VertexModel>& model,
                          const FitOptions& fit_options, const SamplerOptions& sampler_options,

@@ -33,7 +33,7 @@ double Percentile(std::vector<double> v, double q) {
 }  // namespace
 
 int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
-  Args args(argv, {"resolution", "photos", "image", "planner", "backend", "candidates"}, {});
+  Args args(argv, {"resolution", "photos", "image", "planner", "backend", "candidates", "planner-evaluation"}, {});
   const int res = args.GetInt("resolution", 500);  // relief vertices per side: 500 -> 250k
   const int photos = args.GetInt("photos", 64);
   const int image = args.GetInt("image", 640);
@@ -75,16 +75,28 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
   PlannerOptions po;
   po.num_candidates = args.GetInt("candidates", po.num_candidates);
   std::vector<double> t_sample, t_fit, t_cov, t_bins, t_unc, t_total_bins, t_total_unc;
+  // Planner evaluations timed: the incremental one (the default everywhere), the
+  // reference (the direct evaluation the planner had before), or both on the same photos.
+  const std::string evaluation = args.Get("planner-evaluation", "incremental");
+  GLINT_CHECK_INPUT(evaluation == "incremental" || evaluation == "reference" || evaluation == "both",
+                    "--planner-evaluation must be incremental, reference or both (got '" << evaluation << "')");
+  const bool run_new = evaluation != "reference", run_ref = evaluation != "incremental";
+  std::vector<double> t_bins_ref, t_unc_ref;
   // Session setup, before the first photo (the mesh and camera are known then): the
-  // uncertainty planner's per-candidate shadow tests, kept in its cache.
-  PlannerCache plan_cache;
-  double setup_s = 0;
+  // uncertainty planner's per-candidate shadow tests, kept in its cache (one cache per
+  // evaluation, shared by both methods).
+  PlannerCache plan_cache, plan_cache_ref;
+  double setup_s = 0, setup_ref_s = 0;
   if (planner != "bins") {
     po.method = PlannerMethod::kUncertainty;
-    const auto a = std::chrono::steady_clock::now();
-    SuggestLights(fitter.GetMesh(), fitter.GetCamera(), fitter.Geometry(), fitter.Photos(), fitter.Model(), fo.fit,
-                  fo.sampler, po, &plan_cache);
-    setup_s = Seconds(a, std::chrono::steady_clock::now());
+    for (const bool ref : {false, true}) {
+      if (!(ref ? run_ref : run_new)) continue;
+      po.evaluation = ref ? PlannerEvaluation::kReference : PlannerEvaluation::kIncremental;
+      const auto a = std::chrono::steady_clock::now();
+      SuggestLights(fitter.GetMesh(), fitter.GetCamera(), fitter.Geometry(), fitter.Photos(), fitter.Model(), fo.fit,
+                    fo.sampler, po, ref ? &plan_cache_ref : &plan_cache);
+      (ref ? setup_ref_s : setup_s) = Seconds(a, std::chrono::steady_clock::now());
+    }
   }
   for (int i = 0; i < photos; ++i) {
     const Photo photo = PhotoFromImage(shots[i].image, PhotoOptions{}, shots[i].light.photo_path);
@@ -96,20 +108,31 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
     SummarizeCoverage(fitter.GetMesh(), fitter.Geometry(), fitter.Model(), fo.fit);
     const auto t3 = std::chrono::steady_clock::now();
     double bins = 0, unc = 0;
-    if (planner != "uncertainty") {
-      po.method = PlannerMethod::kSeedBins;
-      const auto a = std::chrono::steady_clock::now();
-      SuggestLights(fitter.GetMesh(), fitter.GetCamera(), fitter.Geometry(), fitter.Photos(), fitter.Model(), fo.fit,
-                    fo.sampler, po);
-      bins = Seconds(a, std::chrono::steady_clock::now());
-    }
-    if (planner != "bins") {
-      po.method = PlannerMethod::kUncertainty;
-      const auto a = std::chrono::steady_clock::now();
-      SuggestLights(fitter.GetMesh(), fitter.GetCamera(), fitter.Geometry(), fitter.Photos(), fitter.Model(), fo.fit,
-                    fo.sampler, po, &plan_cache);
-      unc = Seconds(a, std::chrono::steady_clock::now());
-      t_unc.push_back(unc);
+    for (const bool ref : {false, true}) {
+      if (!(ref ? run_ref : run_new)) continue;
+      po.evaluation = ref ? PlannerEvaluation::kReference : PlannerEvaluation::kIncremental;
+      PlannerCache* cache = ref ? &plan_cache_ref : &plan_cache;
+      if (planner != "uncertainty") {
+        po.method = PlannerMethod::kSeedBins;
+        const auto a = std::chrono::steady_clock::now();
+        SuggestLights(fitter.GetMesh(), fitter.GetCamera(), fitter.Geometry(), fitter.Photos(), fitter.Model(), fo.fit,
+                      fo.sampler, po, ref ? nullptr : cache);  // (the reference never had a cache for the bins)
+        const double t = Seconds(a, std::chrono::steady_clock::now());
+        if (ref) t_bins_ref.push_back(t);
+        if (!ref || !run_new) bins = t;
+      }
+      if (planner != "bins") {
+        po.method = PlannerMethod::kUncertainty;
+        const auto a = std::chrono::steady_clock::now();
+        SuggestLights(fitter.GetMesh(), fitter.GetCamera(), fitter.Geometry(), fitter.Photos(), fitter.Model(), fo.fit,
+                      fo.sampler, po, cache);
+        const double t = Seconds(a, std::chrono::steady_clock::now());
+        if (ref) t_unc_ref.push_back(t);
+        if (!ref || !run_new) {
+          unc = t;
+          t_unc.push_back(unc);
+        }
+      }
     }
     t_sample.push_back(Seconds(t0, t1));
     t_fit.push_back(Seconds(t1, t2));
@@ -131,16 +154,23 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
   row("sample the photo (camera depth test, shadow map, bilinear reads)", t_sample);
   row("refine the model (<= 4 LM steps per vertex, warm)", t_fit);
   row("coverage summary", t_cov);
-  if (planner != "uncertainty") row("next light, seed bins", t_bins);
-  if (planner != "uncertainty") row("total with seed bins", t_total_bins);
-  if (planner != "bins") row("next light, uncertainty planner", t_unc);
-  if (planner != "bins") row("total with the uncertainty planner", t_total_unc);
+  const std::string tag = run_new ? "" : " (reference evaluation)";
+  if (planner != "uncertainty") row(("next light, seed bins" + tag).c_str(), t_bins);
+  if (planner != "uncertainty" && run_new && run_ref) row("next light, seed bins (reference evaluation)", t_bins_ref);
+  if (planner != "uncertainty") row(("total with seed bins" + tag).c_str(), t_total_bins);
+  if (planner != "bins") row(("next light, uncertainty planner" + tag).c_str(), t_unc);
+  if (planner != "bins" && run_new && run_ref) row("next light, uncertainty planner (reference evaluation)", t_unc_ref);
+  if (planner != "bins") row(("total with the uncertainty planner" + tag).c_str(), t_total_unc);
   if (planner != "bins") {
     std::snprintf(buf, sizeof buf,
                   "\nsession setup, once before the first photo: %.0f ms (the uncertainty planner's %d candidate shadow "
                   "tests, cached; planner evaluated on %d area-sampled vertices)\n",
-                  1e3 * setup_s, po.num_candidates, po.max_plan_vertices);
+                  1e3 * (run_new ? setup_s : setup_ref_s), po.num_candidates, po.max_plan_vertices);
     out << buf;
+    if (run_new && run_ref) {
+      std::snprintf(buf, sizeof buf, "session setup with the reference evaluation: %.0f ms\n", 1e3 * setup_ref_s);
+      out << buf;
+    }
   }
   return 0;
 }

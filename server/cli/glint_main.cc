@@ -39,7 +39,7 @@ const char* kUsage = R"(usage: glint COMMAND [options]
   bench [--vertices 10000,100000,1000000] [--photos 16,64,256] [--backends cpu,cpu-simd,gl] [--cycles 4]
       fit throughput per optimisation cycle, CPU and GL, beside the memory bandwidth
   bench-latency [--resolution 500] [--photos 64] [--image 640] [--planner both|bins|uncertainty]
-      [--backend cpu|cpu-simd|gl|auto] [--candidates 160]
+      [--backend cpu|cpu-simd|gl|auto] [--candidates 160] [--planner-evaluation incremental|reference|both]
       photo-to-suggestion latency on a relief of resolution^2 vertices (500: 250k)
   bench-ceres [--vertices 2000] [--photos 64]
       the same per-vertex problem in Ceres: time and final cost against Glint's minimiser

@@ -144,8 +144,8 @@ TEST(SuggestLights, CacheAndVertexSubsetKeepTheSuggestions) {
   const PlanResult full = plan(all, nullptr);
   PlannerCache cache;
   const PlanResult cached1 = plan(all, &cache), cached2 = plan(all, &cache);
-  EXPECT_LE(cache.vertices.size(), static_cast<std::size_t>(visible));
-  EXPECT_GT(cache.vertices.size(), static_cast<std::size_t>(visible) / 2);
+  EXPECT_LE(cache.PlanVertices().size(), static_cast<std::size_t>(visible));
+  EXPECT_GT(cache.PlanVertices().size(), static_cast<std::size_t>(visible) / 2);
   ASSERT_EQ(full.suggestions.size(), cached2.suggestions.size());
   for (std::size_t i = 0; i < full.suggestions.size(); ++i) {
     EXPECT_EQ(full.suggestions[i].dir_rti, cached1.suggestions[i].dir_rti);
@@ -156,8 +156,8 @@ TEST(SuggestLights, CacheAndVertexSubsetKeepTheSuggestions) {
   sub.max_plan_vertices = visible / 4;
   PlannerCache sub_cache;
   const PlanResult part = plan(sub, &sub_cache);
-  EXPECT_LE(sub_cache.vertices.size(), static_cast<std::size_t>(sub.max_plan_vertices));
-  EXPECT_GT(sub_cache.vertices.size(), static_cast<std::size_t>(sub.max_plan_vertices) / 2);
+  EXPECT_LE(sub_cache.PlanVertices().size(), static_cast<std::size_t>(sub.max_plan_vertices));
+  EXPECT_GT(sub_cache.PlanVertices().size(), static_cast<std::size_t>(sub.max_plan_vertices) / 2);
   ASSERT_FALSE(part.suggestions.empty());
   // The subset's best direction is one of the full evaluation's top 5, and its gain
   // estimate is within 15% of the full one.
@@ -167,6 +167,133 @@ TEST(SuggestLights, CacheAndVertexSubsetKeepTheSuggestions) {
                      << part.suggestions.front().azel.elevation_deg;
   EXPECT_NEAR(part.suggestions.front().gain_fraction, full.suggestions.front().gain_fraction,
               0.15 * full.suggestions.front().gain_fraction);
+}
+
+// The incremental evaluation (closed-form updates, gains kept per vertex between
+// calls) against the reference (everything rebuilt, an LDLT solve per candidate and
+// vertex), on simulated sessions that grow photo by photo as the live fit runs them
+// (sample, bounded refinement, plan), then converge, lose a photo and change the lamp
+// colour. Tolerance: gains within 1e-9 relative (plus 1e-12 of the visible area) and
+// the same ranked directions.
+void ExpectSamePlans(const PlanResult& ref, const PlanResult& inc, const std::string& what) {
+  ASSERT_EQ(ref.suggestions.size(), inc.suggestions.size()) << what;
+  EXPECT_EQ(ref.stop, inc.stop) << what;
+  const double scale = ref.suggestions.empty() ? 0 : std::abs(ref.suggestions.front().expected_gain);
+  for (std::size_t i = 0; i < ref.suggestions.size(); ++i) {
+    const LightSuggestion& a = ref.suggestions[i];
+    const LightSuggestion& b = inc.suggestions[i];
+    const double tol = 1e-9 * std::abs(a.expected_gain) + 1e-12 * scale + 1e-300;
+    EXPECT_NEAR(a.expected_gain, b.expected_gain, tol) << what << ", rank " << i;
+    // Equal directions, or a tie within the tolerance.
+    if (a.dir_rti != b.dir_rti) {
+      EXPECT_NEAR(a.expected_gain, b.expected_gain, tol) << what << ", rank " << i << ": different directions";
+      ASSERT_LT(i + 1, ref.suggestions.size()) << what << ", rank " << i << ": different last directions";
+    }
+  }
+}
+
+struct IncrementalCase {
+  const char* name;
+  BuiltinMesh mesh;
+  int subdivisions, image;
+  int max_plan_vertices;
+};
+
+TEST(SuggestLights, IncrementalEvaluationMatchesTheReference) {
+  const IncrementalCase cases[] = {{"sphere", BuiltinMesh::kSphere, 3, 96, 8192},
+                                   {"relief (cast shadows)", BuiltinMesh::kConcave, 3, 128, 8192},
+                                   {"bumpy sphere, a vertex subset", BuiltinMesh::kBumpySphere, 3, 128, 300}};
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    const CaptureRenderer r(SmallScene(c.mesh, c.subdivisions, c.image));
+    const FitterOptions fo;
+    Fitter fitter(r.Capture().mesh, r.Capture().camera, fo);
+    PlannerOptions po;
+    po.num_candidates = 96;
+    po.top_k = 60;  // a long ranked list
+    po.min_separation_deg = 0;
+    PlannerOptions top3;  // and the default three, 10 degrees apart
+    top3.num_candidates = 96;
+    for (PlannerOptions* o : {&po, &top3}) o->max_plan_vertices = c.max_plan_vertices;
+    PlannerCache inc_cache, ref_cache;
+    // Both plans; returns how many vertices the first incremental call evaluated.
+    auto plans = [&](const std::vector<PhotoSamples>& photos, const std::string& what) {
+      int evaluated = -1;
+      for (PlannerOptions o : {po, top3}) {
+        o.evaluation = PlannerEvaluation::kReference;
+        const PlanResult ref = SuggestLights(fitter.GetMesh(), fitter.GetCamera(), fitter.Geometry(), photos,
+                                             fitter.Model(), fo.fit, fo.sampler, o, &ref_cache);
+        o.evaluation = PlannerEvaluation::kIncremental;
+        const PlanResult inc = SuggestLights(fitter.GetMesh(), fitter.GetCamera(), fitter.Geometry(), photos,
+                                             fitter.Model(), fo.fit, fo.sampler, o, &inc_cache);
+        ExpectSamePlans(ref, inc, what + (o.top_k == po.top_k ? " (60 ranked)" : " (top 3)"));
+        if (evaluated < 0) evaluated = inc_cache.LastCall().vertices_evaluated;
+      }
+      return evaluated;
+    };
+    plans(fitter.Photos(), "no photo");
+    const Eigen::Vector3d lights[] = {RtiFromAzEl(30, 40),  RtiFromAzEl(150, 25), RtiFromAzEl(260, 60),
+                                      RtiFromAzEl(200, 15), RtiFromAzEl(80, 75),  RtiFromAzEl(330, 20),
+                                      RtiFromAzEl(120, 50), RtiFromAzEl(10, 85)};
+    int evaluated_last = -1;
+    for (int i = 0; i < 8; ++i) {
+      const SimulatedPhoto p = r.Render(lights[i], i);
+      fitter.AddSamples(fitter.SamplePhotoOnly(PhotoFromImage(p.image, PhotoOptions{}, p.light.photo_path), p.light));
+      fitter.Refine(fo.incremental_steps);
+      evaluated_last = plans(fitter.Photos(), "after photo " + std::to_string(i + 1));
+    }
+    EXPECT_GT(evaluated_last, 0);
+    // Nothing changed: nothing is evaluated again, and the plan is the same.
+    EXPECT_EQ(plans(fitter.Photos(), "again, unchanged"), 0);
+    EXPECT_GT(inc_cache.LastCall().vertices_reused, 0);
+    EXPECT_FALSE(inc_cache.LastCall().shadow_tests_computed);
+    fitter.Converge();
+    plans(fitter.Photos(), "converged");
+    // A photo removed (fewer photos than folded: every vertex refolded).
+    std::vector<PhotoSamples> fewer = fitter.Photos();
+    fewer.erase(fewer.begin() + 2);
+    plans(fewer, "a photo removed");
+    // The lamp's colour changes (it weighs every candidate's sample).
+    std::vector<PhotoSamples> tinted = fitter.Photos();
+    tinted.back().light_rgb = Eigen::Vector3d(0.9, 0.8, 1.1);
+    plans(tinted, "another lamp colour");
+  }
+}
+
+// The seed bins computed once per candidate instead of per vertex: the same bins,
+// the same sums in the same order, so the same suggestions exactly.
+TEST(SuggestLights, FastSeedBinsMatchTheReference) {
+  const CaptureRenderer r(SmallScene(BuiltinMesh::kConcave, 3, 128));
+  const FitterOptions fo;
+  Fitter fitter(r.Capture().mesh, r.Capture().camera, fo);
+  PlannerOptions po;
+  po.method = PlannerMethod::kSeedBins;
+  po.top_k = 50;
+  po.min_separation_deg = 0;
+  PlannerCache cache;
+  for (int i = 0; i < 6; ++i) {
+    SCOPED_TRACE("photos: " + std::to_string(i));
+    for (const bool reachable : {false, true}) {
+      PlannerOptions o = po;
+      if (reachable)
+        for (int k = 0; k < 40; ++k) o.limits.reachable.push_back(RtiFromAzEl(37.0 * k, 12 + 1.9 * k));
+      o.evaluation = PlannerEvaluation::kReference;
+      const PlanResult ref = SuggestLights(fitter.GetMesh(), fitter.GetCamera(), fitter.Geometry(), fitter.Photos(),
+                                           fitter.Model(), fo.fit, fo.sampler, o);
+      o.evaluation = PlannerEvaluation::kIncremental;
+      const PlanResult fast = SuggestLights(fitter.GetMesh(), fitter.GetCamera(), fitter.Geometry(), fitter.Photos(),
+                                            fitter.Model(), fo.fit, fo.sampler, o, &cache);
+      ASSERT_EQ(ref.suggestions.size(), fast.suggestions.size());
+      EXPECT_FALSE(ref.suggestions.empty());
+      for (std::size_t k = 0; k < ref.suggestions.size(); ++k) {
+        EXPECT_EQ(ref.suggestions[k].dir_rti, fast.suggestions[k].dir_rti) << "rank " << k;
+        EXPECT_EQ(ref.suggestions[k].expected_gain, fast.suggestions[k].expected_gain) << "rank " << k;
+      }
+    }
+    const SimulatedPhoto p = r.Render(RtiFromAzEl(50.0 + 67 * i, 20.0 + 9 * i), i);
+    fitter.AddSamples(fitter.SamplePhotoOnly(PhotoFromImage(p.image, PhotoOptions{}, p.light.photo_path), p.light));
+    fitter.Refine(fo.incremental_steps);
+  }
 }
 
 TEST(SuggestLights, SaysStopWhenMorePhotosNoLongerHelp) {
