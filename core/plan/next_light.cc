@@ -156,6 +156,22 @@ inline double Score5(const Info5& h, const PlanParams& p) {
   return (unknown + std::log(product) / kNothing) / 3.0;
 }
 
+// A seed bin: elevation band and azimuth cell (band -1: none), and the wanted direction.
+struct BinKey {
+  int band = -1, az = 0;
+  Eigen::Vector3d want_rti = Eigen::Vector3d::Zero();
+};
+
+bool SameLimits(const RigLimits& a, const RigLimits& b) {
+  if (a.min_elevation_deg != b.min_elevation_deg || a.max_elevation_deg != b.max_elevation_deg ||
+      a.blocked.size() != b.blocked.size() || a.reachable != b.reachable)
+    return false;
+  for (std::size_t i = 0; i < a.blocked.size(); ++i)
+    if (a.blocked[i].dir_rti != b.blocked[i].dir_rti || a.blocked[i].half_angle_deg != b.blocked[i].half_angle_deg)
+      return false;
+  return true;
+}
+
 std::vector<LightSuggestion> PickTop(std::vector<LightSuggestion> all, const PlannerOptions& o) {
   std::sort(all.begin(), all.end(),
             [](const LightSuggestion& a, const LightSuggestion& b) { return a.expected_gain > b.expected_gain; });
@@ -297,6 +313,16 @@ struct PlannerCache::State {
   std::vector<uint8_t> contrib_valid;  // [i]
   double key_inv_var = 0, key_cos_cone = 0;
   Eigen::Vector3d key_light_rgb = Eigen::Vector3d::Zero();
+
+  // Seed bins: each vertex's mirror-direction bin, for these limits, camera and geometry.
+  Eigen::Matrix3d mirror_rot = Eigen::Matrix3d::Zero();
+  RigLimits mirror_limits;
+  double mirror_bin_size = 0;
+  const Eigen::Vector3d* mirror_normals = nullptr;
+  const Eigen::Vector3d* mirror_views = nullptr;
+  uint64_t mirror_fingerprint = 0;
+  std::vector<uint8_t> mirror_done;
+  std::vector<BinKey> mirror_bins;
 
   PlannerCache::CallStats stats;
 };
@@ -520,10 +546,116 @@ std::vector<LightSuggestion> EvaluateReference(const VertexGeometry& geom, const
 
 // ---- the incremental evaluation ----
 
+}  // namespace
+
+// The gains of one vertex for its candidates outside the specular cone, four at a
+// time (GCC vector extensions: an AVX2 clone where the CPU has it, SSE2 pairs
+// otherwise, the same arithmetic in both). Outside the cone a sample adds to the
+// albedo diagonal only (the lobe's Jacobian rows are zero), so Score5 needs d_c +
+// inv_var (S_c N.L)^2 with the rest of the vertex's information unchanged.
+namespace plan_internal {
+
+struct OutsideCone {
+  double dp[3];           // d_c + prior
+  double light[3];        // S of the candidates' photo
+  double b0[3], b1[3];    // H(c, 3), H(c, 4)
+  double bb[3][3];        // b0^2, b0 b1, b1^2 per channel
+  double e00, e01, e11;   // (ks, ln alpha) block + prior
+  double inv_tau2[3], inv_tau2_ks, inv_tau2_shin;
+  double lobe_unknown, lobe_product;  // uncoupled: the (ks, ln alpha) terms, the same for every candidate
+  double inv_var, score, weight, inv_nothing;
+  bool coupled, shininess_matters;
+};
+
+using v4d = double __attribute__((vector_size(32)));
+using v4l = int64_t __attribute__((vector_size(32)));
+
+// ln x for finite x >= 1 (musl's log: the reduction to [sqrt(2)/2, sqrt(2)] and its
+// polynomial, < 1 ulp), branch-free over the lanes.
+// (An out-parameter: a 32-byte vector is not passed by value across the ABI.)
+__attribute__((always_inline)) inline void LogAtLeastOne(const v4d& x, v4d* out) {
+  const v4l bits = (v4l)x;
+  v4l hx = (bits >> 32) + (0x3ff00000 - 0x3fe6a09e);
+  const v4l k = (hx >> 20) - 0x3ff;
+  hx = (hx & 0x000fffff) + 0x3fe6a09e;
+  const v4d m = (v4d)((hx << 32) | (bits & 0xffffffffLL));
+  const v4d f = m - 1.0;
+  const v4d hfsq = 0.5 * f * f;
+  const v4d s = f / (2.0 + f);
+  const v4d z = s * s, w = z * z;
+  const v4d t1 = w * (3.999999999940941908e-01 + w * (2.222219843214978396e-01 + w * 1.531383769920937332e-01));
+  const v4d t2 = z * (6.666666666666735130e-01 +
+                      w * (2.857142874366239149e-01 + w * (1.818357216161805012e-01 + w * 1.479819860511658591e-01)));
+  const v4d dk = (v4d)(k | 0x4330000000000000LL) - 4503599627370496.0;  // k >= 0 as a double
+  *out = s * (hfsq + t2 + t1) + dk * 1.90821492927058770002e-10 - hfsq + f + dk * 6.93147180369123816490e-01;
+}
+
+// out[k] = weight * (score - score with a sample at N.L = nl[k]), n a multiple of 4.
+__attribute__((target_clones("avx2", "default"))) void OutsideConeGains(const OutsideCone& c, const double* nl,
+                                                                          std::size_t n, double* out) {
+  const v4d zero = {0, 0, 0, 0}, one = {1, 1, 1, 1};
+  for (std::size_t i = 0; i < n; i += 4) {
+    v4d x;
+    std::memcpy(&x, nl + i, sizeof x);
+    v4d id[3], var[3];
+    for (int ch = 0; ch < 3; ++ch) {
+      const v4d j0 = c.light[ch] * x;
+      id[ch] = 1.0 / (c.dp[ch] + c.inv_var * j0 * j0);
+    }
+    v4d unknown = zero + c.lobe_unknown, product = zero + c.lobe_product;
+    if (c.coupled) {
+      v4d s00 = zero + c.e00, s01 = zero + c.e01, s11 = zero + c.e11;
+      for (int ch = 0; ch < 3; ++ch) {
+        s00 -= c.bb[ch][0] * id[ch];
+        s01 -= c.bb[ch][1] * id[ch];
+        s11 -= c.bb[ch][2] * id[ch];
+      }
+      const v4d inv_det = 1.0 / (s00 * s11 - s01 * s01);
+      for (int ch = 0; ch < 3; ++ch) {
+        const v4d u0 = c.b0[ch] * id[ch], u1 = c.b1[ch] * id[ch];
+        var[ch] = id[ch] + (u0 * (s11 * u0 - s01 * u1) + u1 * (s00 * u1 - s01 * u0)) * inv_det;
+      }
+      unknown = zero;
+      product = one;
+      const v4d r_ks = s11 * inv_det * c.inv_tau2_ks;
+      const v4l ok_ks = (r_ks >= 0) & (r_ks < kNothingRatio);
+      product = ok_ks ? product * (1 + r_ks) : product;
+      unknown = ok_ks ? unknown : unknown + 1;
+      if (c.shininess_matters) {
+        const v4d r_sh = s00 * inv_det * c.inv_tau2_shin;
+        const v4l ok_sh = (r_sh >= 0) & (r_sh < kNothingRatio);
+        product = ok_sh ? product * (1 + r_sh) : product;
+        unknown = ok_sh ? unknown : unknown + 1;
+      }
+    } else {
+      for (int ch = 0; ch < 3; ++ch) var[ch] = id[ch];
+    }
+    v4l all_ok = {-1, -1, -1, -1};
+    v4d r_albedo = zero;
+    for (int ch = 0; ch < 3; ++ch) {
+      const v4d r = var[ch] * c.inv_tau2[ch];
+      const v4l ok = (r >= 0) & (r < kNothingRatio);  // NaN, negative, Inf or beyond: 'nothing known'
+      all_ok &= ok;
+      r_albedo = (ok & (r > r_albedo)) ? r : r_albedo;
+    }
+    product = all_ok ? product * (1 + r_albedo) : product;
+    unknown = all_ok ? unknown : unknown + 1;
+    v4d log_product;
+    LogAtLeastOne(product, &log_product);
+    const v4d g = c.weight * (c.score - (unknown + log_product * c.inv_nothing) / 3.0);
+    std::memcpy(out + i, &g, sizeof g);
+  }
+}
+
+}  // namespace plan_internal
+
+namespace {
+
 // One vertex's gain for each candidate that lights it, written to out[k] for the
-// entries k of its row.
+// entries k of its row. `nl_buf`, `idx_buf`, `gain_buf`: scratch.
 void VertexGains(const PlannerCache::State& st, std::size_t i, const std::vector<Eigen::Vector3d>& cands_world,
-                 const Eigen::Vector3d& light_rgb, double inv_var, double cos_cone, double* out) {
+                 const Eigen::Vector3d& light_rgb, double inv_var, double cos_cone, double* out,
+                 std::vector<double>* nl_buf, std::vector<uint32_t>* idx_buf, std::vector<double>* gain_buf) {
   const uint32_t k0 = st.row[i], k1 = st.row[i + 1];
   const double score = st.score[i];
   if (!(score > 0)) {
@@ -538,21 +670,72 @@ void VertexGains(const PlannerCache::State& st, std::size_t i, const std::vector
   const double amax = p.albedo.maxCoeff(), lmax = light_rgb.maxCoeff();
   // (a N.L + ks lobe) S stays below 0.98 whatever the lobe (<= 1): no saturation test needed.
   const double sat_slack = 0.98 * (1 - 1e-12);
+  nl_buf->clear();
+  idx_buf->clear();
   for (uint32_t k = k0; k < k1; ++k) {
     const Eigen::Vector3d& l = cands_world[st.cand[k]];
     const double nl = nrm.dot(l);
     const double re = Reflect(l, nrm).dot(e);
     if ((amax * nl + p.ks) * lmax >= sat_slack) {
+      // A sample that would saturate brings nothing.
       const double peak = (amax * nl + p.ks * SpecularLobe(re, p.alpha)) * lmax;
       if (peak >= 0.98) {
         out[k - k0] = 0;
         continue;
       }
     }
-    Info5 h = h0;
-    AddSampleInfo5(p, nl, re, light_rgb, inv_var, cos_cone, &h);
-    out[k - k0] = w * (score - Score5(h, p));
+    if (re > cos_cone) {
+      // In the specular cone (few candidates): the general update.
+      Info5 h = h0;
+      AddSampleInfo5(p, nl, re, light_rgb, inv_var, cos_cone, &h);
+      out[k - k0] = w * (score - Score5(h, p));
+      continue;
+    }
+    nl_buf->push_back(nl);
+    idx_buf->push_back(k - k0);
   }
+  if (nl_buf->empty()) return;
+  constexpr double kPrior = 1e-6;
+  plan_internal::OutsideCone c;
+  c.coupled = false;
+  for (int ch = 0; ch < 3; ++ch) {
+    c.dp[ch] = h0.d[ch] + kPrior;
+    c.light[ch] = light_rgb[ch];
+    c.b0[ch] = h0.b[ch][0];
+    c.b1[ch] = h0.b[ch][1];
+    c.bb[ch][0] = h0.b[ch][0] * h0.b[ch][0];
+    c.bb[ch][1] = h0.b[ch][0] * h0.b[ch][1];
+    c.bb[ch][2] = h0.b[ch][1] * h0.b[ch][1];
+    c.inv_tau2[ch] = 1.0 / (p.albedo_tau[ch] * p.albedo_tau[ch]);
+    c.coupled |= h0.b[ch][0] != 0 || h0.b[ch][1] != 0;
+  }
+  c.e00 = h0.e[0] + kPrior;
+  c.e01 = h0.e[1];
+  c.e11 = h0.e[2] + kPrior;
+  c.inv_tau2_ks = 1.0 / (p.tau[1] * p.tau[1]);
+  c.inv_tau2_shin = 1.0 / (p.tau[2] * p.tau[2]);
+  c.shininess_matters = p.shininess_matters;
+  c.inv_var = inv_var;
+  c.score = score;
+  c.weight = w;
+  c.inv_nothing = 1.0 / std::log1p(kNothingRatio);
+  // Uncoupled (no lobe information yet): the (ks, ln alpha) block is the prior's.
+  c.lobe_unknown = 0;
+  c.lobe_product = 1;
+  if (!c.coupled) {
+    const double inv_det = 1.0 / (c.e00 * c.e11 - c.e01 * c.e01);
+    auto add = [&](double r) {
+      if (r >= 0 && r < kNothingRatio) c.lobe_product *= 1 + r;
+      else c.lobe_unknown += 1;
+    };
+    add(c.e11 * inv_det * c.inv_tau2_ks);
+    if (p.shininess_matters) add(c.e00 * inv_det * c.inv_tau2_shin);
+  }
+  const std::size_t n = nl_buf->size(), padded = (n + 3) / 4 * 4;
+  nl_buf->resize(padded, 0.0);
+  gain_buf->resize(padded);
+  plan_internal::OutsideConeGains(c, nl_buf->data(), padded, gain_buf->data());
+  for (std::size_t j = 0; j < n; ++j) out[(*idx_buf)[j]] = (*gain_buf)[j];
 }
 
 std::vector<LightSuggestion> EvaluateIncremental(const VertexGeometry& geom, const std::vector<PhotoSamples>& photos,
@@ -618,20 +801,19 @@ std::vector<LightSuggestion> EvaluateIncremental(const VertexGeometry& geom, con
     st->contrib.clear();
     st->contrib_valid.assign(nv, 0);
   }
-  // Per vertex: new plan parameters refold every photo; the same ones fold in the new
-  // photos only; a vertex with neither keeps its gains.
+  // Per vertex: a new ks or alpha refolds every photo; else the new photos are folded
+  // in; a vertex with no new sample and the same plan parameters keeps its gains.
   std::vector<uint8_t> evaluate(nv, 0);
   ParallelFor(nv, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       const int v = st->vertices[i];
       const PlanParams pp = MakePlanParams(model[v], fo, po);
-      const bool refold = !st->info_valid[i] || !SameParams(pp, st->params[i]);
+      // The information depends on ks and alpha only (not on the albedo or thresholds).
+      const bool refold = !st->info_valid[i] || pp.ks != st->params[i].ks || pp.alpha != st->params[i].alpha;
+      bool changed = refold || !SameParams(pp, st->params[i]);
       const std::size_t from = refold ? 0 : first_new;
-      if (refold) {
-        st->params[i] = pp;
-        st->info[i] = Info5{};
-      }
-      bool changed = refold;
+      st->params[i] = pp;
+      if (refold) st->info[i] = Info5{};
       const Eigen::Vector3d& nrm = geom.normal_world[v];
       const Eigen::Vector3d& ev = geom.view_dir_world[v];
       for (std::size_t p = from; p < photos.size(); ++p) {
@@ -657,7 +839,8 @@ std::vector<LightSuggestion> EvaluateIncremental(const VertexGeometry& geom, con
   std::vector<double> block_gain(blocks * nc, 0.0);
   std::atomic<int> evaluated{0};
   ParallelFor(blocks, [&](std::size_t b0, std::size_t b1) {
-    std::vector<double> scratch;
+    std::vector<double> scratch, nl_buf, gain_buf;
+    std::vector<uint32_t> idx_buf;
     for (std::size_t bk = b0; bk < b1; ++bk) {
       double* g = &block_gain[bk * nc];
       int count = 0;
@@ -671,7 +854,7 @@ std::vector<LightSuggestion> EvaluateIncremental(const VertexGeometry& geom, con
           out = scratch.data();
         }
         if (evaluate[i]) {
-          VertexGains(*st, i, cands_world, light_rgb, inv_var, cos_cone, out);
+          VertexGains(*st, i, cands_world, light_rgb, inv_var, cos_cone, out, &nl_buf, &idx_buf, &gain_buf);
           ++count;
           if (keep) st->contrib_valid[i] = 1;
         }
@@ -698,34 +881,14 @@ std::vector<LightSuggestion> EvaluateIncremental(const VertexGeometry& geom, con
 
 // ---- the seed's bins ----
 
-struct BinKey {
-  int band = -1, az = 0;
-  Eigen::Vector3d want_rti = Eigen::Vector3d::Zero();
-};
 
 // Where vertex v wants the light (the seed's notion of lacking coverage: too few lit
 // samples for the diffuse part, or no light near the mirror direction for the
 // specular part) and its bin; band -1: it wants none the rig allows. `lit_order`:
 // the candidates by decreasing distance to the lights used (ties by index), with
 // their world directions.
-BinKey WantedBin(int v, const VertexModel& m, const Camera& camera, const VertexGeometry& geom, const FitOptions& fo,
-                 const PlannerOptions& po, const std::vector<Eigen::Vector3d>& cands,
-                 const std::vector<int>& lit_order, const std::vector<Eigen::Vector3d>& cands_world, int bands) {
-  const double cos_lit = std::cos(45.0 * kDeg);
-  const Eigen::Vector3d& nrm = geom.normal_world[v];
-  const Eigen::Vector3d& e = geom.view_dir_world[v];
+BinKey BinOf(const Eigen::Vector3d& want_rti, const PlannerOptions& po, int bands) {
   BinKey key;
-  Eigen::Vector3d want_rti = Eigen::Vector3d::Zero();
-  if (m.num_usable < fo.min_diffuse_samples) {
-    // A well-lit direction far from the lights used so far.
-    for (int k : lit_order)
-      if (!(nrm.dot(cands_world[k]) < cos_lit)) {
-        want_rti = cands[k];
-        break;
-      }
-  } else if (m.num_specular == 0) {
-    want_rti = camera.RtiFromLightDirWorld(Reflect(e, nrm));
-  }
   if (want_rti.norm() < 0.5 || !po.limits.Allows(want_rti)) return key;
   const AzEl a = AzElFromRti(want_rti);
   key.band = std::min(bands - 1, static_cast<int>(a.elevation_deg / po.bin_size_deg));
@@ -736,11 +899,33 @@ BinKey WantedBin(int v, const VertexModel& m, const Camera& camera, const Vertex
   return key;
 }
 
+// The bin of vertex v's mirror direction (fixed for a session).
+BinKey MirrorBin(int v, const Camera& camera, const VertexGeometry& geom, const PlannerOptions& po, int bands) {
+  return BinOf(camera.RtiFromLightDirWorld(Reflect(geom.view_dir_world[v], geom.normal_world[v])), po, bands);
+}
+
+BinKey WantedBin(int v, const VertexModel& m, const Camera& camera, const VertexGeometry& geom, const FitOptions& fo,
+                 const PlannerOptions& po, const std::vector<Eigen::Vector3d>& cands,
+                 const std::vector<int>& lit_order, const std::vector<Eigen::Vector3d>& cands_world, int bands,
+                 const BinKey* mirror) {
+  const double cos_lit = std::cos(45.0 * kDeg);
+  const Eigen::Vector3d& nrm = geom.normal_world[v];
+  if (m.num_usable < fo.min_diffuse_samples) {
+    // A well-lit direction far from the lights used so far.
+    for (int k : lit_order)
+      if (!(nrm.dot(cands_world[k]) < cos_lit)) return BinOf(cands[k], po, bands);
+    return BinKey{};
+  }
+  if (m.num_specular == 0) return mirror ? *mirror : MirrorBin(v, camera, geom, po, bands);
+  return BinKey{};
+}
+
 std::vector<LightSuggestion> SeedBins(const Camera& camera, const VertexGeometry& geom,
                                       const std::vector<PhotoSamples>& photos, const std::vector<VertexModel>& model,
                                       const FitOptions& fo, const PlannerOptions& po,
                                       const std::vector<Eigen::Vector3d>& cands, const std::vector<int>& verts,
-                                      const std::vector<double>& area, double visible_area) {
+                                      const std::vector<double>& area, double visible_area,
+                                      PlannerCache::State* st) {
   std::vector<Eigen::Vector3d> used;
   for (const auto& p : photos) used.push_back(camera.RtiFromLightDirWorld(p.light_dir_world));
   const int bands = std::max(1, static_cast<int>(std::ceil(90.0 / po.bin_size_deg)));
@@ -811,10 +996,41 @@ std::vector<LightSuggestion> SeedBins(const Camera& camera, const VertexGeometry
     if (dmin[k] > -1) lit_order.push_back(static_cast<int>(k));  // (a NaN distance never wins)
   }
   std::stable_sort(lit_order.begin(), lit_order.end(), [&](int a, int b) { return dmin[a] > dmin[b]; });
+  // With a cache, each vertex's mirror bin is computed once per session.
+  const bool keep_mirrors = st != nullptr;
+  if (keep_mirrors) {
+    const Eigen::Matrix3d rot = (Eigen::Matrix3d() << camera.LightDirWorldFromRti(Eigen::Vector3d::UnitX()),
+                                 camera.LightDirWorldFromRti(Eigen::Vector3d::UnitY()),
+                                 camera.LightDirWorldFromRti(Eigen::Vector3d::UnitZ()))
+                                    .finished();
+    const int n = geom.NumVertices();
+    if (!(st->mirror_rot == rot) || !SameLimits(st->mirror_limits, po.limits) || st->mirror_bin_size != po.bin_size_deg ||
+        st->mirror_normals != geom.normal_world.data() || st->mirror_views != geom.view_dir_world.data() ||
+        static_cast<int>(st->mirror_done.size()) != n || st->mirror_fingerprint != st->mesh_fingerprint) {
+      st->mirror_rot = rot;
+      st->mirror_limits = po.limits;
+      st->mirror_bin_size = po.bin_size_deg;
+      st->mirror_normals = geom.normal_world.data();
+      st->mirror_views = geom.view_dir_world.data();
+      st->mirror_fingerprint = st->mesh_fingerprint;
+      st->mirror_done.assign(n, 0);
+      st->mirror_bins.assign(n, BinKey{});
+    }
+  }
   std::vector<BinKey> keys(verts.size());
   ParallelFor(verts.size(), [&](std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i)
-      keys[i] = WantedBin(verts[i], model[verts[i]], camera, geom, fo, po, cands, lit_order, cands_world, bands);
+    for (std::size_t i = b; i < e; ++i) {
+      const int v = verts[i];
+      const BinKey* mirror = nullptr;
+      if (keep_mirrors) {
+        if (!st->mirror_done[v]) {
+          st->mirror_bins[v] = MirrorBin(v, camera, geom, po, bands);
+          st->mirror_done[v] = 1;
+        }
+        mirror = &st->mirror_bins[v];
+      }
+      keys[i] = WantedBin(v, model[v], camera, geom, fo, po, cands, lit_order, cands_world, bands, mirror);
+    }
   }, 2048);
   int max_naz = 1;
   for (const auto& k : keys) max_naz = std::max(max_naz, k.az + 1);
@@ -875,7 +1091,7 @@ PlanResult SuggestLights(const Mesh& mesh, const Camera& camera, const VertexGeo
   }
   std::vector<LightSuggestion> all;
   if (po.method == PlannerMethod::kSeedBins) {
-    all = SeedBins(camera, geom, photos, model, fo, po, cands, verts, area, visible_area);
+    all = SeedBins(camera, geom, photos, model, fo, po, cands, verts, area, visible_area, cache ? &st : nullptr);
   } else {
     SelectPlanVertices(area, visible_area, po.max_plan_vertices, &verts, &st.weight);
     if (st.vertices != verts) {
