@@ -81,7 +81,7 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
   GLINT_CHECK_INPUT(evaluation == "incremental" || evaluation == "reference" || evaluation == "both",
                     "--planner-evaluation must be incremental, reference or both (got '" << evaluation << "')");
   const bool run_new = evaluation != "reference", run_ref = evaluation != "incremental";
-  std::vector<double> t_bins_ref, t_unc_ref;
+  std::vector<double> t_bins_ref, t_unc_ref, reevaluated;
   // Session setup, before the first photo (the mesh and camera are known then): the
   // uncertainty planner's per-candidate shadow tests, kept in its cache (one cache per
   // evaluation, shared by both methods).
@@ -128,6 +128,7 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
                       fo.sampler, po, cache);
         const double t = Seconds(a, std::chrono::steady_clock::now());
         if (ref) t_unc_ref.push_back(t);
+        if (!ref) reevaluated.push_back(plan_cache.LastCall().vertices_evaluated);
         if (!ref || !run_new) {
           unc = t;
           t_unc.push_back(unc);
@@ -169,6 +170,11 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
     out << buf;
     if (run_new && run_ref) {
       std::snprintf(buf, sizeof buf, "session setup with the reference evaluation: %.0f ms\n", 1e3 * setup_ref_s);
+      out << buf;
+    }
+    if (run_new) {
+      std::snprintf(buf, sizeof buf, "incremental planner: vertices re-evaluated per photo, median %.0f of %zu\n",
+                    Percentile(reevaluated, 0.5), plan_cache.PlanVertices().size());
       out << buf;
     }
   }
