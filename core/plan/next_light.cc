@@ -236,6 +236,8 @@ void RigLimits::Check() const {
 void PlannerOptions::Check() const {
   limits.Check();
   GLINT_CHECK_INPUT(num_candidates >= 8 && num_candidates <= 20000, "planner: num_candidates must be in 8..20000");
+  GLINT_CHECK_INPUT(limits.reachable.size() <= 20000, "planner: at most 20000 reachable directions (got "
+                                                          << limits.reachable.size() << ")");
   GLINT_CHECK_INPUT(top_k >= 1 && top_k <= 100, "planner: top_k must be in 1..100");
   GLINT_CHECK_INPUT(bin_size_deg >= 1 && bin_size_deg <= 45, "planner: bin_size_deg must be in 1..45");
   GLINT_CHECK_INPUT(noise_sigma > 0 && stop_gain >= 0 && min_separation_deg >= 0, "planner: bad noise or thresholds");

@@ -41,6 +41,9 @@ TEST(RigLimits, AllowsAndChecks) {
   bad.min_elevation_deg = 50;
   bad.max_elevation_deg = 40;
   EXPECT_THROW(bad.Check(), InputError);
+  PlannerOptions huge_dome;
+  huge_dome.limits.reachable.assign(20001, RtiFromAzEl(0, 45));
+  EXPECT_THROW(huge_dome.Check(), InputError);
 }
 
 TEST(SuggestLights, NeverViolatesTheRigLimits) {
