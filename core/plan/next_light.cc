@@ -787,12 +787,17 @@ std::vector<LightSuggestion> EvaluateIncremental(const VertexGeometry& geom, con
     std::fill(st->info_valid.begin(), st->info_valid.end(), 0);
     st->folded.clear();
   }
+  // The information itself depends on the noise and the specular cone.
+  if (st->key_inv_var != inv_var || st->key_cos_cone != cos_cone) {
+    std::fill(st->info_valid.begin(), st->info_valid.end(), 0);
+    st->folded.clear();
+    st->contrib.clear();
+  }
   const std::size_t first_new = st->folded.size();
   // Gains kept per entry when they fit; valid while the evaluation key holds.
   const bool keep = st->cand.size() <= kMaxKeptPairs;
   if (keep) {
-    if (st->contrib.size() != st->cand.size() || st->key_inv_var != inv_var || st->key_cos_cone != cos_cone ||
-        st->key_light_rgb != light_rgb) {
+    if (st->contrib.size() != st->cand.size() || st->key_light_rgb != light_rgb) {
       st->contrib.assign(st->cand.size(), 0.0);
       st->contrib_valid.assign(nv, 0);
     }
@@ -802,6 +807,8 @@ std::vector<LightSuggestion> EvaluateIncremental(const VertexGeometry& geom, con
   } else {
     st->contrib.clear();
     st->contrib_valid.assign(nv, 0);
+    st->key_inv_var = inv_var;
+    st->key_cos_cone = cos_cone;
   }
   // Per vertex: a new ks or alpha refolds every photo; else the new photos are folded
   // in; a vertex with no new sample and the same plan parameters keeps its gains.

@@ -260,6 +260,9 @@ TEST(SuggestLights, IncrementalEvaluationMatchesTheReference) {
     std::vector<PhotoSamples> tinted = fitter.Photos();
     tinted.back().light_rgb = Eigen::Vector3d(0.9, 0.8, 1.1);
     plans(tinted, "another lamp colour");
+    // Another noise level (it scales every sample's information).
+    po.noise_sigma = top3.noise_sigma = 0.02;
+    plans(fitter.Photos(), "another noise level");
   }
 }
 
