@@ -33,7 +33,7 @@ glint_add_library(glint_render
 
 glint_add_library(glint_fit
   SRCS fit/samples.cc fit/sampler.cc fit/seed_fit.cc fit/robust_fit.cc fit/vertex_model.cc fit/fitter.cc fit/model_io.cc
-       fit/simd_fitter.cc fit/simd_kernel_sse2.cc fit/simd_kernel_avx2.cc
+       fit/simd_fitter.cc fit/sample_store.cc fit/simd_kernel_sse2.cc fit/simd_kernel_avx2.cc
   PUBLIC_DEPS glint_mesh glint_camera glint_photo glint_lights glint_model glint_render glint_util)
 # The vectorised kernel: -O3 (full vectoriser cost model), no errno/trap semantics
 # (lets sqrt and selects vectorise; the kernel never reads errno). One copy for the

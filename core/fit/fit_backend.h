@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "core/fit/sample_store.h"
 #include "core/fit/samples.h"
 #include "core/fit/vertex_model.h"
 
@@ -21,15 +22,16 @@ class FitBackend {
  public:
   virtual ~FitBackend() = default;
   virtual std::string Name() const = 0;
-  // Rounds a photo's samples to what the backend stores (e.g. half floats), so the
-  // CPU-side finishing works on exactly the backend's inputs.
-  virtual void PrepareSamples(PhotoSamples* samples) const = 0;
+  // Sets the vertex geometry and drops every photo and the state.
   virtual void SetGeometry(const VertexGeometry& geom) = 0;
-  // photos[first..] are new since the last call.
-  virtual void AddPhotos(const std::vector<PhotoSamples>& photos, std::size_t first) = 0;
+  // The backends read the Fitter's compact store (core/fit/sample_store.h: 8 bytes
+  // per sample, in RAM or spilled to disk); the Fitter keeps no float copy then.
+  // The store's photos [first..] are new since the last call.
+  virtual void AddPhotos(const SampleStore& store, std::size_t first) = 0;
   // The robust fit of every vertex (warm-started from the backend's own last state
-  // when `warm`), at most max_steps LM steps each.
-  virtual std::vector<VertexModel> Fit(const VertexGeometry& geom, const std::vector<PhotoSamples>& photos,
+  // when `warm`), at most max_steps LM steps each, finished in double with the
+  // samples decoded from `store`.
+  virtual std::vector<VertexModel> Fit(const VertexGeometry& geom, const SampleStore& store,
                                        const FitOptions& options, bool warm, int max_steps) = 0;
 };
 

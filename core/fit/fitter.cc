@@ -12,6 +12,7 @@ namespace glint {
 void FitterOptions::Check() const {
   sampler.Check();
   fit.Check();
+  store.Check();
   GLINT_CHECK_INPUT(incremental_steps >= 0 && incremental_steps <= 1000, "fitter: incremental_steps must be in 0..1000");
 }
 
@@ -47,18 +48,49 @@ PhotoSamples Fitter::SamplePhotoOnly(const Photo& photo, const LightSpec& light)
 }
 
 void Fitter::SetBackend(FitBackend* backend) {
+  if (!backend) {
+    if (store_) {
+      std::vector<PhotoSamples> photos;
+      for (int p = 0; p < store_->NumPhotos(); ++p) photos.push_back(store_->Decode(p));
+      photos_ = std::move(photos);
+      store_.reset();
+    }
+  } else if (!store_) {
+    // Built aside, so a failed spill leaves the Fitter as it was.
+    auto store = std::make_unique<SampleStore>(options_.store);
+    store->Reset(mesh_.NumVertices());
+    for (const auto& p : photos_) store->Append(p);
+    store_ = std::move(store);
+    photos_ = {};
+  }
   backend_ = backend;
   backend_photos_ = 0;
-  if (!backend_) return;
-  for (auto& p : photos_) backend_->PrepareSamples(&p);
-  backend_->SetGeometry(geometry_);
+  if (backend_) backend_->SetGeometry(geometry_);
 }
 
 int Fitter::AddSamples(PhotoSamples samples) {
-  assert(static_cast<int>(samples.rgb.size()) == mesh_.NumVertices());
-  if (backend_) backend_->PrepareSamples(&samples);
+  GLINT_CHECK_INPUT(static_cast<int>(samples.rgb.size()) == mesh_.NumVertices() &&
+                        samples.flags.size() == samples.rgb.size(),
+                    "fitter: photo '" << samples.name << "' has " << samples.rgb.size() << " samples for "
+                                      << mesh_.NumVertices() << " vertices");
+  if (store_) return store_->Append(samples);
   photos_.push_back(std::move(samples));
   return static_cast<int>(photos_.size()) - 1;
+}
+
+void Fitter::RemovePhoto(int index) {
+  GLINT_CHECK_INPUT(index >= 0 && index < NumPhotos(),
+                    "fitter: no photo " << index << " (the fit has " << NumPhotos() << ")");
+  if (store_) {
+    store_->Remove(index);
+    backend_->SetGeometry(geometry_);  // its state and photo table start again
+    backend_photos_ = 0;
+  } else {
+    photos_.erase(photos_.begin() + index);
+  }
+  // The removed photo must not linger in a warm start: the model starts again.
+  model_.assign(mesh_.NumVertices(), UndeterminedVertex());
+  ++version_;
 }
 
 int Fitter::AddPhoto(const Photo& photo, const LightSpec& light) {
@@ -74,9 +106,10 @@ void Fitter::FitAll() { Update(false, options_.fit.max_cycles, "fit"); }
 void Fitter::Update(bool warm, int max_steps, const char* stage) {
   const int n = mesh_.NumVertices();
   if (backend_ && options_.fit.method == FitMethod::kRobust) {
-    if (backend_photos_ < photos_.size()) backend_->AddPhotos(photos_, backend_photos_);
-    backend_photos_ = photos_.size();
-    std::vector<VertexModel> fitted = backend_->Fit(geometry_, photos_, options_.fit, warm, max_steps);
+    const std::size_t np = static_cast<std::size_t>(store_->NumPhotos());
+    if (backend_photos_ < np) backend_->AddPhotos(*store_, backend_photos_);
+    backend_photos_ = np;
+    std::vector<VertexModel> fitted = backend_->Fit(geometry_, *store_, options_.fit, warm, max_steps);
     for (int v = 0; v < n; ++v) {
       if (!mesh_.valid[v] || !geometry_.visible[v]) {
         fitted[v] = UndeterminedVertex();
@@ -91,25 +124,28 @@ void Fitter::Update(bool warm, int max_steps, const char* stage) {
   std::atomic<int> done{0};
   FitOptions seed_options = options_.fit;
   seed_options.max_cycles = max_steps;
-  ParallelFor(n, [&](std::size_t b, std::size_t e) {
-    std::vector<VertexSample> samples;
-    for (std::size_t v = b; v < e; ++v) {
-      if (!mesh_.valid[v] || !geometry_.visible[v]) {
-        model_[v] = UndeterminedVertex();
-        model_[v].fitted = true;
-        continue;
-      }
-      GatherVertexSamples(geometry_, photos_, static_cast<int>(v), &samples);
-      if (options_.fit.method == FitMethod::kSeed) {
-        model_[v] = FitVertexSeed(samples, seed_options);
-      } else {
-        const VertexModel prev = model_[v];
-        model_[v] = FitVertexRobust(samples, options_.fit, warm ? &prev : nullptr, max_steps);
-      }
-      const int d = ++done;
-      if (progress_ && (d % 16384 == 0)) progress_(stage, d, n);
+  // Float samples in RAM (the reference), or the store (the seed method with a backend).
+  // With a store (which may fail to read back a spilled photo) into a copy, so the
+  // model stays as it was then.
+  std::vector<VertexModel> copy;
+  if (store_) copy = model_;
+  std::vector<VertexModel>& model = store_ ? copy : model_;
+  Photos().ForEachVertex(geometry_, nullptr, [&](std::size_t v, const std::vector<VertexSample>& samples) {
+    if (!mesh_.valid[v] || !geometry_.visible[v]) {
+      model[v] = UndeterminedVertex();
+      model[v].fitted = true;
+      return;
     }
-  }, 64);
+    if (options_.fit.method == FitMethod::kSeed) {
+      model[v] = FitVertexSeed(samples, seed_options);
+    } else {
+      const VertexModel prev = model[v];
+      model[v] = FitVertexRobust(samples, options_.fit, warm ? &prev : nullptr, max_steps);
+    }
+    const int d = ++done;
+    if (progress_ && (d % 16384 == 0)) progress_(stage, d, n);
+  });
+  if (store_) model_ = std::move(copy);
   if (progress_) progress_(stage, n, n);
   ++version_;
 }

@@ -1,10 +1,12 @@
 #pragma once
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include "core/camera/camera.h"
 #include "core/fit/fit_backend.h"
+#include "core/fit/sample_store.h"
 #include "core/fit/sampler.h"
 #include "core/fit/vertex_model.h"
 #include "core/lights/lights.h"
@@ -17,6 +19,7 @@ struct FitterOptions {
   SamplerOptions sampler;
   FitOptions fit;
   int incremental_steps = 4;  // LM steps (seed: cycles) per vertex after each AddPhoto
+  SampleStoreOptions store;   // the float backends' compact store: RAM budget (default a quarter of RAM), spill folder (default the temp folder)
   void Check() const;
 };
 
@@ -36,8 +39,12 @@ class Fitter {
   // incremental_steps steps, warm-started from the current model. Returns the
   // photo's index.
   int AddPhoto(const Photo& photo, const LightSpec& light);
-  // Appends already-sampled data without refining (batch loading).
+  // Appends already-sampled data without refining (batch loading). InputError when
+  // the sample count is wrong or the store cannot spill it: nothing is added then.
   int AddSamples(PhotoSamples samples);
+  // Drops photo `index` (later photos move down by one) and starts the model again
+  // (undetermined until the next refinement). InputError when there is no such photo.
+  void RemovePhoto(int index);
   PhotoSamples SamplePhotoOnly(const Photo& photo, const LightSpec& light) const;
 
   // Warm-started refinement, at most max_steps per vertex.
@@ -53,14 +60,21 @@ class Fitter {
   const Mesh& GetMesh() const { return mesh_; }
   const Camera& GetCamera() const { return camera_; }
   const VertexGeometry& Geometry() const { return geometry_; }
-  const std::vector<PhotoSamples>& Photos() const { return photos_; }
+  // The photos' samples: float in RAM with the CPU reference; with a backend the
+  // compact store (half RGB + flags, spilled to disk past the RAM budget).
+  SampleSet Photos() const { return store_ ? SampleSet(*store_) : SampleSet(photos_); }
+  int NumPhotos() const { return static_cast<int>(Photos().size()); }
+  // The backend's store (nullptr with the CPU reference).
+  const SampleStore* Store() const { return store_.get(); }
   const FitterOptions& Options() const { return options_; }
 
   void SetProgress(Progress progress) { progress_ = std::move(progress); }
 
   // Runs the robust method on `backend` (not owned; it must outlive the Fitter and
   // be used from this thread only). nullptr: the CPU reference. The seed method
-  // always runs on the CPU.
+  // always runs on the CPU. With a backend the samples move into the compact store
+  // (options.store) and the Fitter keeps no float copy; the CPU reference keeps its
+  // float samples in RAM (13 bytes per sample: RAM-limited).
   void SetBackend(FitBackend* backend);
   std::string BackendName() const { return backend_ ? backend_->Name() : "cpu"; }
 
@@ -71,7 +85,8 @@ class Fitter {
   Camera camera_;
   FitterOptions options_;
   VertexGeometry geometry_;
-  std::vector<PhotoSamples> photos_;
+  std::vector<PhotoSamples> photos_;      // the CPU reference's float samples (empty with a backend)
+  std::unique_ptr<SampleStore> store_;    // the backend's compact store (with a backend only)
   std::vector<VertexModel> model_;
   uint64_t version_ = 0;
   Progress progress_;

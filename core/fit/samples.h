@@ -1,6 +1,7 @@
 #pragma once
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -50,5 +51,32 @@ struct VertexSample {
 // Collects vertex v's samples over `photos` (all flags kept; callers filter).
 void GatherVertexSamples(const VertexGeometry& geom, const std::vector<PhotoSamples>& photos, int v,
                          std::vector<VertexSample>* out);
+
+class SampleStore;  // core/fit/sample_store.h
+
+// A read-only view of a fit's photos: float samples in RAM (the CPU reference) or
+// the compact store of the float backends (in RAM or spilled to disk). Implicit from
+// either; the source must outlive the view.
+class SampleSet {
+ public:
+  SampleSet(const std::vector<PhotoSamples>& photos) : photos_(&photos) {}  // NOLINT: implicit on purpose
+  SampleSet(const SampleStore& store) : store_(&store) {}                   // NOLINT: implicit on purpose
+  std::size_t size() const;
+  bool empty() const { return size() == 0; }
+  const Eigen::Vector3d& LightDirWorld(std::size_t p) const;
+  const Eigen::Vector3d& LightRgb(std::size_t p) const;
+  // Calls fn(i, samples) with the samples of vertices[i] (as GatherVertexSamples gives
+  // them) for every i, or of vertex i for every vertex when `vertices` is nullptr. fn
+  // runs on several threads at once; a spilled store is read in vertex chunks.
+  void ForEachVertex(const VertexGeometry& geom, const std::vector<int>* vertices,
+                     const std::function<void(std::size_t i, const std::vector<VertexSample>& samples)>& fn) const;
+  // The float photos, or nullptr for a store.
+  const std::vector<PhotoSamples>* Floats() const { return photos_; }
+  const SampleStore* Store() const { return store_; }
+
+ private:
+  const std::vector<PhotoSamples>* photos_ = nullptr;
+  const SampleStore* store_ = nullptr;
+};
 
 }  // namespace glint

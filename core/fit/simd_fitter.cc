@@ -12,8 +12,6 @@
 namespace glint {
 namespace {
 
-uint16_t HalfBits(float v) { return Eigen::numext::bit_cast<uint16_t>(Eigen::half(v)); }
-
 double Now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
 }  // namespace
@@ -31,7 +29,7 @@ bool SimdFitter::CpuHasAvx2() {
 #endif
 }
 
-SimdFitter::SimdFitter(SimdIsa isa) {
+SimdFitter::SimdFitter(SimdIsa isa, SampleStoreOptions store) : own_store_(std::move(store)) {
   if (isa == SimdIsa::kAuto) isa = CpuHasAvx2() ? SimdIsa::kAvx2 : SimdIsa::kSse2;
   GLINT_CHECK_INPUT(isa != SimdIsa::kAvx2 || CpuHasAvx2(), "cpu-simd: this CPU has no AVX2+FMA+F16C");
   isa_ = isa;
@@ -62,57 +60,49 @@ void SimdFitter::SetGeometry(const VertexGeometry& geom) {
   cost_.assign(padded, 0.f);
   iterations_.assign(padded, 0);
   status_.assign(padded, 0);
-  store_.clear();
+  own_store_.Reset(num_vertices_);
+  store_ = &own_store_;
   light_dir_.clear();
   light_rgb_.clear();
 }
 
 void SimdFitter::AddPhotos(const std::vector<PhotoSamples>& photos, std::size_t first) {
-  constexpr int W = simd::kSimdLanes;
-  assert(first == static_cast<std::size_t>(NumPhotos()));
-  for (std::size_t p = first; p < photos.size(); ++p) {
-    const PhotoSamples& ps = photos[p];
-    assert(static_cast<int>(ps.rgb.size()) == num_vertices_ && ps.flags.size() == ps.rgb.size());
+  assert(first == static_cast<std::size_t>(own_store_.NumPhotos()) || store_ != &own_store_);
+  if (store_ != &own_store_) {  // back to the own store: it starts empty
+    own_store_.Reset(num_vertices_);
+    store_ = &own_store_;
+    first = 0;
+  }
+  for (std::size_t p = first; p < photos.size(); ++p) own_store_.Append(photos[p]);
+  AddPhotos(own_store_, first);
+}
+
+void SimdFitter::AddPhotos(const SampleStore& store, std::size_t first) {
+  assert(store.NumVertices() == num_vertices_);
+  if (&store != store_) first = 0;
+  store_ = &store;
+  light_dir_.resize(3 * first);
+  light_rgb_.resize(3 * first);
+  for (int p = static_cast<int>(first); p < store.NumPhotos(); ++p) {
+    const StoredPhotoInfo& info = store.Info(p);
     for (int k = 0; k < 3; ++k) {
-      light_dir_.push_back(static_cast<float>(ps.light_dir_world[k]));
-      light_rgb_.push_back(static_cast<float>(ps.light_rgb[k]));
+      light_dir_.push_back(static_cast<float>(info.light_dir_world[k]));
+      light_rgb_.push_back(static_cast<float>(info.light_rgb[k]));
     }
-    std::vector<simd::SampleBlock> blocks(num_batches_);
-    ParallelFor(num_batches_, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) {
-        simd::SampleBlock& blk = blocks[i];
-        for (int l = 0; l < W; ++l) {
-          const std::size_t v = i * W + l;
-          if (v < static_cast<std::size_t>(num_vertices_)) {
-            const Eigen::Vector3f& c = ps.rgb[v];
-            const bool finite = c.allFinite();
-            blk.r[l] = HalfBits(finite ? c.x() : 0.f);
-            blk.g[l] = HalfBits(finite ? c.y() : 0.f);
-            blk.b[l] = HalfBits(finite ? c.z() : 0.f);
-            blk.flags[l] = static_cast<uint16_t>(ps.flags[v] | (finite ? 0 : kSampleBadPixel));
-          } else {
-            blk.r[l] = blk.g[l] = blk.b[l] = 0;
-            blk.flags[l] = kSampleHidden;
-          }
-        }
-      }
-    }, 64);
-    store_.push_back(std::move(blocks));
   }
 }
 
-std::size_t SimdFitter::StoreBytes() const { return store_.size() * num_batches_ * sizeof(simd::SampleBlock); }
+std::size_t SimdFitter::StoreBytes() const { return store_->NumPhotos() * store_->PhotoBytes(); }
 
-double SimdFitter::Run(const FitOptions& o, bool warm, int max_iterations, int fixed_cycles, bool minimize_only) {
+double SimdFitter::Run(const FitOptions& o, bool warm, int max_iterations, int fixed_cycles, bool minimize_only,
+                       const std::function<void(const StoreChunk&)>& finish) {
   const double t0 = Now();
   if (num_batches_ == 0) return 0;
-  std::vector<const simd::SampleBlock*> photo_ptrs(store_.size());
-  for (std::size_t p = 0; p < store_.size(); ++p) photo_ptrs[p] = store_[p].data();
+  assert(store_->NumPhotos() == NumPhotos() && store_->NumBatches() == num_batches_);
   simd::KernelArgs a;
   a.num_photos = NumPhotos();
   a.light_dir = light_dir_.data();
   a.light_rgb = light_rgb_.data();
-  a.photos = photo_ptrs.data();
   for (int k = 0; k < 3; ++k) {
     a.normal[k] = normal_[k].data();
     a.view[k] = view_[k].data();
@@ -132,13 +122,30 @@ double SimdFitter::Run(const FitOptions& o, bool warm, int max_iterations, int f
   a.fixed_cycles = fixed_cycles;
   a.minimize_only = minimize_only;
   const std::size_t scratch = simd::ScratchFloats(a.num_photos);
-  // Small chunks: batches differ in cost (LM lanes run until their last lane is done).
-  ParallelFor(num_batches_, [&](std::size_t b, std::size_t e) {
-    std::vector<float> buf(scratch);
-    simd::KernelArgs local = a;
-    local.scratch = buf.data();
-    kernel_(local, b, e);
-  }, 16);
+  // The store in chunks of batches (one chunk when nothing is spilled); the kernel
+  // sees a chunk as batches 0.. of arrays offset to its first vertex.
+  store_->ForEachChunk(0, num_batches_, [&](const StoreChunk& chunk) {
+    const std::size_t v0 = chunk.batch_begin * simd::kSimdLanes;
+    simd::KernelArgs c = a;
+    c.photos = chunk.photos.data();
+    for (int k = 0; k < 3; ++k) {
+      c.normal[k] += v0;
+      c.view[k] += v0;
+    }
+    c.fit_vertex += v0;
+    for (int k = 0; k < 5; ++k) c.state.theta[k] += v0;
+    c.state.cost += v0;
+    c.state.iterations += v0;
+    c.state.status += v0;
+    // Small chunks: batches differ in cost (LM lanes run until their last lane is done).
+    ParallelFor(chunk.batch_end - chunk.batch_begin, [&](std::size_t b, std::size_t e) {
+      std::vector<float> buf(scratch);
+      simd::KernelArgs local = c;
+      local.scratch = buf.data();
+      kernel_(local, b, e);
+    }, 16);
+    if (finish) finish(chunk);
+  });
   return Now() - t0;
 }
 
@@ -151,24 +158,33 @@ double SimdFitter::RunMinimizer(const FitOptions& o, int max_iterations) { retur
 std::vector<VertexModel> SimdFitter::Fit(const VertexGeometry& geom, const std::vector<PhotoSamples>& samples,
                                          const FitOptions& o, bool warm, int max_iterations) {
   assert(samples.size() == static_cast<std::size_t>(NumPhotos()));
-  Run(o, warm, max_iterations, 0, false);
+  (void)samples;  // the store holds the same photos, quantised
+  return Fit(geom, o, warm, max_iterations);
+}
+
+std::vector<VertexModel> SimdFitter::Fit(const VertexGeometry& geom, const FitOptions& o, bool warm,
+                                         int max_iterations) {
   std::vector<VertexModel> out(num_vertices_, UndeterminedVertex());
-  ParallelFor(num_vertices_, [&](std::size_t b, std::size_t e) {
-    std::vector<VertexSample> vs;
-    for (std::size_t v = b; v < e; ++v) {
-      VertexModel& m = out[v];
-      m.fitted = true;
-      if (!geom.visible[v] || !fit_vertex_[v]) continue;
-      GatherVertexSamples(geom, samples, static_cast<int>(v), &vs);
-      RobustTheta t;
-      for (int k = 0; k < 5; ++k) t[k] = theta_[k][v];
-      m.params = PhongFromRobustParams(t);
-      m.cost = cost_[v];
-      m.iterations = iterations_[v];
-      m.converged = (status_[v] & 1) != 0;
-      FinishVertexModel(vs, o, (status_[v] & 2) != 0, &m);
-    }
-  }, 64);
+  Run(o, warm, max_iterations, 0, false, [&](const StoreChunk& chunk) {
+    const std::size_t v0 = chunk.batch_begin * simd::kSimdLanes;
+    const std::size_t v1 = std::min<std::size_t>(chunk.batch_end * simd::kSimdLanes, num_vertices_);
+    ParallelFor(v1 - v0, [&](std::size_t b, std::size_t e) {
+      std::vector<VertexSample> vs;
+      for (std::size_t v = v0 + b; v < v0 + e; ++v) {
+        VertexModel& m = out[v];
+        m.fitted = true;
+        if (!geom.visible[v] || !fit_vertex_[v]) continue;
+        store_->GatherVertex(geom, chunk, static_cast<int>(v), &vs);
+        RobustTheta t;
+        for (int k = 0; k < 5; ++k) t[k] = theta_[k][v];
+        m.params = PhongFromRobustParams(t);
+        m.cost = cost_[v];
+        m.iterations = iterations_[v];
+        m.converged = (status_[v] & 1) != 0;
+        FinishVertexModel(vs, o, (status_[v] & 2) != 0, &m);
+      }
+    }, 64);
+  });
   return out;
 }
 
@@ -198,12 +214,12 @@ class CpuSimdBackend : public FitBackend {
   std::string Name() const override {
     return std::string("cpu-simd (float, ") + f_.IsaName() + ", " + std::to_string(NumThreads()) + " threads)";
   }
-  void PrepareSamples(PhotoSamples* s) const override { QuantizeSamplesToHalf(s); }
   void SetGeometry(const VertexGeometry& geom) override { f_.SetGeometry(geom); }
-  void AddPhotos(const std::vector<PhotoSamples>& photos, std::size_t first) override { f_.AddPhotos(photos, first); }
-  std::vector<VertexModel> Fit(const VertexGeometry& geom, const std::vector<PhotoSamples>& photos,
-                               const FitOptions& options, bool warm, int max_steps) override {
-    return f_.Fit(geom, photos, options, warm, max_steps);
+  void AddPhotos(const SampleStore& store, std::size_t first) override { f_.AddPhotos(store, first); }
+  std::vector<VertexModel> Fit(const VertexGeometry& geom, const SampleStore& store, const FitOptions& options,
+                               bool warm, int max_steps) override {
+    if (&store != &f_.Store()) f_.AddPhotos(store, 0);
+    return f_.Fit(geom, options, warm, max_steps);
   }
 
  private:

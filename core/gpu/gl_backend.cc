@@ -11,12 +11,12 @@ class GlBackend : public FitBackend {
  public:
   explicit GlBackend(std::unique_ptr<GlFitter> f) : f_(std::move(f)) {}
   std::string Name() const override { return "gl (" + f_->Description() + ")"; }
-  void PrepareSamples(PhotoSamples* s) const override { QuantizeToHalf(s); }
   void SetGeometry(const VertexGeometry& geom) override { f_->SetGeometry(geom); }
-  void AddPhotos(const std::vector<PhotoSamples>& photos, std::size_t first) override { f_->AddPhotos(photos, first); }
-  std::vector<VertexModel> Fit(const VertexGeometry& geom, const std::vector<PhotoSamples>& photos,
-                               const FitOptions& options, bool warm, int max_steps) override {
-    return f_->Fit(geom, photos, options, warm, max_steps);
+  void AddPhotos(const SampleStore& store, std::size_t first) override { f_->AddPhotos(store, first); }
+  std::vector<VertexModel> Fit(const VertexGeometry& geom, const SampleStore& store, const FitOptions& options,
+                               bool warm, int max_steps) override {
+    if (f_->NumPhotos() != store.NumPhotos()) f_->AddPhotos(store, 0);
+    return f_->Fit(geom, options, warm, max_steps);
   }
 
  private:

@@ -21,8 +21,6 @@ unsigned Compile(const std::string& source, std::string* why) {
   return LinkProgram({{GL_COMPUTE_SHADER, source}}, "compute", why);
 }
 
-uint16_t Half(float v) { return Eigen::numext::bit_cast<uint16_t>(Eigen::half(v)); }
-
 struct State {
   float theta[5];
   float cost, iterations, status;
@@ -36,12 +34,20 @@ void QuantizeToHalf(PhotoSamples* s) {
     for (int c = 0; c < 3; ++c) rgb[c] = static_cast<float>(Eigen::half(rgb[c]));
 }
 
-std::unique_ptr<GlFitter> GlFitter::Create(std::string* why) {
+void GlFitterOptions::Check() const { store.Check(); }
+
+std::unique_ptr<GlFitter> GlFitter::Create(std::string* why, GlFitterOptions options) {
+  options.Check();
   std::string local;
   std::string& w = why ? *why : local;
-  std::unique_ptr<GlFitter> f(new GlFitter());
+  std::unique_ptr<GlFitter> f(new GlFitter(options));
   f->context_ = GlContext::Create(&w);
   if (!f->context_) return nullptr;
+  GLint64 max_block = 0;
+  glGetInteger64v(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &max_block);
+  f->max_block_bytes_ = max_block > 0 ? static_cast<std::size_t>(max_block) : 0;
+  f->SetSampleBudgetBytes(options.gpu_sample_budget_bytes);
+
   const std::string phong = shaders::kShader_phong_glsl;
   f->fit_program_ = Compile(kHeader + phong + shaders::kShader_robust_fit_comp, &w);
   if (!f->fit_program_) return nullptr;
@@ -65,6 +71,21 @@ GlFitter::~GlFitter() {
   if (phong_program_) glDeleteProgram(phong_program_);
 }
 
+void GlFitter::SetSampleBudgetBytes(std::size_t budget) {
+  // The option, else half what the driver says is free, within the largest shader
+  // storage block.
+  if (budget == 0) {
+    GLint free_kb[4] = {0, 0, 0, 0};
+    if (epoxy_has_gl_extension("GL_NVX_gpu_memory_info"))
+      glGetIntegerv(GL_GPU_MEMORY_INFO_CURRENT_AVAILABLE_VIDMEM_NVX, free_kb);
+    else if (epoxy_has_gl_extension("GL_ATI_meminfo"))
+      glGetIntegerv(GL_TEXTURE_FREE_MEMORY_ATI, free_kb);
+    budget = free_kb[0] > 0 ? static_cast<std::size_t>(free_kb[0]) * 1024 / 2 : std::size_t{1} << 30;
+  }
+  if (max_block_bytes_ > 0) budget = std::min(budget, max_block_bytes_);
+  budget_bytes_ = std::max<std::size_t>(budget, 64 * kBytesPerSample);
+}
+
 void GlFitter::SetGeometry(const VertexGeometry& geom) {
   num_vertices_ = geom.NumVertices();
   num_photos_ = 0;
@@ -82,46 +103,93 @@ void GlFitter::SetGeometry(const VertexGeometry& geom) {
     s.cost = s.iterations = s.status = 0.f;
   }
   glNamedBufferData(state_buffer_, st.size() * sizeof(State), st.data(), GL_DYNAMIC_COPY);
+  glNamedBufferData(sample_buffer_, kBytesPerSample, nullptr, GL_DYNAMIC_DRAW);
   sample_capacity_ = 0;
+  resident_photos_ = 0;
+  streamed_ = false;
+  own_store_.Reset(num_vertices_);
+  store_ = &own_store_;
 }
 
 void GlFitter::AddPhotos(const std::vector<PhotoSamples>& photos, std::size_t first) {
+  if (store_ != &own_store_) {  // back to the own store: it starts empty
+    own_store_.Reset(num_vertices_);
+    store_ = &own_store_;
+    first = 0;
+  }
+  for (std::size_t p = first; p < photos.size(); ++p) own_store_.Append(photos[p]);
+  AddPhotos(own_store_, first);
+}
+
+int GlFitter::ChunkVertices() const {
+  if (!streamed_) return num_vertices_;
+  const std::size_t per_vertex = static_cast<std::size_t>(std::max(num_photos_, 1)) * kBytesPerSample;
+  const std::size_t v = budget_bytes_ / per_vertex / 64 * 64;  // whole workgroups (and store batches)
+  return static_cast<int>(std::clamp<std::size_t>(v, 64, static_cast<std::size_t>(std::max(num_vertices_, 64))));
+}
+
+void GlFitter::Pack(int p, int v0, int v1, std::vector<simd::SampleBlock>* blocks, uint32_t* out) const {
+  constexpr int W = simd::kSimdLanes;
+  assert(v0 % W == 0);
+  const std::size_t b0 = v0 / W, b1 = (static_cast<std::size_t>(v1) + W - 1) / W;
+  blocks->resize(b1 - b0);
+  store_->ReadBlocks(p, b0, b1, blocks->data());
+  ParallelFor(v1 - v0, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const simd::SampleBlock& blk = (*blocks)[i / W];
+      const int l = i % W;
+      out[2 * i] = blk.r[l] | (static_cast<uint32_t>(blk.g[l]) << 16);
+      out[2 * i + 1] = blk.b[l] | (static_cast<uint32_t>(blk.flags[l]) << 16);
+    }
+  }, 4096);
+}
+
+void GlFitter::AddPhotos(const SampleStore& store, std::size_t first) {
+  assert(store.NumVertices() == num_vertices_);
+  if (&store != store_) first = 0;
+  store_ = &store;
   const std::size_t n = static_cast<std::size_t>(num_vertices_);
-  const std::size_t total = photos.size();
+  const std::size_t total = static_cast<std::size_t>(store.NumPhotos());
   // Photo table: all of them, small.
   std::vector<float> pt(total * 8, 0.f);
   for (std::size_t p = 0; p < total; ++p)
     for (int k = 0; k < 3; ++k) {
-      pt[8 * p + k] = static_cast<float>(photos[p].light_dir_world[k]);
-      pt[8 * p + 4 + k] = static_cast<float>(photos[p].light_rgb[k]);
+      pt[8 * p + k] = static_cast<float>(store.Info(static_cast<int>(p)).light_dir_world[k]);
+      pt[8 * p + 4 + k] = static_cast<float>(store.Info(static_cast<int>(p)).light_rgb[k]);
     }
   glNamedBufferData(photo_buffer_, std::max<std::size_t>(pt.size(), 8) * sizeof(float), pt.data(), GL_DYNAMIC_DRAW);
-  // Grow the sample store (capacity doubling, old content copied on the GPU).
+  num_photos_ = static_cast<int>(total);
+  resident_photos_ = std::min(resident_photos_, static_cast<int>(first));
   const std::size_t need = total * n;
+  if (need * kBytesPerSample > budget_bytes_) {
+    // Streamed: every dispatch uploads its vertex chunks; no resident copy.
+    if (!streamed_) glNamedBufferData(sample_buffer_, kBytesPerSample, nullptr, GL_DYNAMIC_DRAW);
+    streamed_ = true;
+    sample_capacity_ = 0;
+    resident_photos_ = 0;
+    return;
+  }
+  streamed_ = false;
+  // Grow the resident store (capacity doubling within the budget, old content
+  // copied on the GPU).
   if (need > sample_capacity_) {
-    const std::size_t cap = std::max(need, sample_capacity_ * 2);
+    const std::size_t cap = std::max(need, std::min(sample_capacity_ * 2, budget_bytes_ / kBytesPerSample));
     GLuint grown;
     glCreateBuffers(1, &grown);
     glNamedBufferData(grown, cap * kBytesPerSample, nullptr, GL_DYNAMIC_DRAW);
-    const std::size_t keep = static_cast<std::size_t>(num_photos_) * n;
+    const std::size_t keep = static_cast<std::size_t>(resident_photos_) * n;
     if (keep > 0) glCopyNamedBufferSubData(sample_buffer_, grown, 0, 0, keep * kBytesPerSample);
     glDeleteBuffers(1, &sample_buffer_);
     sample_buffer_ = grown;
     sample_capacity_ = cap;
   }
   std::vector<uint32_t> packed(n * 2);
-  for (std::size_t p = first; p < total; ++p) {
-    const PhotoSamples& ps = photos[p];
-    ParallelFor(n, [&](std::size_t b, std::size_t e) {
-      for (std::size_t v = b; v < e; ++v) {
-        const Eigen::Vector3f& c = ps.rgb[v];
-        packed[2 * v] = Half(c.x()) | (static_cast<uint32_t>(Half(c.y())) << 16);
-        packed[2 * v + 1] = Half(c.z()) | (static_cast<uint32_t>(ps.flags[v]) << 16);
-      }
-    });
+  std::vector<simd::SampleBlock> blocks;
+  for (std::size_t p = static_cast<std::size_t>(resident_photos_); p < total; ++p) {
+    Pack(static_cast<int>(p), 0, num_vertices_, &blocks, packed.data());
     glNamedBufferSubData(sample_buffer_, p * n * kBytesPerSample, n * kBytesPerSample, packed.data());
   }
-  num_photos_ = static_cast<int>(total);
+  resident_photos_ = static_cast<int>(total);
 }
 
 double GlFitter::Dispatch(const FitOptions& o, bool warm, int max_iterations, int fixed_cycles) {
@@ -145,13 +213,42 @@ double GlFitter::Dispatch(const FitOptions& o, bool warm, int max_iterations, in
   GLuint query;
   glGenQueries(1, &query);
   glBeginQuery(GL_TIME_ELAPSED, query);
+  const GLint offset_loc = u("vertex_offset"), end_loc = u("vertex_end");
+  const GLint first_loc = u("sample_first"), stride_loc = u("sample_stride");
   // Bounded dispatches, so no single one runs into a driver watchdog.
-  const int chunk = 64 * 2048;
-  const GLint offset_loc = u("vertex_offset");
-  for (int first = 0; first < num_vertices_; first += chunk) {
-    glUniform1ui(offset_loc, first);
-    const int count = std::min(chunk, num_vertices_ - first);
-    glDispatchCompute((count + 63) / 64, 1, 1);
+  auto dispatch = [&](int v0, int v1) {
+    const int chunk = 64 * 2048;
+    for (int first = v0; first < v1; first += chunk) {
+      glUniform1ui(offset_loc, first);
+      const int count = std::min(chunk, v1 - first);
+      glUniform1ui(end_loc, first + count);
+      glDispatchCompute((count + 63) / 64, 1, 1);
+    }
+  };
+  if (!streamed_) {
+    glUniform1ui(first_loc, 0);
+    glUniform1ui(stride_loc, num_vertices_);
+    dispatch(0, num_vertices_);
+  } else {
+    // Streamed: each vertex chunk's samples of every photo, uploaded then fitted.
+    const int cv = ChunkVertices();
+    const std::size_t chunk_samples = static_cast<std::size_t>(cv) * num_photos_;
+    if (sample_capacity_ < chunk_samples) {
+      glNamedBufferData(sample_buffer_, chunk_samples * kBytesPerSample, nullptr, GL_STREAM_DRAW);
+      sample_capacity_ = chunk_samples;
+    }
+    std::vector<uint32_t> packed(chunk_samples * 2);
+    std::vector<simd::SampleBlock> blocks;
+    for (int v0 = 0; v0 < num_vertices_; v0 += cv) {
+      const int v1 = std::min(v0 + cv, num_vertices_), count = v1 - v0;
+      for (int p = 0; p < num_photos_; ++p) Pack(p, v0, v1, &blocks, packed.data() + 2 * static_cast<std::size_t>(p) * count);
+      // Reusing the buffer: GL orders this upload after the previous chunk's reads.
+      glNamedBufferSubData(sample_buffer_, 0, static_cast<std::size_t>(count) * num_photos_ * kBytesPerSample,
+                           packed.data());
+      glUniform1ui(first_loc, v0);
+      glUniform1ui(stride_loc, count);
+      dispatch(v0, v1);
+    }
   }
   glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
   glEndQuery(GL_TIME_ELAPSED);
@@ -167,29 +264,29 @@ double GlFitter::DispatchOnly(const FitOptions& o, bool warm, int max_iterations
 
 std::vector<VertexModel> GlFitter::Fit(const VertexGeometry& geom, const std::vector<PhotoSamples>& samples,
                                        const FitOptions& o, bool warm, int max_iterations) {
+  assert(samples.size() == static_cast<std::size_t>(num_photos_));
+  (void)samples;  // the store holds the same photos, quantised
+  return Fit(geom, o, warm, max_iterations);
+}
+
+std::vector<VertexModel> GlFitter::Fit(const VertexGeometry& geom, const FitOptions& o, bool warm,
+                                       int max_iterations) {
   last_dispatch_s_ = Dispatch(o, warm, max_iterations);
   std::vector<State> st(num_vertices_);
   glGetNamedBufferSubData(state_buffer_, 0, st.size() * sizeof(State), st.data());
   std::vector<VertexModel> out(num_vertices_, UndeterminedVertex());
-  ParallelFor(num_vertices_, [&](std::size_t b, std::size_t e) {
-    std::vector<VertexSample> vs;
-    for (std::size_t v = b; v < e; ++v) {
-      if (!geom.visible[v]) {
-        out[v].fitted = true;
-        continue;
-      }
-      GatherVertexSamples(geom, samples, static_cast<int>(v), &vs);
-      VertexModel& m = out[v];
-      RobustTheta t;
-      for (int k = 0; k < 5; ++k) t[k] = st[v].theta[k];
-      m.params = PhongFromRobustParams(t);
-      m.cost = st[v].cost;
-      m.iterations = static_cast<int>(st[v].iterations);
-      m.converged = (static_cast<int>(st[v].status) & 1) != 0;
-      m.fitted = true;
-      FinishVertexModel(vs, o, true, &m);
-    }
-  }, 64);
+  SampleSet(*store_).ForEachVertex(geom, nullptr, [&](std::size_t v, const std::vector<VertexSample>& vs) {
+    VertexModel& m = out[v];
+    m.fitted = true;
+    if (!geom.visible[v]) return;
+    RobustTheta t;
+    for (int k = 0; k < 5; ++k) t[k] = st[v].theta[k];
+    m.params = PhongFromRobustParams(t);
+    m.cost = st[v].cost;
+    m.iterations = static_cast<int>(st[v].iterations);
+    m.converged = (static_cast<int>(st[v].status) & 1) != 0;
+    FinishVertexModel(vs, o, true, &m);
+  });
   return out;
 }
 

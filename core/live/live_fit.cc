@@ -171,15 +171,10 @@ struct LiveFit::Impl {
     }
     try {
       const auto t0 = Clock::now();
-      std::vector<PhotoSamples> photos = fitter->Photos();
-      photos.erase(photos.begin() + j->remove_index);
+      // The samples stay where they are (in RAM or the spilled store); the backend
+      // starts again from the remaining photos.
+      fitter->RemovePhoto(j->remove_index);
       lights.erase(lights.begin() + j->remove_index);
-      auto fresh = std::make_unique<Fitter>(fitter->GetMesh(), fitter->GetCamera(), options.fitter);
-      // A backend holds the old photos' store: a fresh one starts empty.
-      fitter = std::move(fresh);
-      backend.reset();
-      MakeBackend();
-      for (auto& p : photos) fitter->AddSamples(std::move(p));
       if (!fitter->Photos().empty()) fitter->Refine(options.fitter.incremental_steps);
       steps_since_photo = options.fitter.incremental_steps;
       Publish(fitter->Photos().empty() ? SnapshotStage::kEmpty : SnapshotStage::kIncremental, true,

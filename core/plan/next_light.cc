@@ -180,7 +180,7 @@ std::vector<Eigen::Vector3d> CandidateDirections(const PlannerOptions& o) {
 }
 
 PlanResult SuggestLights(const Mesh& mesh, const Camera& camera, const VertexGeometry& geom,
-                         const std::vector<PhotoSamples>& photos, const std::vector<VertexModel>& model,
+                         const SampleSet& photos, const std::vector<VertexModel>& model,
                          const FitOptions& fo, const SamplerOptions& so, const PlannerOptions& po,
                          PlannerCache* cache) {
   po.Check();
@@ -213,7 +213,7 @@ PlanResult SuggestLights(const Mesh& mesh, const Camera& camera, const VertexGeo
     // lobe; a well-lit direction far from the lights used so far for vertices
     // without a determined albedo.
     std::vector<Eigen::Vector3d> used;
-    for (const auto& p : photos) used.push_back(camera.RtiFromLightDirWorld(p.light_dir_world));
+    for (std::size_t p = 0; p < photos.size(); ++p) used.push_back(camera.RtiFromLightDirWorld(photos.LightDirWorld(p)));
     const int bands = std::max(1, static_cast<int>(std::ceil(90.0 / po.bin_size_deg)));
     std::map<std::pair<int, int>, std::pair<double, Eigen::Vector3d>> bins;
     const double cos_lit = std::cos(45.0 * kDeg);
@@ -293,23 +293,18 @@ PlanResult SuggestLights(const Mesh& mesh, const Camera& camera, const VertexGeo
     std::vector<double> score(verts.size());
     const double inv_var = 1.0 / (po.noise_sigma * po.noise_sigma);
     const double cos_cone = std::cos(fo.specular_cone_deg * kDeg);
-    ParallelFor(verts.size(), [&](std::size_t b, std::size_t e) {
-      std::vector<VertexSample> samples;
-      for (std::size_t i = b; i < e; ++i) {
-        const int v = verts[i];
-        pp[i] = MakePlanParams(model[v], fo, po);
-        GatherVertexSamples(geom, photos, v, &samples);
-        Mat5 h = Mat5::Zero();
-        for (const auto& s : samples)
-          if (IsUsable(s) && s.n_dot_l > 0) AddSampleInfo(pp[i], s.n_dot_l, s.r_dot_e, s.light, inv_var, cos_cone, &h);
-        info[i] = h;
-        score[i] = Score(h, pp[i]);
-      }
+    photos.ForEachVertex(geom, &verts, [&](std::size_t i, const std::vector<VertexSample>& samples) {
+      pp[i] = MakePlanParams(model[verts[i]], fo, po);
+      Mat5 h = Mat5::Zero();
+      for (const auto& s : samples)
+        if (IsUsable(s) && s.n_dot_l > 0) AddSampleInfo(pp[i], s.n_dot_l, s.r_dot_e, s.light, inv_var, cos_cone, &h);
+      info[i] = h;
+      score[i] = Score(h, pp[i]);
     });
     const double cos_grazing = std::cos(so.grazing_light_deg * kDeg);
     ShadowMapOptions smo = so.shadow;
     smo.resolution = po.shadow_resolution;
-    const Eigen::Vector3d light_rgb = photos.empty() ? Eigen::Vector3d::Ones() : photos.back().light_rgb;
+    const Eigen::Vector3d light_rgb = photos.empty() ? Eigen::Vector3d::Ones() : photos.LightRgb(photos.size() - 1);
     PlannerCache local;
     PlannerCache& pc = cache ? *cache : local;
     const bool reuse = pc.mesh == &mesh && pc.num_vertices == n && pc.shadow_resolution == smo.resolution &&

@@ -95,7 +95,7 @@ struct PlannerCache {
 // the current fit. Never returns a direction the rig limits forbid. With a cache
 // (optional) the candidates' shadow tests are computed once per session.
 PlanResult SuggestLights(const Mesh& mesh, const Camera& camera, const VertexGeometry& geom,
-                         const std::vector<PhotoSamples>& photos, const std::vector<VertexModel>& model,
+                         const SampleSet& photos, const std::vector<VertexModel>& model,
                          const FitOptions& fit_options, const SamplerOptions& sampler_options,
                          const PlannerOptions& options, PlannerCache* cache = nullptr);
 

@@ -8,6 +8,13 @@
 namespace glint {
 
 SyntheticSamples MakeSyntheticSamples(int num_vertices, int num_photos, uint64_t seed) {
+  SyntheticSamples s = MakeSyntheticScene(num_vertices, seed);
+  s.photos.resize(num_photos);
+  for (int p = 0; p < num_photos; ++p) s.photos[p] = MakeSyntheticPhoto(s, p, num_photos, seed);
+  return s;
+}
+
+SyntheticSamples MakeSyntheticScene(int num_vertices, uint64_t seed) {
   SyntheticSamples s;
   const std::size_t n = static_cast<std::size_t>(num_vertices);
   VertexGeometry& g = s.geometry;
@@ -26,11 +33,16 @@ SyntheticSamples MakeSyntheticSamples(int num_vertices, int num_photos, uint64_t
                                            0.05 + 0.4 * u(rng), std::exp(std::log(5.0) + u(rng) * std::log(40.0)));
     }
   });
+  return s;
+}
+
+PhotoSamples MakeSyntheticPhoto(const SyntheticSamples& s, int p, int num_photos, uint64_t seed) {
+  const std::size_t n = s.truth.size();
+  const VertexGeometry& g = s.geometry;
   const double golden = M_PI * (3.0 - std::sqrt(5.0));
-  s.photos.resize(num_photos);
-  for (int p = 0; p < num_photos; ++p) {
+  PhotoSamples ps;
+  {
     const double z = 1.0 - 0.85 * (p + 0.5) / num_photos, r = std::sqrt(1 - z * z);
-    PhotoSamples& ps = s.photos[p];
     ps.light_dir_world = Eigen::Vector3d(r * std::cos(golden * p), r * std::sin(golden * p), z);
     ps.light_rgb = Eigen::Vector3d::Ones();
     ps.rgb.resize(n);
@@ -48,7 +60,7 @@ SyntheticSamples MakeSyntheticSamples(int num_vertices, int num_photos, uint64_t
       }
     });
   }
-  return s;
+  return ps;
 }
 
 }  // namespace glint

@@ -16,5 +16,9 @@ struct SyntheticSamples {
 };
 
 SyntheticSamples MakeSyntheticSamples(int num_vertices, int num_photos, uint64_t seed);
+// Its geometry and truth alone (no photos), and its photo p of num_photos: one at a
+// time, for benchmarks that must not hold every photo's float samples at once.
+SyntheticSamples MakeSyntheticScene(int num_vertices, uint64_t seed);
+PhotoSamples MakeSyntheticPhoto(const SyntheticSamples& scene, int p, int num_photos, uint64_t seed);
 
 }  // namespace glint

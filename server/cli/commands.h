@@ -16,6 +16,7 @@ int RunSuggest(const std::vector<std::string>& args, std::ostream& out, std::ost
 int RunPlanEval(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunBench(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunBenchLatency(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int RunBenchMemory(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
 int RunBenchCeres(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunBenchAccuracy(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunCalibrateLights(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);

@@ -41,6 +41,9 @@ const char* kUsage = R"(usage: glint COMMAND [options]
   bench-latency [--resolution 500] [--photos 64] [--image 640] [--planner both|bins|uncertainty]
       [--backend cpu|cpu-simd|gl|auto] [--candidates 160]
       photo-to-suggestion latency on a relief of resolution^2 vertices (500: 250k)
+  bench-memory [--vertices 1000000] [--photos 256] [--ram-budget-mb 1024] [--chunk-mb 64] [--spill-dir DIR]
+      [--cycles 2] [--backends cpu-simd,gl] [--spilled-only]
+      bytes/sample, peak RSS and throughput per cycle: sample store in RAM against spilled past the budget
   bench-ceres [--vertices 2000] [--photos 64]
       the same per-vertex problem in Ceres: time and final cost against Glint's minimiser
   bench-accuracy [--photos 8,16,32,64] [--cycles 1,2,4,8,40] [--out DIR]
@@ -75,7 +78,7 @@ int main(int argc, char** argv) {
       {"bench", &glint::cli::RunBench},       {"bench-latency", &glint::cli::RunBenchLatency},
       {"bench-ceres", &glint::cli::RunBenchCeres},   {"bench-accuracy", &glint::cli::RunBenchAccuracy},
       {"align", &glint::cli::RunAlign},       {"bench-align", &glint::cli::RunBenchAlign},
-      {"demo", &glint::cli::RunDemo},
+      {"demo", &glint::cli::RunDemo},         {"bench-memory", &glint::cli::RunBenchMemory},
       {"evaluate", &glint::cli::RunEvaluate},
       {"calibrate-lights", &glint::cli::RunCalibrateLights}, {"calibrate-color", &glint::cli::RunCalibrateColor}};
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {

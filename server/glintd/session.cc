@@ -47,6 +47,9 @@ proto::Json FitJson(const FitSnapshot& s) {
 Session::Session(SessionStore* store, std::string id, SessionConfig config, Metrics* metrics)
     : store_(store), id_(std::move(id)), config_(std::move(config)), metrics_(metrics) {
   config_.live.Check();
+  // The float backends' sample store spills past its RAM budget into the session
+  // folder (an unlinked file: its space returns when the session closes).
+  if (config_.live.fitter.store.spill_dir.empty()) config_.live.fitter.store.spill_dir = store_->SessionDir(id_);
   record_ = store_->ReadSessionRecord(id_);
   camera_ = store_->ReadCamera(id_);
   next_number_ = store_->NextPhotoNumber(id_);

@@ -1,7 +1,8 @@
 // The robust per-vertex fit of core/fit/robust_fit.cc, one invocation per vertex,
 // in float: theta = (a_r, a_g, a_b, ks, ln alpha), linear initialisation at a ladder
 // of alphas (or a warm start), then projected Levenberg-Marquardt with IRLS weights.
-// Samples: 8 bytes each, [photo][vertex]: x = half(r) | half(g) << 16,
+// Samples: 8 bytes each, [photo][vertex] (of the resident store, or of one streamed
+// vertex chunk: sample_first, sample_stride): x = half(r) | half(g) << 16,
 // y = half(b) | flags << 16; the angle terms are recomputed from N, L and E.
 layout(local_size_x = 64) in;
 
@@ -16,6 +17,9 @@ layout(std430, binding = 3) buffer States { State states[]; };
 
 uniform uint num_vertices;
 uniform uint vertex_offset;  // first vertex of this dispatch
+uniform uint vertex_end;     // one past its last vertex
+uniform uint sample_first;   // the first vertex the sample buffer holds (a streamed chunk's)
+uniform uint sample_stride;  // vertices per photo in the sample buffer
 uniform uint num_photos;
 uniform int max_iterations;
 uniform int loss;           // 0 none, 1 huber, 2 cauchy
@@ -52,7 +56,7 @@ void Project(inout float t[5]) {
 
 // Sample p of vertex v: rgb, flags; angle terms.
 bool Fetch(uint v, uint p, vec3 n, vec3 e, out vec3 rgb, out vec3 light, out float nl, out float re) {
-  uvec2 s = samples[p * num_vertices + v];
+  uvec2 s = samples[p * sample_stride + (v - sample_first)];
   uint flags = s.y >> 16;
   vec2 rg = unpackHalf2x16(s.x);
   rgb = vec3(rg.x, rg.y, unpackHalf2x16(s.y & 0xffffu).x);
@@ -199,7 +203,7 @@ void NormalEquations(uint v, vec3 n, vec3 e, float t[5], inout float h[25], inou
 
 void main() {
   uint v = gl_GlobalInvocationID.x + vertex_offset;
-  if (v >= num_vertices) return;
+  if (v >= vertex_end) return;
   vec3 n = vertices[v].normal.xyz;
   vec3 e = vertices[v].view.xyz;
   int usable = 0, specular = 0;

@@ -10,7 +10,9 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "core/fit/simd_fitter.h"
 #include "core/render/renderer.h"
+#include "core/sim/synthetic_samples.h"
 #include "core/util/error.h"
 #include "tests/core/fit/rendered_capture.h"
 #include "tests/core/fit/synthetic_samples.h"
@@ -195,6 +197,89 @@ TEST(Fitter, GivenGeometryIsUsedAsItIs) {
   VertexGeometry short_geom = geom;
   short_geom.visible.pop_back();
   EXPECT_THROW(Fitter(c.mesh, c.camera, short_geom, Options()), InputError);
+}
+
+
+// A Fitter over synthetic samples (no images): `n` vertices with the geometry of
+// MakeSyntheticSamples and the sphere capture's camera.
+std::unique_ptr<Fitter> SyntheticFitter(const SyntheticSamples& s, FitterOptions o) {
+  Mesh mesh;
+  for (int v = 0; v < s.geometry.NumVertices(); ++v) {
+    mesh.positions.push_back(Eigen::Vector3f(0.f, 0.f, 0.f));
+    mesh.normals.push_back(s.geometry.normal_world[v].cast<float>());
+  }
+  return std::make_unique<Fitter>(mesh, SphereCapture().camera, s.geometry, o);
+}
+
+// 1100 photos of a small mesh with a RAM budget of a tenth of its store: the spilled
+// fit equals the fit with everything in RAM, bit for bit.
+TEST(Fitter, ManyPhotosSpillPastTheRamBudgetWithTheSameResult) {
+  const SyntheticSamples s = MakeSyntheticSamples(96, 1100, 5);
+  FitterOptions spilled = Options(), ram = Options();
+  spilled.store.ram_budget_bytes = 110 * 96 * 8;  // 110 of the 1100 photos
+  spilled.store.chunk_bytes = 64 * 1024;
+  ram.store.spill = SpillPolicy::kNever;
+  auto simd_a = CreateCpuSimdBackend(), simd_b = CreateCpuSimdBackend();
+  auto a = SyntheticFitter(s, spilled), b = SyntheticFitter(s, ram);
+  a->SetBackend(simd_a.get());
+  b->SetBackend(simd_b.get());
+  for (const auto& p : s.photos) {
+    a->AddSamples(p);
+    b->AddSamples(p);
+  }
+  ASSERT_NE(a->Store(), nullptr);
+  EXPECT_EQ(a->NumPhotos(), 1100);
+  EXPECT_EQ(a->Store()->NumSpilled(), 990);
+  EXPECT_LE(a->Store()->RamSampleBytes(), spilled.store.ram_budget_bytes);
+  EXPECT_EQ(b->Store()->NumSpilled(), 0);
+  EXPECT_TRUE(a->Photos().Floats() == nullptr) << "no float copy with a compact backend";
+  a->FitAll();
+  b->FitAll();
+  int determined = 0;
+  for (int v = 0; v < 96; ++v) {
+    const VertexModel &ma = a->Model()[v], &mb = b->Model()[v];
+    ASSERT_EQ(ma.params.kd, mb.params.kd) << v;
+    ASSERT_EQ(ma.params.ks, mb.params.ks) << v;
+    ASSERT_EQ(ma.params.shininess, mb.params.shininess) << v;
+    ASSERT_EQ(ma.cost, mb.cost) << v;
+    ASSERT_EQ(ma.determined, mb.determined) << v;
+    determined += (ma.determined & kAlbedoDetermined) != 0;
+    EXPECT_NEAR(ma.params.kd, s.truth[v].kd, 0.05 * s.truth[v].kd) << v;
+  }
+  EXPECT_EQ(determined, 96);
+  // Removing a (spilled) photo keeps the rest and fits again.
+  a->RemovePhoto(500);
+  EXPECT_EQ(a->NumPhotos(), 1099);
+  a->Converge();
+  for (int v = 0; v < 96; ++v) EXPECT_NEAR(a->Model()[v].params.kd, s.truth[v].kd, 0.05 * s.truth[v].kd) << v;
+}
+
+// A photo the store cannot spill (here: the spill folder does not exist) is refused
+// with the folder named; the fit keeps its photos and goes on working.
+TEST(Fitter, AFailedSpillRefusesThePhotoAndKeepsTheFit) {
+  const SyntheticSamples s = MakeSyntheticSamples(64, 12, 9);
+  FitterOptions o = Options();
+  o.store.ram_budget_bytes = 10 * 64 * 8;
+  o.store.spill_dir = "/nonexistent/spill";
+  auto simd = CreateCpuSimdBackend();
+  auto f = SyntheticFitter(s, o);
+  f->SetBackend(simd.get());
+  for (int p = 0; p < 10; ++p) f->AddSamples(s.photos[p]);
+  f->Refine(8);
+  const std::vector<VertexModel> before = f->Model();
+  const uint64_t version = f->Version();
+  try {
+    f->AddSamples(s.photos[10]);
+    ADD_FAILURE() << "no exception";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/spill"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(f->NumPhotos(), 10);
+  EXPECT_EQ(f->Version(), version);
+  for (int v = 0; v < 64; ++v) EXPECT_EQ(f->Model()[v].params.kd, before[v].params.kd);
+  f->Converge();
+  EXPECT_GT(f->Version(), version);
+  for (int v = 0; v < 64; ++v) EXPECT_TRUE(f->Model()[v].fitted);
 }
 
 }  // namespace

@@ -221,5 +221,49 @@ TEST(SimdBackend, DrivesTheFitterAndNamesItself) {
   EXPECT_GE(close, both * 97 / 100);
 }
 
+
+// Bitwise equality of the fields a fit writes.
+void ExpectIdentical(const std::vector<VertexModel>& a, const std::vector<VertexModel>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t v = 0; v < a.size(); ++v) {
+    ASSERT_EQ(a[v].params.kd, b[v].params.kd) << v;
+    ASSERT_EQ(a[v].params.color, b[v].params.color) << v;
+    ASSERT_EQ(a[v].params.ks, b[v].params.ks) << v;
+    ASSERT_EQ(a[v].params.shininess, b[v].params.shininess) << v;
+    ASSERT_EQ(a[v].cost, b[v].cost) << v;
+    ASSERT_EQ(a[v].rms, b[v].rms) << v;
+    ASSERT_EQ(a[v].ks_sigma, b[v].ks_sigma) << v;
+    ASSERT_EQ(a[v].determined, b[v].determined) << v;
+    ASSERT_EQ(a[v].coverage, b[v].coverage) << v;
+    ASSERT_EQ(a[v].iterations, b[v].iterations) << v;
+  }
+}
+
+// The spilled store (every photo in the file, read back in chunks of 3 batches)
+// gives the very same fit as the store in RAM, cold and warm.
+TEST(SimdFitter, SpilledStoreFitsBitIdenticallyToTheStoreInRam) {
+  const SyntheticSamples s = MakeSyntheticSamples(1000, 48, 3);
+  SampleStoreOptions ram, spilled;
+  ram.spill = SpillPolicy::kNever;
+  spilled.spill = SpillPolicy::kAlways;
+  spilled.chunk_bytes = 3 * 48 * 64;
+  SimdFitter a(SimdIsa::kAuto, ram), b(SimdIsa::kAuto, spilled);
+  FitOptions fo;
+  std::vector<VertexModel> ma, mb;
+  for (SimdFitter* f : {&a, &b}) {
+    f->SetGeometry(s.geometry);
+    f->AddPhotos(std::vector<PhotoSamples>(s.photos.begin(), s.photos.begin() + 40), 0);
+  }
+  EXPECT_EQ(a.Store().NumSpilled(), 0);
+  EXPECT_EQ(b.Store().NumSpilled(), 40);
+  ExpectIdentical(a.Fit(s.geometry, fo, false, fo.max_cycles), b.Fit(s.geometry, fo, false, fo.max_cycles));
+  // 3 batches per chunk: 42 chunks; a warm refinement after more photos.
+  EXPECT_EQ(b.Store().ChunkBatches(), 3u);
+  for (SimdFitter* f : {&a, &b}) f->AddPhotos(s.photos, 40);
+  EXPECT_EQ(b.Store().NumSpilled(), 48);
+  EXPECT_EQ(b.Store().ChunkBatches(), 3u);  // 3 * 48 blocks fit the chunk
+  ExpectIdentical(a.Fit(s.geometry, fo, true, 4), b.Fit(s.geometry, fo, true, 4));
+}
+
 }  // namespace
 }  // namespace glint

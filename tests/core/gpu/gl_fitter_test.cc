@@ -12,6 +12,7 @@
 #include "core/fit/sampler.h"
 #include "core/photo/photo.h"
 #include "core/sim/simulator.h"
+#include "core/sim/synthetic_samples.h"
 #include "tests/core/fit/parity_scenes.h"
 
 namespace glint::gpu {
@@ -144,6 +145,56 @@ TEST(GlFit, IncrementalWarmStartMatchesAFullFit) {
   }
   ASSERT_GT(compared, 300);
   EXPECT_LE(differ, compared / 50);
+}
+
+
+// Past the GPU sample budget every dispatch streams vertex chunks (here 256 of the
+// 1000 vertices, read from a spilled store): the same fit as the resident store.
+TEST(GlFit, StreamedChunksEqualTheResidentStore) {
+  REQUIRE_GL();
+  const SyntheticSamples s = MakeSyntheticSamples(1000, 40, 11);
+  SampleStoreOptions so;
+  so.spill = SpillPolicy::kAlways;
+  so.chunk_bytes = 16 * 40 * 64;
+  SampleStore spilled(so);
+  spilled.Reset(1000);
+  for (const auto& p : s.photos) spilled.Append(p);
+  const FitOptions fo;
+  GlFitter* gl = Gl();  // one context per thread: resident and streamed in turn
+  std::vector<PhotoSamples> first(s.photos.begin(), s.photos.begin() + 30);
+  gl->SetGeometry(s.geometry);
+  gl->AddPhotos(first, 0);
+  EXPECT_FALSE(gl->Streamed());
+  const std::vector<VertexModel> resident30 = gl->Fit(s.geometry, fo, false, fo.max_cycles);
+  gl->AddPhotos(s.photos, 30);
+  const std::vector<VertexModel> resident40 = gl->Fit(s.geometry, fo, true, 4);
+  const std::size_t budget = gl->SampleBudgetBytes();
+  gl->SetSampleBudgetBytes(256 * 40 * kBytesPerSample);
+  gl->SetGeometry(s.geometry);
+  // The spilled store with only its first 30 photos: a second store of the same photos.
+  SampleStore spilled30(so);
+  spilled30.Reset(1000);
+  for (int p = 0; p < 30; ++p) spilled30.Append(s.photos[p]);
+  gl->AddPhotos(spilled30, 0);
+  EXPECT_TRUE(gl->Streamed());
+  const std::vector<VertexModel> streamed30 = gl->Fit(s.geometry, fo, false, fo.max_cycles);
+  gl->AddPhotos(spilled, 0);  // another store: every photo anew, the state kept
+  EXPECT_EQ(gl->ChunkVertices(), 256);
+  const std::vector<VertexModel> streamed40 = gl->Fit(s.geometry, fo, true, 4);
+  gl->SetSampleBudgetBytes(budget);
+  gl->SetGeometry(VertexGeometry{});
+  auto expect_equal = [&](const std::vector<VertexModel>& a, const std::vector<VertexModel>& b) {
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t v = 0; v < a.size(); ++v) {
+      ASSERT_EQ(a[v].params.kd, b[v].params.kd) << v;
+      ASSERT_EQ(a[v].params.ks, b[v].params.ks) << v;
+      ASSERT_EQ(a[v].params.shininess, b[v].params.shininess) << v;
+      ASSERT_EQ(a[v].cost, b[v].cost) << v;
+      ASSERT_EQ(a[v].determined, b[v].determined) << v;
+    }
+  };
+  expect_equal(resident30, streamed30);
+  expect_equal(resident40, streamed40);
 }
 
 }  // namespace

@@ -96,7 +96,7 @@ TEST(SuggestLights, AShadowedRegionDrawsTheSuggestionTowardsLightsThatReachIt) {
   for (int v = 0; v < mesh.NumVertices(); ++v) {
     if (!f->Geometry().visible[v]) continue;
     bool always = true;
-    for (const auto& p : f->Photos()) always &= (p.flags[v] & kSampleShadowed) != 0;
+    for (const auto& p : *f->Photos().Floats()) always &= (p.flags[v] & kSampleShadowed) != 0;
     if (always) dark.push_back(v);
   }
   ASSERT_GT(dark.size(), 20u) << "the scene must have a region no photo lit";
