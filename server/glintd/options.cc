@@ -128,6 +128,7 @@ GlintdOptions OptionsFromJson(const proto::Json& j, const std::string& what, Gli
   o.background_converge = r.Bool("background_converge", o.background_converge);
   if (r.Has("fit_backend")) o.fit_backend = ParseBackend(r.String("fit_backend"), r.Path("fit_backend"));
   o.event_keepalive_ms = r.Int("event_keepalive_ms", o.event_keepalive_ms);
+  if (r.Has("sample_ram_mb")) o.sample_ram_bytes = Megabytes(r.Number("sample_ram_mb"), r.Path("sample_ram_mb"));
   if (r.Has("limits")) {
     proto::ObjectReader l(r.Raw("limits"), r.Path("limits"));
     if (l.Has("max_photo_mb")) o.max_photo_bytes = Megabytes(l.Number("max_photo_mb"), l.Path("max_photo_mb"));
@@ -202,6 +203,8 @@ The Glint capture daemon: sessions, photos, the live fit and the camera over HTT
   --planner-candidates N candidate directions of the uncertainty planner (default 160)
   --no-background-converge   fit only the bounded steps after each photo
   --backend cpu|gl|auto  where the fit runs (default cpu; gl/auto: an EGL context per session's fit thread)
+  --sample-ram-mb MB     cpu-simd/gl sample store in RAM per session (default a quarter of the RAM);
+                         later photos spill to a file in the session folder (disk-limited)
   --http-threads N       request threads (default 24; each open event stream holds one)
   --tokens LIST          role:token[:name],... (also GLINTD_TOKENS); roles viewer, operator, admin
   --read-requires-token  GETs need a token too (default: reads are open, changes need one)
@@ -215,7 +218,7 @@ GlintdOptions ParseGlintdArgs(const std::vector<std::string>& argv, const char* 
   cli::Args args(argv,
                  {"config", "bind", "port", "data-dir", "demo-scene", "web-dir", "camera", "camera-id", "pixel-format", "roi",
                   "exposure-us", "gain-db", "max-photo-mb", "max-mesh-mb", "min-free-mb", "planner",
-                  "planner-candidates", "http-threads", "tokens", "backend"},
+                  "planner-candidates", "http-threads", "tokens", "backend", "sample-ram-mb"},
                  {"help", "no-background-converge", "read-requires-token"});
   *help = args.Has("help");
   GlintdOptions o;
@@ -242,6 +245,7 @@ GlintdOptions ParseGlintdArgs(const std::vector<std::string>& argv, const char* 
   o.http_threads = args.GetInt("http-threads", o.http_threads);
   if (args.Has("no-background-converge")) o.background_converge = false;
   if (args.Has("backend")) o.fit_backend = ParseBackend(args.Get("backend"), "--backend");
+  if (args.Has("sample-ram-mb")) o.sample_ram_bytes = Megabytes(args.GetDouble("sample-ram-mb", 0), "--sample-ram-mb");
   if (args.Has("read-requires-token")) o.auth.read_requires_token = true;
   if (args.Has("tokens"))
     for (auto& t : ParseTokenList(args.Get("tokens"), "--tokens")) o.auth.tokens.push_back(t);

@@ -51,6 +51,8 @@ struct GlintdOptions {
   bool background_converge = true;         // converge the fit between photos
   Backend fit_backend = Backend::kCpu;     // where each session's robust fit runs (gl: its own EGL context on
                                            // the session's fit thread; a failure leaves the CPU running)
+  uint64_t sample_ram_bytes = 0;           // cpu-simd/gl sample store kept in RAM per session (0: a quarter of the
+                                           // RAM); later photos spill to a file in the session folder
   int event_keepalive_ms = 15000;          // an event stream sends a comment this often when idle
   AuthOptions auth;
   void Check() const;                      // InputError naming the bad field

@@ -970,6 +970,7 @@ int GlintdServer::Start() {
   m.session_config.live.planner.limits.max_elevation_deg = o.max_elevation_deg;
   m.session_config.live.background_converge = o.background_converge;
   m.session_config.backend = o.fit_backend;
+  m.session_config.live.fitter.store.ram_budget_bytes = o.sample_ram_bytes;
 
   m.camera = std::make_unique<CaptureService>(o.camera, &m.metrics,
                                               [impl = impl_.get()](const std::string& msg) { impl->PublishCameraError(msg); });
