@@ -124,7 +124,9 @@ void GlFitter::AddPhotos(const std::vector<PhotoSamples>& photos, std::size_t fi
 int GlFitter::ChunkVertices() const {
   if (!streamed_) return num_vertices_;
   const std::size_t per_vertex = static_cast<std::size_t>(std::max(num_photos_, 1)) * kBytesPerSample;
-  const std::size_t v = budget_bytes_ / per_vertex / 64 * 64;  // whole workgroups (and store batches)
+  // A chunk is packed in host memory before its upload: at most 256 MiB of it.
+  const std::size_t chunk_bytes = std::min(budget_bytes_, std::size_t{256} << 20);
+  const std::size_t v = chunk_bytes / per_vertex / 64 * 64;  // whole workgroups (and store batches)
   return static_cast<int>(std::clamp<std::size_t>(v, 64, static_cast<std::size_t>(std::max(num_vertices_, 64))));
 }
 

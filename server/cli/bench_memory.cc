@@ -53,13 +53,14 @@ std::string SpillDir(const std::string& flag) {
 }  // namespace
 
 int RunBenchMemory(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
-  Args args(argv, {"vertices", "photos", "ram-budget-mb", "chunk-mb", "spill-dir", "cycles", "backends"}, {"spilled-only"});
+  Args args(argv, {"vertices", "photos", "ram-budget-mb", "chunk-mb", "spill-dir", "cycles", "backends"}, {"spilled-only", "no-refine"});
   const int n = args.GetInt("vertices", 1000000);
   const int np = args.GetInt("photos", 256);
   const int budget_mb = args.GetInt("ram-budget-mb", 1024);
   const int chunk_mb = args.GetInt("chunk-mb", 64);
   const int cycles = args.GetInt("cycles", 2);
   const std::string dir = SpillDir(args.Get("spill-dir", ""));
+  const bool refine = !args.Has("no-refine");  // the warm fit with the double finishing (slow: minutes at 1M x 256)
   GLINT_CHECK_INPUT(n > 0 && np > 0, "bench-memory: --vertices and --photos must be positive");
   GLINT_CHECK_INPUT(budget_mb >= 0 && chunk_mb > 0, "bench-memory: --ram-budget-mb must be >= 0, --chunk-mb > 0");
   GLINT_CHECK_INPUT(cycles >= 1, "bench-memory: --cycles must be >= 1");
@@ -89,7 +90,7 @@ int RunBenchMemory(const std::vector<std::string>& argv, std::ostream& out, std:
 
   char buf[768];
   std::snprintf(buf, sizeof buf,
-                "machine: %u hardware threads, %.1f GB RAM (%.1f GB available at start); spill folder %s (%.0f GB free)\n",
+                "machine: %u hardware threads, %.1f GiB RAM (%.1f GiB available at start); spill folder %s (%.0f GB free)\n",
                 std::thread::hardware_concurrency(), ProcGb("/proc/meminfo", "MemTotal"),
                 ProcGb("/proc/meminfo", "MemAvailable"), dir.c_str(), free_gb);
   out << buf;
@@ -101,7 +102,7 @@ int RunBenchMemory(const std::vector<std::string>& argv, std::ostream& out, std:
   out << buf;
   if (!can_reset_peak) out << "(cannot reset the peak RSS count here: each row's peak includes the rows before)\n";
   out << "\n| backend | store | RAM budget | photos in RAM / spilled | store in RAM GB | spill file GB | append s"
-         " | s / cycle | G samples/s/cycle | refine (4 steps + finishing) s | peak RSS GB | peak RSS bytes/sample |\n"
+         " | s / cycle | G samples/s/cycle | refine (4 steps + finishing) s | peak RSS GiB | peak RSS bytes/sample |\n"
       << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
 
   err << "bench-memory: generating the scene\n";
@@ -159,10 +160,12 @@ int RunBenchMemory(const std::vector<std::string>& argv, std::ostream& out, std:
         f.SetStates(warm);
         const double tk = f.RunFixedCycles(fo, cycles + 1);
         per_cycle = std::max(1e-9, (tk - t1) / cycles);
-        f.SetStates(warm);
-        const double t0 = Now();
-        const std::vector<VertexModel> m = f.Fit(scene.geometry, fo, true, 4);
-        refine_s = Now() - t0;
+        if (refine) {
+          f.SetStates(warm);
+          const double t0 = Now();
+          const std::vector<VertexModel> m = f.Fit(scene.geometry, fo, true, 4);
+          refine_s = Now() - t0;
+        }
         name = std::string("cpu-simd (") + f.IsaName() + ")";
       } else {
         gl->SetGeometry(scene.geometry);
@@ -172,19 +175,23 @@ int RunBenchMemory(const std::vector<std::string>& argv, std::ostream& out, std:
         gl->SetStates(warm);
         const double tk = gl->RunFixedCycles(fo, cycles + 1);
         per_cycle = std::max(1e-9, (tk - t1) / cycles);
-        gl->SetStates(warm);
-        const double t0 = Now();
-        const std::vector<VertexModel> m = gl->Fit(scene.geometry, fo, true, 4);
-        refine_s = Now() - t0;
+        if (refine) {
+          gl->SetStates(warm);
+          const double t0 = Now();
+          const std::vector<VertexModel> m = gl->Fit(scene.geometry, fo, true, 4);
+          refine_s = Now() - t0;
+        }
         name = std::string("gl (") + (gl->Streamed() ? "streamed, " + std::to_string(gl->ChunkVertices()) + " vertices/chunk" : "resident") + ")";
         gl->SetGeometry(VertexGeometry{});
       }
       const double peak = ProcGb("/proc/self/status", "VmHWM");
+      char refine_text[32] = "-";
+      if (refine) std::snprintf(refine_text, sizeof refine_text, "%.1f", refine_s);
       std::snprintf(buf, sizeof buf,
-                    "| %s | %s | %s | %d / %d | %.2f | %.2f | %.1f | %.3f | %.3f | %.1f | %.2f | %.1f |\n", name.c_str(),
+                    "| %s | %s | %s | %d / %d | %.2f | %.2f | %.1f | %.3f | %.3f | %s | %.2f | %.1f |\n", name.c_str(),
                     c.name, c.spill == SpillPolicy::kNever ? "none" : (std::to_string(budget_mb) + " MB").c_str(),
                     store.NumPhotos() - store.NumSpilled(), store.NumSpilled(), store.RamSampleBytes() / 1e9,
-                    store.SpillFileBytes() / 1e9, append_s, per_cycle, samples / per_cycle / 1e9, refine_s, peak,
+                    store.SpillFileBytes() / 1e9, append_s, per_cycle, samples / per_cycle / 1e9, refine_text, peak,
                     peak * 1024 * 1024 * 1024 / samples);
       out << buf << std::flush;
     }

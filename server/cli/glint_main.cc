@@ -42,7 +42,7 @@ const char* kUsage = R"(usage: glint COMMAND [options]
       [--backend cpu|cpu-simd|gl|auto] [--candidates 160]
       photo-to-suggestion latency on a relief of resolution^2 vertices (500: 250k)
   bench-memory [--vertices 1000000] [--photos 256] [--ram-budget-mb 1024] [--chunk-mb 64] [--spill-dir DIR]
-      [--cycles 2] [--backends cpu-simd,gl] [--spilled-only]
+      [--cycles 2] [--backends cpu-simd,gl] [--spilled-only] [--no-refine]
       bytes/sample, peak RSS and throughput per cycle: sample store in RAM against spilled past the budget
   bench-ceres [--vertices 2000] [--photos 64]
       the same per-vertex problem in Ceres: time and final cost against Glint's minimiser
