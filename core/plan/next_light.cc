@@ -297,14 +297,13 @@ struct PlannerCache::State {
   // kIncremental: the photos folded into the information, and per vertex its state.
   struct PhotoKey {
     Eigen::Vector3d light_dir_world, light_rgb;
-    const uint8_t* flags_data = nullptr;
-    std::size_t flags_size = 0;
+    uint64_t id = 0;  // SampleSet::PhotoId
     bool operator==(const PhotoKey& o) const {
-      return light_dir_world == o.light_dir_world && light_rgb == o.light_rgb && flags_data == o.flags_data &&
-             flags_size == o.flags_size;
+      return light_dir_world == o.light_dir_world && light_rgb == o.light_rgb && id == o.id;
     }
   };
   std::vector<PhotoKey> folded;
+  std::vector<std::vector<uint8_t>> folded_flags;  // [photo][i]: the folded photos' flags at `vertices`
   std::vector<uint8_t> info_valid;  // [i]: info[i] holds photos `folded` at params[i]
   std::vector<PlanParams> params;
   std::vector<Info5> info;
@@ -479,7 +478,7 @@ void EnsureShadowTests(const Mesh& mesh, const VertexGeometry& geom, const std::
 
 // ---- the reference evaluation (every call: info rebuilt, LDLT per pair) ----
 
-std::vector<LightSuggestion> EvaluateReference(const VertexGeometry& geom, const std::vector<PhotoSamples>& photos,
+std::vector<LightSuggestion> EvaluateReference(const VertexGeometry& geom, const SampleSet& photos,
                                                const std::vector<VertexModel>& model, const FitOptions& fo,
                                                const SamplerOptions& so, const PlannerOptions& po,
                                                const std::vector<Eigen::Vector3d>& cands,
@@ -493,21 +492,16 @@ std::vector<LightSuggestion> EvaluateReference(const VertexGeometry& geom, const
   std::vector<double> score(verts.size());
   const double inv_var = 1.0 / (po.noise_sigma * po.noise_sigma);
   const double cos_cone = std::cos(fo.specular_cone_deg * kDeg);
-  ParallelFor(verts.size(), [&](std::size_t b, std::size_t e) {
-    std::vector<VertexSample> samples;
-    for (std::size_t i = b; i < e; ++i) {
-      const int v = verts[i];
-      pp[i] = MakePlanParams(model[v], fo, po);
-      GatherVertexSamples(geom, photos, v, &samples);
-      Mat5 h = Mat5::Zero();
-      for (const auto& s : samples)
-        if (IsUsable(s) && s.n_dot_l > 0) AddSampleInfo(pp[i], s.n_dot_l, s.r_dot_e, s.light, inv_var, cos_cone, &h);
-      info[i] = h;
-      score[i] = Score(h, pp[i]);
-    }
+  photos.ForEachVertex(geom, &verts, [&](std::size_t i, const std::vector<VertexSample>& samples) {
+    pp[i] = MakePlanParams(model[verts[i]], fo, po);
+    Mat5 h = Mat5::Zero();
+    for (const auto& s : samples)
+      if (IsUsable(s) && s.n_dot_l > 0) AddSampleInfo(pp[i], s.n_dot_l, s.r_dot_e, s.light, inv_var, cos_cone, &h);
+    info[i] = h;
+    score[i] = Score(h, pp[i]);
   });
   const double cos_grazing = std::cos(so.grazing_light_deg * kDeg);
-  const Eigen::Vector3d light_rgb = photos.empty() ? Eigen::Vector3d::Ones() : photos.back().light_rgb;
+  const Eigen::Vector3d light_rgb = photos.empty() ? Eigen::Vector3d::Ones() : photos.LightRgb(photos.size() - 1);
   std::vector<LightSuggestion> all;
   for (std::size_t ci = 0; ci < cands.size(); ++ci) {
     const Eigen::Vector3d& c = cands[ci];
@@ -740,7 +734,7 @@ void VertexGains(const PlannerCache::State& st, std::size_t i, const std::vector
   for (std::size_t j = 0; j < n; ++j) out[(*idx_buf)[j]] = (*gain_buf)[j];
 }
 
-std::vector<LightSuggestion> EvaluateIncremental(const VertexGeometry& geom, const std::vector<PhotoSamples>& photos,
+std::vector<LightSuggestion> EvaluateIncremental(const VertexGeometry& geom, const SampleSet& photos,
                                                  const std::vector<VertexModel>& model, const FitOptions& fo,
                                                  const SamplerOptions& so, const PlannerOptions& po,
                                                  const std::vector<Eigen::Vector3d>& cands,
@@ -750,7 +744,7 @@ std::vector<LightSuggestion> EvaluateIncremental(const VertexGeometry& geom, con
   const double inv_var = 1.0 / (po.noise_sigma * po.noise_sigma);
   const double cos_cone = std::cos(fo.specular_cone_deg * kDeg);
   const double cos_grazing = std::cos(so.grazing_light_deg * kDeg);
-  const Eigen::Vector3d light_rgb = photos.empty() ? Eigen::Vector3d::Ones() : photos.back().light_rgb;
+  const Eigen::Vector3d light_rgb = photos.empty() ? Eigen::Vector3d::Ones() : photos.LightRgb(photos.size() - 1);
 
   // The candidates lighting each vertex (from the shadow tests and the grazing limit).
   if (!st->pairs_valid || st->pairs_cos_grazing != cos_grazing) {
@@ -767,12 +761,14 @@ std::vector<LightSuggestion> EvaluateIncremental(const VertexGeometry& geom, con
     st->pairs_cos_grazing = cos_grazing;
     st->info_valid.assign(nv, 0);
     st->folded.clear();
+    st->folded_flags.clear();
     st->contrib.clear();
   }
   // The vertex state is for these vertices (a new selection or geometry drops it).
   if (st->info_valid.size() != nv) {
     st->info_valid.assign(nv, 0);
     st->folded.clear();
+    st->folded_flags.clear();
   }
   st->params.resize(nv);
   st->info.resize(nv);
@@ -780,20 +776,25 @@ std::vector<LightSuggestion> EvaluateIncremental(const VertexGeometry& geom, con
   // Photos: folded ones must be the same, else everything is refolded.
   std::vector<PlannerCache::State::PhotoKey> keys(photos.size());
   for (std::size_t p = 0; p < photos.size(); ++p)
-    keys[p] = {photos[p].light_dir_world, photos[p].light_rgb, photos[p].flags.data(), photos[p].flags.size()};
+    keys[p] = {photos.LightDirWorld(p), photos.LightRgb(p), photos.PhotoId(p)};
   bool prefix = st->folded.size() <= keys.size();
   for (std::size_t p = 0; prefix && p < st->folded.size(); ++p) prefix = st->folded[p] == keys[p];
   if (!prefix) {
     std::fill(st->info_valid.begin(), st->info_valid.end(), 0);
     st->folded.clear();
+    st->folded_flags.clear();
   }
   // The information itself depends on the noise and the specular cone.
   if (st->key_inv_var != inv_var || st->key_cos_cone != cos_cone) {
     std::fill(st->info_valid.begin(), st->info_valid.end(), 0);
     st->folded.clear();
+    st->folded_flags.clear();
     st->contrib.clear();
   }
   const std::size_t first_new = st->folded.size();
+  // The new photos' flags at the evaluated vertices (the only per-vertex data folded).
+  st->folded_flags.resize(photos.size());
+  for (std::size_t p = first_new; p < photos.size(); ++p) photos.Flags(p, st->vertices, &st->folded_flags[p]);
   // Gains kept per entry when they fit; valid while the evaluation key holds.
   const bool keep = st->cand.size() <= kMaxKeptPairs;
   if (keep) {
@@ -826,12 +827,12 @@ std::vector<LightSuggestion> EvaluateIncremental(const VertexGeometry& geom, con
       const Eigen::Vector3d& nrm = geom.normal_world[v];
       const Eigen::Vector3d& ev = geom.view_dir_world[v];
       for (std::size_t p = from; p < photos.size(); ++p) {
-        const PhotoSamples& ps = photos[p];
-        if ((ps.flags[v] & kSampleUnusable) != 0) continue;
-        const double nl = nrm.dot(ps.light_dir_world);
+        if ((st->folded_flags[p][i] & kSampleUnusable) != 0) continue;
+        const Eigen::Vector3d& light_dir_world = photos.LightDirWorld(p);
+        const double nl = nrm.dot(light_dir_world);
         if (!(nl > 0)) continue;
-        const double re = Reflect(ps.light_dir_world, nrm).dot(ev);
-        AddSampleInfo5(st->params[i], nl, re, ps.light_rgb, inv_var, cos_cone, &st->info[i]);
+        const double re = Reflect(light_dir_world, nrm).dot(ev);
+        AddSampleInfo5(st->params[i], nl, re, photos.LightRgb(p), inv_var, cos_cone, &st->info[i]);
         changed = true;
       }
       if (changed) st->score[i] = Score5(st->info[i], st->params[i]);
@@ -930,13 +931,13 @@ BinKey WantedBin(int v, const VertexModel& m, const Camera& camera, const Vertex
 }
 
 std::vector<LightSuggestion> SeedBins(const Camera& camera, const VertexGeometry& geom,
-                                      const std::vector<PhotoSamples>& photos, const std::vector<VertexModel>& model,
+                                      const SampleSet& photos, const std::vector<VertexModel>& model,
                                       const FitOptions& fo, const PlannerOptions& po,
                                       const std::vector<Eigen::Vector3d>& cands, const std::vector<int>& verts,
                                       const std::vector<double>& area, double visible_area,
                                       PlannerCache::State* st) {
   std::vector<Eigen::Vector3d> used;
-  for (const auto& p : photos) used.push_back(camera.RtiFromLightDirWorld(p.light_dir_world));
+  for (std::size_t p = 0; p < photos.size(); ++p) used.push_back(camera.RtiFromLightDirWorld(photos.LightDirWorld(p)));
   const int bands = std::max(1, static_cast<int>(std::ceil(90.0 / po.bin_size_deg)));
   std::vector<LightSuggestion> all;
   auto emit = [&](double bin_area, const Eigen::Vector3d& sum) {
@@ -1061,7 +1062,7 @@ std::vector<LightSuggestion> SeedBins(const Camera& camera, const VertexGeometry
 }  // namespace
 
 PlanResult SuggestLights(const Mesh& mesh, const Camera& camera, const VertexGeometry& geom,
-                         const std::vector<PhotoSamples>& photos, const std::vector<VertexModel>& model,
+                         const SampleSet& photos, const std::vector<VertexModel>& model,
                          const FitOptions& fo, const SamplerOptions& so, const PlannerOptions& po,
                          PlannerCache* cache) {
   po.Check();

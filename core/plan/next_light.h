@@ -127,7 +127,7 @@ class PlannerCache {
 // (optional; one per session) the candidates' shadow tests are computed once per
 // session and, with PlannerEvaluation::kIncremental, only what changed is evaluated.
 PlanResult SuggestLights(const Mesh& mesh, const Camera& camera, const VertexGeometry& geom,
-                         const std::vector<PhotoSamples>& photos, const std::vector<VertexModel>& model,
+                         const SampleSet& photos, const std::vector<VertexModel>& model,
                          const FitOptions& fit_options, const SamplerOptions& sampler_options,
                          const PlannerOptions& options, PlannerCache* cache = nullptr);
 
