@@ -1,4 +1,5 @@
 #include "core/plan/next_light.h"
+#include "core/fit/sample_store.h"
 
 #include <gtest/gtest.h>
 
@@ -220,7 +221,7 @@ TEST(SuggestLights, IncrementalEvaluationMatchesTheReference) {
     for (PlannerOptions* o : {&po, &top3}) o->max_plan_vertices = c.max_plan_vertices;
     PlannerCache inc_cache, ref_cache;
     // Both plans; returns how many vertices the first incremental call evaluated.
-    auto plans = [&](const std::vector<PhotoSamples>& photos, const std::string& what) {
+    auto plans = [&](const SampleSet& photos, const std::string& what) {
       int evaluated = -1;
       for (PlannerOptions o : {po, top3}) {
         o.evaluation = PlannerEvaluation::kReference;
@@ -253,16 +254,34 @@ TEST(SuggestLights, IncrementalEvaluationMatchesTheReference) {
     fitter.Converge();
     plans(fitter.Photos(), "converged");
     // A photo removed (fewer photos than folded: every vertex refolded).
-    std::vector<PhotoSamples> fewer = fitter.Photos();
+    ASSERT_NE(fitter.Photos().Floats(), nullptr);  // no backend: the Fitter keeps float photos
+    std::vector<PhotoSamples> fewer = *fitter.Photos().Floats();
     fewer.erase(fewer.begin() + 2);
     plans(fewer, "a photo removed");
     // The lamp's colour changes (it weighs every candidate's sample).
-    std::vector<PhotoSamples> tinted = fitter.Photos();
+    std::vector<PhotoSamples> tinted = *fitter.Photos().Floats();
     tinted.back().light_rgb = Eigen::Vector3d(0.9, 0.8, 1.1);
     plans(tinted, "another lamp colour");
     // Another noise level (it scales every sample's information).
     po.noise_sigma = top3.noise_sigma = 0.02;
     plans(fitter.Photos(), "another noise level");
+    // The same photos in the compact store (as the float backends keep them, here all
+    // spilled to disk): the planner reads only flags and lights, so the same plans.
+    SampleStoreOptions so;
+    so.spill = SpillPolicy::kAlways;
+    SampleStore store(so);
+    store.Reset(fitter.GetMesh().NumVertices());
+    for (const PhotoSamples& ps : *fitter.Photos().Floats()) store.Append(ps);
+    PlannerCache store_cache;
+    for (PlannerOptions o : {po, top3}) {
+      o.evaluation = PlannerEvaluation::kReference;
+      const PlanResult ref = SuggestLights(fitter.GetMesh(), fitter.GetCamera(), fitter.Geometry(), fitter.Photos(),
+                                           fitter.Model(), fo.fit, fo.sampler, o);
+      o.evaluation = PlannerEvaluation::kIncremental;
+      const PlanResult inc = SuggestLights(fitter.GetMesh(), fitter.GetCamera(), fitter.Geometry(), store,
+                                           fitter.Model(), fo.fit, fo.sampler, o, &store_cache);
+      ExpectSamePlans(ref, inc, "from the spilled store");
+    }
   }
 }
 
