@@ -89,4 +89,48 @@ Json AlignResultToJson(const AlignResult& r) {
               {"levels", levels}};
 }
 
+AlignRequest AlignRequestFromJson(const Json& j, const std::string& what) {
+  if (!j.is_object()) throw CodedInputError("invalid_input", what + ": expected a JSON object");
+  ObjectReader r(j, what);
+  AlignRequest req;
+  if (!r.Has("pairs")) throw CodedInputError("invalid_input", r.Path("pairs") + ": required (the clicked pairs)");
+  req.pairs = PairsFromJson(Json{{"version", 1}, {"pairs", r.Raw("pairs")}}, what);
+  const bool has_photo = r.Has("photo"), has_capture = r.Has("capture");
+  if (has_photo == has_capture)
+    throw CodedInputError("invalid_input", what + ": give exactly one of \"photo\" (a stored photo's number) and "
+                                                  "\"capture\" (a light request for a fresh frame)");
+  if (has_photo) {
+    const Json& p = r.Raw("photo");
+    if (!p.is_number_integer() || p.get<long long>() < 0 || p.get<long long>() > 1000000000LL)
+      throw CodedInputError("invalid_input", r.Path("photo") + ": expected a photo number (a non-negative integer)");
+    req.photo = static_cast<int>(p.get<long long>());
+  } else {
+    req.capture = LightRequestFromJson(r.Raw("capture"), r.Path("capture"), false);
+  }
+  if (r.Has("initial_camera")) {
+    const Json& c = r.Raw("initial_camera");
+    if (c.is_string() && c == "session") req.initial = AlignInitialCamera::kSession;
+    else if (c.is_string() && c == "none") req.initial = AlignInitialCamera::kNone;
+    else if (c.is_object()) {
+      req.initial = AlignInitialCamera::kGiven;
+      req.camera = CameraFromJson(c, r.Path("initial_camera"));
+    } else {
+      throw CodedInputError("invalid_input", r.Path("initial_camera") + ": expected \"session\", \"none\" or a camera object");
+    }
+  }
+  const std::string focal = r.String("focal", "estimate");
+  if (focal != "estimate" && focal != "fixed")
+    throw CodedInputError("invalid_input", r.Path("focal") + ": must be \"estimate\" or \"fixed\" (got \"" + focal + "\")");
+  req.fix_focal = focal == "fixed";
+  if (req.fix_focal && req.initial == AlignInitialCamera::kNone)
+    throw CodedInputError("invalid_input", r.Path("focal") + ": \"fixed\" needs an initial camera (its focal length is kept)");
+  const std::string refine = r.String("refine", "mc");
+  if (refine == "mc") req.refine = AlignRefinement::kMutualCorrespondences;
+  else if (refine == "mi") req.refine = AlignRefinement::kMutualInformation;
+  else if (refine == "none") req.refine = AlignRefinement::kNone;
+  else throw CodedInputError("invalid_input", r.Path("refine") + ": must be \"mc\", \"mi\" or \"none\" (got \"" + refine + "\")");
+  r.Finish();
+  return req;
+}
+
 }  // namespace glint::proto

@@ -4,9 +4,11 @@
 //                                        {"point": [x, y, z], "pixel": [x, y]}, ...]}
 // Each pair names a mesh vertex (index in the file's order) or a world point, never
 // both; pixels use the camera convention (integer = pixel centre). Unknown keys are errors.
+#include <optional>
 #include <vector>
 
 #include "core/align/align.h"
+#include "proto/api_json.h"
 #include "proto/strict_json.h"
 
 namespace glint::proto {
@@ -21,5 +23,23 @@ void WritePairsFile(const std::string& path, const std::vector<ClickedPair>& pai
 //  "pairs": [{"residual_clicks_px", "loo_residual_px", "residual_final_px", "outlier"}],
 //  "renderer", "evaluations", "levels": [{"width", "height", "mi_start", "mi_end", "evaluations"}]}
 Json AlignResultToJson(const AlignResult& result);
+
+// The daemon's POST /api/v1/sessions/{id}/align body:
+//   {"pairs": [{"vertex": 812, "pixel": [x, y]}, ...],     (the pairs of pairs.json)
+//    "photo": 3 | "capture": {"light_dir_rti": [x, y, z]},  (a stored photo, or a fresh frame; exactly one)
+//    "initial_camera"?: "session" (default) | "none" | {camera.json},
+//    "focal"?: "estimate" (default) | "fixed",   "refine"?: "mc" (default) | "mi" | "none"}
+// Strict: unknown keys are CodedInputError "unknown_key"; other faults "invalid_input".
+enum class AlignInitialCamera { kSession, kNone, kGiven };
+struct AlignRequest {
+  std::vector<ClickedPair> pairs;
+  std::optional<int> photo;                           // a stored photo's number
+  std::optional<LightRequest> capture;                // or a fresh capture under this light
+  AlignInitialCamera initial = AlignInitialCamera::kSession;
+  std::optional<Camera> camera;                       // with kGiven
+  bool fix_focal = false;                             // keep the initial camera's focal length
+  AlignRefinement refine = AlignRefinement::kMutualCorrespondences;
+};
+AlignRequest AlignRequestFromJson(const Json& j, const std::string& what);
 
 }  // namespace glint::proto

@@ -41,6 +41,31 @@ void CheckMeshProjects(const Mesh& mesh, const Camera& camera, double min_fracti
 // The centre of the valid vertices' bounding box (the refinement's pivot).
 Eigen::Vector3d MeshCenter(const Mesh& mesh);
 
+// The first half of AlignMeshToPhoto, without renders (fast): the pairs resolved and
+// checked, the clicks' camera with per-pair residuals, and the check that the mesh
+// projects into the photo. AlignInputError (with its AlignProblem) for bad pairs.
+struct AlignStart {
+  std::vector<Eigen::Vector3d> points_world;  // per pair
+  std::vector<Eigen::Vector2d> pixels;        // per pair
+  PoseInit init;                              // the clicks' camera and residuals
+};
+AlignStart StartAlignment(const Mesh& mesh, int width, int height, const std::vector<ClickedPair>& pairs,
+                          const std::optional<Camera>& initial, const AlignOptions& options);
+// The second half: the refinement from `start` (`monitor` sees every render and may
+// cancel: AlignCancelled).
+AlignResult FinishAlignment(const Mesh& mesh, const Photo& photo, const AlignStart& start, AlignRenderer& renderer,
+                            const AlignOptions& options, const RefineMonitor& monitor = {});
+
+// The vertex a person means by clicking `pixel` of the mesh seen by `camera`: the
+// visible face there, its corner nearest to the point hit. nullopt on background.
+struct VertexPick {
+  int vertex = -1;                                      // mesh vertex index
+  Eigen::Vector3d point_world = Eigen::Vector3d::Zero();  // its position
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();        // where it projects
+  double distance_px = 0;                                // from the clicked pixel to that projection
+};
+std::optional<VertexPick> PickVertex(const Mesh& mesh, const Camera& camera, const Eigen::Vector2d& pixel);
+
 // Aligns `mesh` to `photo` from clicked pairs (`initial`, when given, supplies the
 // principal point, and the focal length when it is not estimated). `renderer` renders
 // the mesh for the refinement (MakeCpuAlignRenderer, or the GL one).

@@ -4,12 +4,24 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <sstream>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 
 #include "core/util/error.h"
 
 namespace glint {
+
+// GLINT_CHECK_INPUT with the problem's kind (AlignInputError).
+#define ALIGN_CHECK(cond, problem, stream_expr)                          \
+  do {                                                                  \
+    if (!(cond)) {                                                      \
+      std::ostringstream align_error_stream_;                           \
+      align_error_stream_ << stream_expr;                               \
+      throw ::glint::AlignInputError(problem, align_error_stream_.str()); \
+    }                                                                   \
+  } while (false)
+
 namespace {
 
 struct PoseFit {
@@ -154,14 +166,14 @@ std::vector<Eigen::Vector3d> ResolvePairPoints(const Mesh& mesh, const std::vect
   for (std::size_t i = 0; i < pairs.size(); ++i) {
     const ClickedPair& p = pairs[i];
     if (p.vertex >= 0) {
-      GLINT_CHECK_INPUT(p.vertex < mesh.NumVertices(), "pair " << i << ": vertex " << p.vertex << " is out of range (the mesh has "
+      ALIGN_CHECK(p.vertex < mesh.NumVertices(), AlignProblem::kVertexOutOfRange, "pair " << i << ": vertex " << p.vertex << " is out of range (the mesh has "
                                                                << mesh.NumVertices() << " vertices)");
       const Eigen::Vector3d x = mesh.positions[p.vertex].cast<double>();
-      GLINT_CHECK_INPUT(x.allFinite(), "pair " << i << ": vertex " << p.vertex << " has a non-finite position");
+      ALIGN_CHECK(x.allFinite(), AlignProblem::kVertexOutOfRange, "pair " << i << ": vertex " << p.vertex << " has a non-finite position");
       pts.push_back(x);
     } else {
-      GLINT_CHECK_INPUT(p.vertex == -1, "pair " << i << ": vertex index " << p.vertex << " is negative");
-      GLINT_CHECK_INPUT(p.point_world.allFinite(), "pair " << i << ": point is not finite");
+      ALIGN_CHECK(p.vertex == -1, AlignProblem::kVertexOutOfRange, "pair " << i << ": vertex index " << p.vertex << " is negative");
+      ALIGN_CHECK(p.point_world.allFinite(), AlignProblem::kNotFinite, "pair " << i << ": point is not finite");
       pts.push_back(p.point_world);
     }
   }
@@ -197,40 +209,40 @@ PoseInit InitialisePose(const std::vector<Eigen::Vector3d>& points_world, const 
   GLINT_CHECK_INPUT(width > 0 && height > 0, "pose init: photo size " << width << "x" << height << " is empty");
   if (initial) {
     initial->Check();
-    GLINT_CHECK_INPUT(initial->model == CameraModel::kPinhole, "initial camera: alignment needs a pinhole camera");
-    GLINT_CHECK_INPUT(initial->width == width && initial->height == height,
+    ALIGN_CHECK(initial->model == CameraModel::kPinhole, AlignProblem::kCameraMismatch, "initial camera: alignment needs a pinhole camera");
+    ALIGN_CHECK(initial->width == width && initial->height == height, AlignProblem::kCameraMismatch,
                       "initial camera: " << initial->width << "x" << initial->height << " differs from the photo's "
                                          << width << "x" << height);
   }
   const int n = static_cast<int>(points_world.size());
   const bool can_estimate = options.estimate_focal && n >= options.min_pairs_with_focal;
   if (!initial) {
-    GLINT_CHECK_INPUT(n >= options.min_pairs_with_focal,
+    ALIGN_CHECK(n >= options.min_pairs_with_focal, AlignProblem::kTooFewPairs,
                       "too few pairs: " << n << " given, " << options.min_pairs_with_focal
                                         << " needed to find the pose and focal length (or give an initial camera and at least "
                                         << options.min_pairs_pose_only << ")");
   } else {
-    GLINT_CHECK_INPUT(n >= options.min_pairs_pose_only,
+    ALIGN_CHECK(n >= options.min_pairs_pose_only, AlignProblem::kTooFewPairs,
                       "too few pairs: " << n << " given, at least " << options.min_pairs_pose_only << " needed for the pose");
   }
   Camera bounds;
   bounds.width = width;
   bounds.height = height;
   for (int i = 0; i < n; ++i) {
-    GLINT_CHECK_INPUT(pixels[i].allFinite(), "pair " << i << ": pixel is not finite");
-    GLINT_CHECK_INPUT(bounds.InImage(pixels[i]), "pair " << i << ": pixel (" << pixels[i].x() << ", " << pixels[i].y()
+    ALIGN_CHECK(pixels[i].allFinite(), AlignProblem::kNotFinite, "pair " << i << ": pixel is not finite");
+    ALIGN_CHECK(bounds.InImage(pixels[i]), AlignProblem::kPixelOutsideImage, "pair " << i << ": pixel (" << pixels[i].x() << ", " << pixels[i].y()
                                                          << ") is outside the " << width << "x" << height << " photo");
-    GLINT_CHECK_INPUT(points_world[i].allFinite(), "pair " << i << ": point is not finite");
+    ALIGN_CHECK(points_world[i].allFinite(), AlignProblem::kNotFinite, "pair " << i << ": point is not finite");
   }
   double scale = 0;
   for (int i = 0; i < n; ++i) scale = std::max(scale, (points_world[i] - points_world[0]).norm());
   for (int i = 0; i < n; ++i)
     for (int j = i + 1; j < n; ++j)
-      GLINT_CHECK_INPUT((points_world[i] - points_world[j]).norm() > 1e-9 * std::max(scale, 1e-30),
+      ALIGN_CHECK((points_world[i] - points_world[j]).norm() > 1e-9 * std::max(scale, 1e-30), AlignProblem::kRepeatedPoint,
                         "pairs " << i << " and " << j << " name the same 3-D point");
-  GLINT_CHECK_INPUT(SpreadRatio<3>(points_world) >= options.min_spread_ratio,
+  ALIGN_CHECK(SpreadRatio<3>(points_world) >= options.min_spread_ratio, AlignProblem::kCollinearPoints,
                     "the pairs' 3-D points are collinear (or nearly): click points spread over the object, not along a line");
-  GLINT_CHECK_INPUT(SpreadRatio<2>(pixels) >= options.min_spread_ratio,
+  ALIGN_CHECK(SpreadRatio<2>(pixels) >= options.min_spread_ratio, AlignProblem::kCollinearPixels,
                     "the clicked pixels are collinear (or nearly): click points spread over the photo, not along a line");
 
   const double cx = initial ? initial->cx : 0.5 * (width - 1);
@@ -264,7 +276,7 @@ PoseInit InitialisePose(const std::vector<Eigen::Vector3d>& points_world, const 
   double f = 0;
   PoseFit pose;
   fit_subset(use, initial ? initial->fx : 0.0, &f, &pose);  // without initial, the focal is always estimated here
-  GLINT_CHECK_INPUT(std::isfinite(pose.rms),
+  ALIGN_CHECK(std::isfinite(pose.rms), AlignProblem::kNoCameraFits,
                     "no camera fits the pairs with every clicked point in front of it (check that the pairs name this mesh's "
                     "points and this photo's pixels)");
   PoseInit out;
@@ -313,6 +325,9 @@ PoseInit InitialisePose(const std::vector<Eigen::Vector3d>& points_world, const 
       active[worst] = 0;
       ++outliers;
       loo_residuals(active, &loo, &rms_without);
+      // The kept pairs' leave-one-out residuals, now without the wrong click pulling.
+      for (int i = 0; i < n; ++i)
+        if (active[i]) out.pairs[i].loo_residual_px = loo[i];
     }
     if (options.refit_without_outliers && outliers > 0) {
       double f2 = 0;
@@ -328,7 +343,7 @@ PoseInit InitialisePose(const std::vector<Eigen::Vector3d>& points_world, const 
   for (int i = 0; i < n; ++i) out.pairs[i].residual_px = r[i];
   out.rms_px = RmsResidual(r, use);
   out.pairs_used = static_cast<int>(std::count(use.begin(), use.end(), 1));
-  GLINT_CHECK_INPUT(std::isfinite(out.rms_px), "the fitted camera puts a clicked point behind it (inconsistent pairs)");
+  ALIGN_CHECK(std::isfinite(out.rms_px), AlignProblem::kNoCameraFits, "the fitted camera puts a clicked point behind it (inconsistent pairs)");
   out.camera.Check();
   return out;
 }

@@ -8,8 +8,34 @@
 
 #include "core/camera/camera.h"
 #include "core/mesh/mesh.h"
+#include "core/util/error.h"
 
 namespace glint {
+
+// What is wrong with a set of clicked pairs (the daemon turns each into a stable error
+// code; the CLI prints the message).
+enum class AlignProblem {
+  kTooFewPairs,          // fewer pairs than the pose (or pose and focal length) needs
+  kVertexOutOfRange,     // a vertex index beyond the mesh, or a vertex without a finite position
+  kPixelOutsideImage,    // a clicked pixel outside the photo
+  kNotFinite,            // a NaN/Inf point or pixel
+  kRepeatedPoint,        // two pairs name the same 3-D point
+  kCollinearPoints,      // the 3-D points lie on a line
+  kCollinearPixels,      // the clicked pixels lie on a line
+  kNoCameraFits,         // no camera puts every clicked point in front of it
+  kMeshNotInPhoto,       // the mesh does not project into the photo with the clicks' camera
+  kCameraMismatch,       // the initial camera is not pinhole or not the photo's size
+};
+
+// Bad clicked pairs: an InputError that also says which problem it is.
+class AlignInputError : public InputError {
+ public:
+  AlignInputError(AlignProblem problem, const std::string& message) : InputError(message), problem_(problem) {}
+  AlignProblem Problem() const { return problem_; }
+
+ private:
+  AlignProblem problem_;
+};
 
 // One clicked pair. Either `vertex` (an index into the mesh) or `point_world`.
 struct ClickedPair {
@@ -40,7 +66,8 @@ struct PoseInitOptions {
 
 struct PairResidual {
   double residual_px = 0;            // |projection - click| with the fitted camera
-  double loo_residual_px = 0;        // the same with the camera fitted without this pair (0 when not computed)
+  double loo_residual_px = 0;        // the same with the camera fitted without this pair, and (for kept pairs)
+                                     // without the flagged ones (0 when not computed)
   bool outlier = false;              // flagged as a likely wrong click (excluded from the fit when refit)
 };
 

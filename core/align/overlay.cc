@@ -50,6 +50,28 @@ cv::Mat MeshEdgeMask(const Mesh& mesh, const Camera& camera, const OverlayOption
   return edges;
 }
 
+cv::Mat MeshViewImage(const Mesh& mesh, const Camera& camera) {
+  const GBuffer g = RenderCameraGBuffer(mesh, camera);
+  cv::Mat out(g.height, g.width, CV_8UC3, cv::Scalar(60, 30, 20));
+  const Eigen::Matrix3d r = camera.RotationCamFromWorld();
+  for (int y = 0; y < g.height; ++y) {
+    auto* o = out.ptr<cv::Vec3b>(y);
+    for (int x = 0; x < g.width; ++x) {
+      const int f = g.FaceAt(x, y);
+      if (f < 0) continue;
+      const auto& t = mesh.faces[f];
+      const Eigen::Vector3d a = mesh.positions[t[0]].cast<double>(), b = mesh.positions[t[1]].cast<double>(),
+                            c = mesh.positions[t[2]].cast<double>();
+      const Eigen::Vector3d n = r * (b - a).cross(c - a).normalized();
+      const Eigen::Vector3d p = camera.CamFromWorld((a + b + c) / 3.0);
+      const double cosine = std::abs(n.dot(p.normalized()));
+      const auto v = cv::saturate_cast<uint8_t>(40.0 + 200.0 * (std::isfinite(cosine) ? cosine : 0.0));
+      o[x] = cv::Vec3b(v, v, v);
+    }
+  }
+  return out;
+}
+
 cv::Mat AlignmentOverlay(const Mesh& mesh, const Camera& camera, const cv::Mat& photo_rgb_linear,
                          const std::vector<Eigen::Vector3d>& pair_points_world,
                          const std::vector<Eigen::Vector2d>& pair_pixels, const std::vector<PairResidual>& pair_flags,

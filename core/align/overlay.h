@@ -25,6 +25,11 @@ cv::Mat AlignmentOverlay(const Mesh& mesh, const Camera& camera, const cv::Mat& 
                          const std::vector<Eigen::Vector2d>& pair_pixels, const std::vector<PairResidual>& pair_flags,
                          const OverlayOptions& options = {});
 
+// The mesh alone as `camera` sees it, for a person to click vertices on: 8-bit BGR,
+// grey shaded by the angle between the face and the view ray (headlight), over a dark
+// blue background; same size as the camera.
+cv::Mat MeshViewImage(const Mesh& mesh, const Camera& camera);
+
 // The edge mask alone (CV_8U, 255 on edges) of the mesh seen by the camera.
 cv::Mat MeshEdgeMask(const Mesh& mesh, const Camera& camera, const OverlayOptions& options = {});
 

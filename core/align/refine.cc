@@ -110,8 +110,15 @@ double MutualInformationAt(AlignRenderer& renderer, const Camera& camera, const 
   return AlignmentMutualInformation(renderer.Render(c, options.supersample), l.grey, l.unusable, options.mi);
 }
 
+int MaxRefineEvaluations(const RefineOptions& options, int levels_run) {
+  if (options.method == AlignRefinement::kNone) return 1;
+  // Per level: the start MI, the objective at the start, each restart's budget, the end MI;
+  // then the first and the last MI at the finest level.
+  return 2 + levels_run * (3 + (options.restarts + 1) * options.evaluations_per_level);
+}
+
 RefineResult RefineCamera(AlignRenderer& renderer, const Camera& initial, const RefineInput& input,
-                          const RefineOptions& options) {
+                          const RefineOptions& options, const RefineMonitor& monitor) {
   options.Check();
   initial.Check();
   GLINT_CHECK_INPUT(initial.model == CameraModel::kPinhole, "align: the camera must be pinhole");
@@ -132,10 +139,17 @@ RefineResult RefineCamera(AlignRenderer& renderer, const Camera& initial, const 
     sizes.push_back(s);
   }
   const Level finest_level = MakeLevel(grey, input.unusable, finest);
+  RefineProgress progress;
+  progress.levels = static_cast<int>(sizes.size());
+  progress.max_evaluations = MaxRefineEvaluations(options, progress.levels);
   auto mi_at = [&](const Camera& cam, const Level& level) {
     const Camera c = ResizedCamera(cam, level.grey.cols, level.grey.rows);
     ++res.evaluations;
-    return AlignmentMutualInformation(renderer.Render(c, options.supersample), level.grey, level.unusable, options.mi);
+    const double mi =
+        AlignmentMutualInformation(renderer.Render(c, options.supersample), level.grey, level.unusable, options.mi);
+    progress.evaluations = res.evaluations;
+    if (monitor && !monitor(progress)) throw AlignCancelled();
+    return mi;
   };
   res.mi_initial = mi_at(initial, finest_level);
   res.mi_final = res.mi_initial;
@@ -144,6 +158,7 @@ RefineResult RefineCamera(AlignRenderer& renderer, const Camera& initial, const 
   const int dims = options.refine_focal ? 7 : 6;
   Camera current = initial;
   for (std::size_t li = 0; li < sizes.size(); ++li) {
+    progress.level = static_cast<int>(li);
     const Level level = MakeLevel(grey, input.unusable, sizes[li]);
     PoseParam param;
     param.initial = current;

@@ -5,7 +5,9 @@
 // reprojection error small, over the 6 pose parameters and the focal length, with
 // Nelder-Mead on a coarse-to-fine image pyramid.
 #include <Eigen/Core>
+#include <functional>
 #include <opencv2/core.hpp>
+#include <stdexcept>
 #include <vector>
 
 #include "core/align/align_render.h"
@@ -64,9 +66,28 @@ struct RefineInput {
   Eigen::Vector3d object_center_world = Eigen::Vector3d::Zero();  // rotations pivot here
 };
 
+// Where a refinement is, reported after every render.
+struct RefineProgress {
+  int level = 0;                       // pyramid level being refined (0 = coarsest)
+  int levels = 0;                      // levels that will run
+  int evaluations = 0;                 // renders so far
+  int max_evaluations = 0;             // the budget over all levels (an upper bound)
+};
+// Called after every render; returning false stops the refinement (RefineCamera then
+// throws AlignCancelled).
+using RefineMonitor = std::function<bool(const RefineProgress&)>;
+
+class AlignCancelled : public std::runtime_error {
+ public:
+  AlignCancelled() : std::runtime_error("the alignment was cancelled") {}
+};
+
+// The renders RefineCamera makes at most with these options (for progress bars).
+int MaxRefineEvaluations(const RefineOptions& options, int levels_run);
+
 // Refines `initial` (pinhole, the photo's size). `renderer` renders the mesh.
 RefineResult RefineCamera(AlignRenderer& renderer, const Camera& initial, const RefineInput& input,
-                          const RefineOptions& options);
+                          const RefineOptions& options, const RefineMonitor& monitor = {});
 
 // The MI of the photo (full resolution, reduced to max_working_width) and a render at `camera`.
 double MutualInformationAt(AlignRenderer& renderer, const Camera& camera, const RefineInput& input,

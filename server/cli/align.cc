@@ -137,8 +137,22 @@ int RunAlign(const std::vector<std::string>& argv, std::ostream& out, std::ostre
 
 int RunBenchAlign(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   Args args(argv, {"scenes", "seeds", "clicks", "width", "height", "click-noise", "renderer", "feature", "relief",
-                   "wrong-clicks", "weight"},
+                   "wrong-clicks", "weight", "levels", "evaluations", "max-width", "restarts", "methods"},
             {});
+  std::vector<AlignRefinement> methods;
+  {
+    std::stringstream ss(args.Get("methods", "none,mi,mc"));
+    std::string m;
+    while (std::getline(ss, m, ',')) methods.push_back(ParseRefinement(m));
+    GLINT_CHECK_INPUT(!methods.empty() && methods.front() == AlignRefinement::kNone,
+                      "--methods must start with none (the clicks' camera is every row's reference)");
+  }
+  AlignOptions base;
+  base.refine.levels = args.GetInt("levels", base.refine.levels);
+  base.refine.evaluations_per_level = args.GetInt("evaluations", base.refine.evaluations_per_level);
+  base.refine.max_working_width = args.GetInt("max-width", base.refine.max_working_width);
+  base.refine.restarts = args.GetInt("restarts", base.refine.restarts);
+  base.Check();
   const int seeds = args.GetInt("seeds", 5);
   const int width = args.GetInt("width", 320), height = args.GetInt("height", 240);
   GLINT_CHECK_INPUT(seeds >= 1, "--seeds must be >= 1");
@@ -158,12 +172,16 @@ int RunBenchAlign(const std::vector<std::string>& argv, std::ostream& out, std::
       << width << "x" << height << " shaded photos (Phong, cast shadows, 1% noise), " << args.GetInt("clicks", 8)
       << " clicks with " << args.GetDouble("click-noise", 3.0) << " px noise per axis, " << args.GetInt("wrong-clicks", 0)
       << " wrong clicks, " << seeds << " seeds; errors as median (max) over seeds; held-out: RMS reprojection of 300 "
-      << "visible vertices not clicked\n\n"
+      << "visible vertices not clicked; refinement: " << base.refine.levels << " levels, "
+      << base.refine.evaluations_per_level << " evaluations per level and restart, " << base.refine.restarts
+      << " restarts, finest level at most " << base.refine.max_working_width << " px wide; renderer "
+      << args.Get("renderer", "cpu") << "\n\n"
       << "| scene | camera | rotation (deg) | centre (% of distance) | focal (%) | held-out RMS (px) | s per photo |\n"
       << "|---|---|---|---|---|---|---|\n";
   for (AlignScene scene : scenes) {
     const Mesh mesh = AlignSceneMesh(scene, SharedDataDir(), args.Get("relief", "bear"));
     RendererSetup rs = MakeRenderer(mesh, feature, ParseRenderBackend(args.Get("renderer", "cpu")), err);
+    err << AlignSceneName(scene) << ": renderer " << rs.renderer->Name() << "\n";
     struct Acc {
       std::vector<double> rot, ctr, foc, px, sec;
       void Add(const CameraErrors& e, double s) {
@@ -184,9 +202,8 @@ int RunBenchAlign(const std::vector<std::string>& argv, std::ostream& out, std::
       co.click_noise_px = args.GetDouble("click-noise", 3.0);
       co.wrong_clicks = args.GetInt("wrong-clicks", 0);
       const AlignCase c = MakeAlignCase(mesh, co);
-      for (AlignRefinement m : {AlignRefinement::kNone, AlignRefinement::kMutualInformation,
-                                AlignRefinement::kMutualCorrespondences}) {
-        AlignOptions ao;
+      for (AlignRefinement m : methods) {
+        AlignOptions ao = base;
         ao.refine.method = m;
         ao.refine.mi.feature = feature;
         ao.refine.correspondence_weight = args.GetDouble("weight", ao.refine.correspondence_weight);
@@ -209,6 +226,7 @@ int RunBenchAlign(const std::vector<std::string>& argv, std::ostream& out, std::
     auto mx = [](const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); };
     auto cell = [&](const std::vector<double>& v, int d) { return Fixed(med(v), d) + " (" + Fixed(mx(v), d) + ")"; };
     for (const auto& [name, a] : rows) {
+      if (a.rot.empty()) continue;
       out << "| " << AlignSceneName(scene) << " (" << mesh.NumVertices() << " vertices) | " << name << " | "
           << cell(a.rot, 2) << " | " << cell(a.ctr, 2) << " | " << cell(a.foc, 2) << " | " << cell(a.px, 2) << " | "
           << (name == "perturbed start" ? std::string("-") : Fixed(med(a.sec), 1)) << " |\n";

@@ -41,6 +41,7 @@ void GlintdOptions::Check() const {
   GLINT_CHECK_INPUT(!bind_address.empty(), "bind_address: required");
   GLINT_CHECK_INPUT(port >= 0 && port <= 65535, "port: must be 0-65535 (got " << port << ")");
   GLINT_CHECK_INPUT(!data_dir.empty(), "data_dir: required");
+  align.Check();
   GLINT_CHECK_INPUT(max_photo_bytes >= 1024, "max_photo_mb: too small");
   GLINT_CHECK_INPUT(max_mesh_bytes >= 1024, "max_mesh_mb: too small");
   GLINT_CHECK_INPUT(http_threads >= 4 && http_threads <= 1024, "http_threads: must be 4-1024 (got " << http_threads << ")");
@@ -113,6 +114,13 @@ PixelFormat Format(const std::string& s, const std::string& what) {
 
 }  // namespace
 
+void AlignServiceOptions::Check() const {
+  GLINT_CHECK_INPUT(levels >= 1 && levels <= 8, "align.levels: must be in [1, 8] (got " << levels << ")");
+  GLINT_CHECK_INPUT(evaluations_per_level >= 10, "align.evaluations_per_level: must be >= 10 (got " << evaluations_per_level << ")");
+  GLINT_CHECK_INPUT(max_working_width >= 16, "align.max_working_width: must be >= 16 (got " << max_working_width << ")");
+  GLINT_CHECK_INPUT(restarts >= 0 && restarts <= 5, "align.restarts: must be in [0, 5] (got " << restarts << ")");
+}
+
 GlintdOptions OptionsFromJson(const proto::Json& j, const std::string& what, GlintdOptions o) {
   proto::ObjectReader r(j, what);
   o.bind_address = r.String("bind_address", o.bind_address);
@@ -128,6 +136,15 @@ GlintdOptions OptionsFromJson(const proto::Json& j, const std::string& what, Gli
   o.background_converge = r.Bool("background_converge", o.background_converge);
   if (r.Has("fit_backend")) o.fit_backend = ParseBackend(r.String("fit_backend"), r.Path("fit_backend"));
   o.event_keepalive_ms = r.Int("event_keepalive_ms", o.event_keepalive_ms);
+  if (r.Has("align")) {
+    proto::ObjectReader a(r.Raw("align"), r.Path("align"));
+    if (a.Has("renderer")) o.align.renderer = ParseBackend(a.String("renderer"), a.Path("renderer"));
+    o.align.levels = a.Int("levels", o.align.levels);
+    o.align.evaluations_per_level = a.Int("evaluations_per_level", o.align.evaluations_per_level);
+    o.align.max_working_width = a.Int("max_working_width", o.align.max_working_width);
+    o.align.restarts = a.Int("restarts", o.align.restarts);
+    a.Finish();
+  }
   if (r.Has("limits")) {
     proto::ObjectReader l(r.Raw("limits"), r.Path("limits"));
     if (l.Has("max_photo_mb")) o.max_photo_bytes = Megabytes(l.Number("max_photo_mb"), l.Path("max_photo_mb"));
@@ -202,6 +219,8 @@ The Glint capture daemon: sessions, photos, the live fit and the camera over HTT
   --planner-candidates N candidate directions of the uncertainty planner (default 160)
   --no-background-converge   fit only the bounded steps after each photo
   --backend cpu|gl|auto  where the fit runs (default cpu; gl/auto: an EGL context per session's fit thread)
+  --align-renderer gl|cpu|auto   alignment renders (default gl: GL whenever EGL gives a context, llvmpipe
+                         included, else the CPU; auto: GL on hardware only)
   --http-threads N       request threads (default 24; each open event stream holds one)
   --tokens LIST          role:token[:name],... (also GLINTD_TOKENS); roles viewer, operator, admin
   --read-requires-token  GETs need a token too (default: reads are open, changes need one)
@@ -215,7 +234,7 @@ GlintdOptions ParseGlintdArgs(const std::vector<std::string>& argv, const char* 
   cli::Args args(argv,
                  {"config", "bind", "port", "data-dir", "demo-scene", "web-dir", "camera", "camera-id", "pixel-format", "roi",
                   "exposure-us", "gain-db", "max-photo-mb", "max-mesh-mb", "min-free-mb", "planner",
-                  "planner-candidates", "http-threads", "tokens", "backend"},
+                  "planner-candidates", "http-threads", "tokens", "backend", "align-renderer"},
                  {"help", "no-background-converge", "read-requires-token"});
   *help = args.Has("help");
   GlintdOptions o;
@@ -242,6 +261,7 @@ GlintdOptions ParseGlintdArgs(const std::vector<std::string>& argv, const char* 
   o.http_threads = args.GetInt("http-threads", o.http_threads);
   if (args.Has("no-background-converge")) o.background_converge = false;
   if (args.Has("backend")) o.fit_backend = ParseBackend(args.Get("backend"), "--backend");
+  if (args.Has("align-renderer")) o.align.renderer = ParseBackend(args.Get("align-renderer"), "--align-renderer");
   if (args.Has("read-requires-token")) o.auth.read_requires_token = true;
   if (args.Has("tokens"))
     for (auto& t : ParseTokenList(args.Get("tokens"), "--tokens")) o.auth.tokens.push_back(t);

@@ -33,6 +33,18 @@ struct AuthOptions {
   void Check() const;
 };
 
+// The daemon's alignment settings (issue 9): interactive, so coarser than the CLI's
+// defaults (measured in the README, "Aligning the mesh to the photo").
+struct AlignServiceOptions {
+  Backend renderer = Backend::kGl;      // kGl: GL whenever an EGL context can be made (llvmpipe too), else the CPU;
+                                        // kAuto: GL on hardware only; kCpu: the CPU rasteriser (default kGl)
+  int levels = 2;                       // pyramid levels (default 2; the CLI's 3)
+  int evaluations_per_level = 80;       // Nelder-Mead renders per level and restart (default 80; the CLI's 150)
+  int max_working_width = 320;          // finest level's width in pixels (default 320; the CLI's 480)
+  int restarts = 1;                     // Nelder-Mead restarts per level (default 1)
+  void Check() const;                   // InputError naming the bad field
+};
+
 struct GlintdOptions {
   std::string bind_address = "127.0.0.1";  // listen address; another one exposes the daemon to that network
   int port = 8321;                         // TCP port; 0: an ephemeral one (printed on stdout)
@@ -51,6 +63,7 @@ struct GlintdOptions {
   bool background_converge = true;         // converge the fit between photos
   Backend fit_backend = Backend::kCpu;     // where each session's robust fit runs (gl: its own EGL context on
                                            // the session's fit thread; a failure leaves the CPU running)
+  AlignServiceOptions align;               // mesh-to-photo alignment jobs
   int event_keepalive_ms = 15000;          // an event stream sends a comment this often when idle
   AuthOptions auth;
   void Check() const;                      // InputError naming the bad field

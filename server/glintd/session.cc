@@ -58,12 +58,14 @@ Session::Session(SessionStore* store, std::string id, SessionConfig config, Metr
   const std::string sphere_path = store_->SessionDir(id_) + "/sphere.json";
   if (fs::exists(sphere_path))
     sphere_ = proto::SphereRecordFromJson(proto::ParseJson(ReadFileBytes(sphere_path), sphere_path), sphere_path);
+  const std::string adoption_path = store_->SessionDir(id_) + "/alignment.json";
+  if (fs::exists(adoption_path)) adoption_ = proto::ParseJson(ReadFileBytes(adoption_path), adoption_path);
   std::vector<SessionStore::StoredPhoto> stored = store_->ReadPhotos(id_, &replay_problems_);
   std::lock_guard<std::mutex> lock(mu_);
   if (mesh_ && camera_) {
     StartFitLocked();
     replay_total_ = static_cast<int>(stored.size());
-    replay_thread_ = std::thread([this, stored] { Replay(stored); });
+    replay_thread_ = std::thread([this, stored] { Replay(stored, false); });
   } else {
     photos_ = stored;  // kept and listed, fitted once the session is complete
   }
@@ -95,10 +97,17 @@ Photo Session::DecodeForFit(const cv::Mat& image, int bit_depth, const std::stri
   return PhotoFromImage(image, config_.photo, what);
 }
 
-void Session::Replay(std::vector<SessionStore::StoredPhoto> photos) {
+void Session::Replay(std::vector<SessionStore::StoredPhoto> photos, bool listed) {
+  auto still_listed = [&](int number) {  // mu_ held
+    return std::any_of(photos_.begin(), photos_.end(), [&](const auto& p) { return p.record.number == number; });
+  };
   for (auto& sp : photos) {
     if (stop_) return;
     const std::string what = sp.image_path;
+    if (listed && !sp.record.Fittable()) {
+      ++replay_done_;
+      continue;
+    }
     if (!sp.record.Fittable()) {  // flagged: listed, not fitted, until the user gives its direction
       std::lock_guard<std::mutex> lock(mu_);
       photos_.push_back(sp);
@@ -123,8 +132,19 @@ void Session::Replay(std::vector<SessionStore::StoredPhoto> photos) {
       std::shared_future<int> f;
       {
         std::lock_guard<std::mutex> lock(mu_);
+        if (listed) {
+          // The record may have changed (a light override) or the photo gone since the copy.
+          auto cur = std::find_if(photos_.begin(), photos_.end(),
+                                  [&](const auto& p) { return p.record.number == sp.record.number; });
+          if (!still_listed(sp.record.number) || !cur->record.Fittable() ||
+              std::find(fit_order_.begin(), fit_order_.end(), sp.record.number) != fit_order_.end()) {
+            ++replay_done_;
+            continue;
+          }
+          light.dir_rti = cur->record.light_dir_rti;
+        }
         f = fit_->AddPhoto(std::move(photo), light).share();
-        photos_.push_back(sp);
+        if (!listed) photos_.push_back(sp);
         std::sort(photos_.begin(), photos_.end(), [](const auto& a, const auto& b) {
           return a.record.number < b.record.number;
         });
@@ -144,7 +164,7 @@ void Session::Replay(std::vector<SessionStore::StoredPhoto> photos) {
     } catch (const std::exception& e) {
       std::lock_guard<std::mutex> lock(mu_);
       replay_problems_.push_back(what + ": " + e.what() + " (kept on disk, not fitted)");
-      photos_.push_back(sp);
+      if (!listed) photos_.push_back(sp);
       std::sort(photos_.begin(), photos_.end(), [](const auto& a, const auto& b) {
         return a.record.number < b.record.number;
       });
@@ -432,6 +452,70 @@ bool Session::RemovePhoto(int number, std::shared_future<void>* fit_future) {
   return true;
 }
 
+proto::Json Session::AdoptCamera(const Camera& camera, proto::Json provenance) {
+  camera.Check();
+  std::unique_lock<std::mutex> lock(mu_);
+  if (!mesh_ || !camera_ || !fit_)
+    throw proto::CodedInputError("session_not_ready", "session " + id_ + " has no mesh and camera to align");
+  if (replay_done_ < replay_total_)
+    throw proto::CodedInputError("session_not_ready", "session " + id_ + " is still replaying its photos (" +
+                                                          std::to_string(replay_done_.load()) + " of " +
+                                                          std::to_string(replay_total_.load()) + "); adopt once it is ready");
+  if (camera.width != camera_->width || camera.height != camera_->height)
+    throw proto::CodedInputError("camera_mismatch", "camera: " + std::to_string(camera.width) + "x" +
+                                                        std::to_string(camera.height) + " but the session's photos are " +
+                                                        std::to_string(camera_->width) + "x" +
+                                                        std::to_string(camera_->height));
+  // Durable first: the previous camera under a new name, then camera.json, then the record.
+  int k = 1;
+  while (fs::exists(store_->SessionDir(id_) + "/camera.before-align-" + std::to_string(k) + ".json")) ++k;
+  const std::string previous = "camera.before-align-" + std::to_string(k) + ".json";
+  store_->WriteSessionFile(id_, previous, proto::CameraToJson(*camera_).dump(2) + "\n");
+  store_->WriteCamera(id_, camera);
+  provenance["adopted_utc"] = UtcNow();
+  provenance["previous_camera_file"] = previous;
+  provenance["camera"] = proto::CameraToJson(camera);
+  store_->WriteSessionFile(id_, "alignment.json", provenance.dump(2) + "\n");
+  adoption_ = provenance;
+  camera_ = camera;
+  // Refit every stored photo with the new camera: a new fit, fed from disk.
+  if (replay_thread_.joinable()) replay_thread_.join();  // finished: replay_done_ == replay_total_
+  fit_.reset();
+  pending_adds_.clear();
+  pending_removes_.clear();
+  fit_order_.clear();
+  last_coverage_ = {-1, -1, -1, -1};
+  StartFitLocked();
+  std::vector<SessionStore::StoredPhoto> photos = photos_;
+  replay_done_ = 0;
+  replay_total_ = static_cast<int>(photos.size());
+  replay_thread_ = std::thread([this, photos] { Replay(photos, true); });
+  proto::Json ev = provenance;
+  ev["session"] = id_;
+  events_.Publish("camera_adopted", ev);
+  return provenance;
+}
+
+proto::Json Session::Adoption() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return adoption_;
+}
+
+void Session::SetAlignment(std::shared_ptr<void> job) {
+  std::lock_guard<std::mutex> lock(mu_);
+  alignment_ = std::move(job);
+}
+
+std::shared_ptr<void> Session::Alignment() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return alignment_;
+}
+
+int Session::NextAlignmentId() {
+  std::lock_guard<std::mutex> lock(mu_);
+  return next_alignment_id_++;
+}
+
 std::vector<SessionStore::StoredPhoto> Session::Photos() const {
   std::lock_guard<std::mutex> lock(mu_);
   return photos_;
@@ -503,6 +587,7 @@ proto::Json Session::ToJson() const {
   for (const auto& p : photos_) flagged += !p.record.Fittable();
   j["num_flagged"] = flagged;
   j["sphere"] = sphere_ ? proto::SphereRecordToJson(*sphere_) : proto::Json();
+  j["alignment"] = adoption_;
   j["replay"] = proto::Json{{"done", replay_done_.load()}, {"total", replay_total_.load()},
                             {"problems", replay_problems_}};
   if (fit_) {

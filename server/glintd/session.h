@@ -98,6 +98,22 @@ class Session {
   // Moves a photo into removed/ and refits without it. false when there is no such photo.
   bool RemovePhoto(int number, std::shared_future<void>* fit = nullptr);
 
+  // Adopts an aligned camera (issue 9) as the session's camera, durably: the previous
+  // camera is kept as camera.before-align-K.json, camera.json is replaced, `provenance`
+  // (which alignment, its figures) is written to alignment.json; then every stored photo
+  // is refitted with the new camera in the background (state kReplaying, as after a
+  // restart, which reads the new camera.json). CodedInputError "session_not_ready"
+  // without a mesh or while photos are being replayed, "camera_mismatch" for a camera
+  // of another size. Returns the adoption record.
+  proto::Json AdoptCamera(const Camera& camera, proto::Json provenance);
+  // The last adoption record (alignment.json), null when none.
+  proto::Json Adoption() const;
+
+  // The session's latest alignment job (server/glintd/align_service.h), kept opaque here.
+  void SetAlignment(std::shared_ptr<void> job);
+  std::shared_ptr<void> Alignment() const;
+  int NextAlignmentId();
+
   std::vector<SessionStore::StoredPhoto> Photos() const;
   std::optional<SessionStore::StoredPhoto> FindPhoto(int number) const;
 
@@ -119,7 +135,9 @@ class Session {
 
  private:
   void StartFitLocked();  // mu_ held; mesh_ and camera_ set
-  void Replay(std::vector<SessionStore::StoredPhoto> photos);
+  // Feeds stored photos into the fit. `listed`: they are in photos_ already (a refit
+  // after adoption): a photo removed meanwhile is skipped.
+  void Replay(std::vector<SessionStore::StoredPhoto> photos, bool listed);
   void OnSnapshot(const FitSnapshot& s);
   void StoreSphereLocked(const proto::SphereRecord& rec);
   void DetectLightLocked(const Photo& photo, const std::string& name, proto::PhotoRecord* rec) const;
@@ -142,6 +160,9 @@ class Session {
   std::vector<std::shared_future<int>> pending_adds_;
   std::vector<std::shared_future<void>> pending_removes_;
   std::vector<std::string> replay_problems_;
+  proto::Json adoption_;                           // alignment.json, null when none
+  std::shared_ptr<void> alignment_;                // the latest AlignJob
+  int next_alignment_id_ = 1;
   int next_number_ = 0;
   std::atomic<int> replay_total_{0}, replay_done_{0};
   std::atomic<bool> stop_{false};

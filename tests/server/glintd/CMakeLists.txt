@@ -20,3 +20,5 @@ gtest_discover_tests(glintd_aravis_session_test DISCOVERY_TIMEOUT 60
   PROPERTIES RESOURCE_LOCK gige_fake_camera TIMEOUT 180)
 # The chrome sphere in the daemon: lights detected from captures, flagged photos, overrides.
 glint_add_test(glintd_server_sphere_test SRCS server_sphere_test.cc DEPS glint_glintd glint_sim glint_calib PkgConfig::HTTPLIB)
+# Mesh-to-photo alignment in the daemon: clicked pairs, the background job, overlay, adoption, restart.
+glint_add_test(glintd_server_align_test SRCS server_align_test.cc DEPS glint_glintd glint_align glint_sim glint_proto PkgConfig::HTTPLIB)
