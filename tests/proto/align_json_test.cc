@@ -79,5 +79,53 @@ TEST(AlignResultJson, HasTheCameraAndTheFigures) {
   EXPECT_EQ(CameraFromJson(j["camera"]).fx, r.camera.fx);
 }
 
+std::string RequestError(const std::string& text, std::string* code = nullptr) {
+  try {
+    AlignRequestFromJson(ParseJson(text, "request"), "request");
+  } catch (const CodedInputError& e) {
+    if (code) *code = e.code();
+    return e.what();
+  } catch (const InputError& e) {
+    if (code) *code = "";
+    return e.what();
+  }
+  return "";
+}
+
+TEST(AlignRequestJson, ReadsPairsPhotoCameraAndChoices) {
+  const AlignRequest r = AlignRequestFromJson(ParseJson(R"({"pairs": [{"vertex": 3, "pixel": [1, 2]}], "photo": 4,
+      "focal": "fixed", "refine": "mi"})", "r"), "r");
+  ASSERT_EQ(r.pairs.size(), 1u);
+  EXPECT_EQ(r.pairs[0].vertex, 3);
+  EXPECT_EQ(r.photo, 4);
+  EXPECT_FALSE(r.capture);
+  EXPECT_EQ(r.initial, AlignInitialCamera::kSession);
+  EXPECT_TRUE(r.fix_focal);
+  EXPECT_EQ(r.refine, AlignRefinement::kMutualInformation);
+  const AlignRequest c = AlignRequestFromJson(ParseJson(R"({"pairs": [], "capture": {"light_dir_rti": [0, 0, 1]},
+      "initial_camera": "none"})", "r"), "r");
+  EXPECT_FALSE(c.photo);
+  ASSERT_TRUE(c.capture);
+  EXPECT_EQ(c.initial, AlignInitialCamera::kNone);
+  EXPECT_EQ(c.refine, AlignRefinement::kMutualCorrespondences);
+}
+
+TEST(AlignRequestJson, StrictWithClearMessages) {
+  std::string code;
+  EXPECT_NE(RequestError(R"({"pairs": [], "photo": 1, "extra": 2})", &code).find("extra"), std::string::npos);
+  EXPECT_EQ(code, "unknown_key");
+  EXPECT_NE(RequestError(R"({"photo": 1})", &code).find("request.pairs: required"), std::string::npos);
+  EXPECT_EQ(code, "invalid_input");
+  EXPECT_NE(RequestError(R"({"pairs": []})").find("exactly one of"), std::string::npos);
+  EXPECT_NE(RequestError(R"({"pairs": [], "photo": 1.5})").find("request.photo"), std::string::npos);
+  EXPECT_NE(RequestError(R"({"pairs": [], "photo": 1, "refine": "x"})").find("request.refine"), std::string::npos);
+  EXPECT_NE(RequestError(R"({"pairs": [], "photo": 1, "initial_camera": 3})").find("request.initial_camera"), std::string::npos);
+  EXPECT_NE(RequestError(R"({"pairs": [], "photo": 1, "initial_camera": "none", "focal": "fixed"})").find("initial camera"),
+            std::string::npos);
+  EXPECT_NE(RequestError(R"({"pairs": [{"vertex": 1, "pixel": [1]}], "photo": 1})").find("request.pairs[0].pixel"),
+            std::string::npos);
+  EXPECT_NE(RequestError(R"([1, 2])").find("expected a JSON object"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace glint::proto

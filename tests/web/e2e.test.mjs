@@ -451,6 +451,81 @@ test('the live stream reconnects after the daemon restarts, and the session is s
   await ctx.close();
 });
 
+test('an operator aligns the mesh to a photo by clicked pairs, sees the overlay and adopts the camera', async () => {
+  const ctx = await newContext({ width: 1280, height: 800 }, OPERATOR);
+  const page = await openPage(ctx, `#session=${sessionId}`);
+  await page.waitForSelector('#role-state[data-role=operator]');
+  await page.waitForFunction(() => document.querySelector('#align-view').naturalWidth > 0 &&
+    document.querySelector('#align-photo').naturalWidth > 0, null, { timeout: 30000 });
+  const [W, H] = await page.$eval('#align-view', (i) => [i.naturalWidth, i.naturalHeight]);
+  // Points spread over the object; the demo session's camera took the photos, so each
+  // picked vertex lies at the same pixel in the photo: clicked 0.4 px off, the last
+  // one 30 px off (a wrong click). Clicks go to the images (Playwright scrolls them
+  // into view and checks nothing covers them), at positions in CSS pixels.
+  const targets = [[0.35, 0.35], [0.65, 0.35], [0.5, 0.5], [0.35, 0.65], [0.65, 0.65], [0.5, 0.27], [0.27, 0.5], [0.72, 0.52]];
+  for (let i = 0; i < targets.length; ++i) {
+    const view = await page.locator('#align-view').boundingBox();
+    await page.locator('#align-view').click({ position: { x: targets[i][0] * view.width, y: targets[i][1] * view.height } });
+    await page.waitForSelector('#align-view-box .align-marker.pending', { timeout: 15000 }).catch(async (e) => {
+      throw new Error(`no vertex picked at ${targets[i]}: ${await page.textContent('#toast')} (${e.message})`);
+    });
+    const px = (await page.getAttribute('#align-view-box .align-marker.pending', 'data-pixel')).split(',').map(Number);
+    const off = i === targets.length - 1 ? 30 : 0.4;
+    const photo = await page.locator('#align-photo').boundingBox();
+    await page.locator('#align-photo').click({ position: { x: (px[0] + 0.5 + off) / W * photo.width, y: (px[1] + 0.5) / H * photo.height } });
+    await page.waitForFunction((k) => document.querySelectorAll('#align-pairs li').length === k, i + 1);
+  }
+  assert.equal(await page.isDisabled('#align-adopt'), true, 'nothing to adopt before an alignment');
+  await page.click('#align-run');
+  // The clicks' camera and residuals come at once: the wrong click stands out.
+  await page.waitForSelector('#align-pairs li.outlier', { timeout: 30000 });
+  const flagged = await page.$$eval('#align-pairs li', (li) => li.map((x) => x.classList.contains('outlier')));
+  assert.deepEqual(flagged, targets.map((_, i) => i === targets.length - 1), 'only the wrong click is flagged');
+  await page.waitForSelector('#align-overlay-box:not([hidden])');
+  await page.waitForFunction(() => document.querySelector('#align-status').dataset.state === 'done', null, { timeout: 240000 });
+  await page.waitForFunction(() => document.querySelector('#align-overlay-box').dataset.state === 'done' &&
+    document.querySelector('#align-overlay').naturalWidth > 0);
+  const job = (await api('GET', `/sessions/${sessionId}/align`)).json.align;
+  assert.equal(job.state, 'done');
+  for (const [i, p] of job.pairs.entries()) {
+    if (i === targets.length - 1) assert.ok(p.outlier && p.residual_final_px > 20, `pair ${i}: ${JSON.stringify(p)}`);
+    else assert.ok(!p.outlier && p.residual_final_px < 2, `pair ${i} residual ${p.residual_final_px} px`);
+  }
+  assert.ok(job.reprojection_rms_px.final < 1.5, `pairs RMS ${job.reprojection_rms_px.final}`);
+  assert.match(await page.textContent('#align-pairs li:first-child'), /final \d+\.\d\d px/);
+  // The overlay shows the mesh's edges (green) over the photo.
+  const green = await page.$eval('#align-overlay', (img) => {
+    const c = document.createElement('canvas');
+    c.width = img.naturalWidth; c.height = img.naturalHeight;
+    const g = c.getContext('2d');
+    g.drawImage(img, 0, 0);
+    const d = g.getImageData(0, 0, c.width, c.height).data;
+    let n = 0;
+    for (let i = 0; i < d.length; i += 4) n += d[i] === 0 && d[i + 1] === 255 && d[i + 2] === 0;
+    return n;
+  });
+  assert.ok(green > 300, `edge pixels in the overlay: ${green}`);
+  console.log(`alignment: ${job.seconds.toFixed(1)} s on ${job.renderer}, pairs RMS ${job.reprojection_rms_px.clicks.toFixed(2)} -> ${job.reprojection_rms_px.final.toFixed(2)} px`);
+  await shot(page, '12-align-overlay');
+  await page.locator('#panel-align').screenshot({ path: path.join(opts.artifacts, '12-align-panel.png') });
+  // Adopt: the aligned camera becomes the session's and the photos are refitted.
+  await page.click('#align-adopt');
+  await page.waitForFunction(() => document.querySelector('#align-status').dataset.state === 'adopted', null, { timeout: 30000 });
+  const camera = (await api('GET', `/sessions/${sessionId}/camera`)).json;
+  assert.deepEqual(camera, job.camera);
+  const deadline = Date.now() + 120000;
+  let s;
+  do {
+    s = (await api('GET', `/sessions/${sessionId}`)).json;
+    if (s.state === 'ready' && s.fit && s.fit.num_photos === s.num_photos && s.fit.queue_depth === 0) break;
+    await new Promise((r) => setTimeout(r, 200));
+  } while (Date.now() < deadline);
+  assert.equal(s.state, 'ready');
+  assert.equal(s.alignment.alignment_id, job.id);
+  assert.equal(s.fit.num_photos, s.num_photos, 'every photo refitted with the adopted camera');
+  await ctx.close();
+});
+
 test('a full disk is shown as a storage problem, and the photo is refused whole', async () => {
   const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'glint-web-e2e-full-'));
   // The daemon keeps ~9.5 TB free: every photo is refused with 507, as on a full disk.

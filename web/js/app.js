@@ -4,6 +4,7 @@ import { EventStream } from './events.js';
 import { Dome, azEl } from './dome.js';
 import { parsePly } from './ply.js';
 import { RelightView } from './viewer.js';
+import { AlignPanel } from './align.js';
 
 const $ = (id) => document.getElementById(id);
 const api = new Api();
@@ -130,6 +131,7 @@ function updateControls() {
     a.setAttribute('download', state.id ? `${state.id}-${file}` : file);
   }
   $('relight-load').disabled = !hasFit || !relight.supported;
+  align.render();
   updateCaptureHint();
 }
 
@@ -181,6 +183,7 @@ async function openSession(id) {
   $('relight-empty').hidden = false;
   $('relight').removeAttribute('data-vertices');
   history.replaceState(null, '', id ? `#session=${encodeURIComponent(id)}` : '#');
+  align.open(id);
   renderPhotos();
   renderSuggestions();
   if (!id) { renderSession(); return; }
@@ -199,6 +202,7 @@ async function refreshAll() {
     state.photos = photos.photos;
     renderSession();
     renderPhotos();
+    align.sessionLoaded(session);
     clearTimeout(replayTimer);
     if (session.state === 'replaying') replayTimer = setTimeout(() => refreshSession().catch(() => {}), 1000);
     await Promise.all([refreshLights(), refreshSuggestions(true), refreshCoverage(true)]);
@@ -218,6 +222,7 @@ async function refreshSession() {
   const s = await api.session(id);
   if (id !== state.id) return;
   state.session = s;
+  align.sessionLoaded(s);
   if (s.state === 'replaying' || wasReplaying) {
     const { photos } = await api.photos(id);
     if (id !== state.id) return;
@@ -357,6 +362,7 @@ function renderPhotos() {
     return b;
   }));
   $('photos-meta').textContent = state.session ? `${state.photos.length} kept` : '';
+  align.photosChanged();
   if (!state.photos.length && !live.on) {
     $('frame-image').removeAttribute('src');
     $('frame-empty').hidden = false;
@@ -493,6 +499,13 @@ function onEvent(type, data) {
       break;
     case 'camera_error':
       setProblem('camera', `Camera: ${data.message}`);
+      break;
+    case 'align_started': case 'align_progress': case 'align_done': case 'align_failed': case 'align_cancelled':
+      align.onEvent(type, data);
+      break;
+    case 'camera_adopted':
+      toast('The session has a new camera: its photos are being refitted');
+      soon(() => refreshAll().catch(() => {}));
       break;
     case 'session_deleted':
       toast(`Session ${data.session} was deleted`, 'error');
@@ -668,6 +681,14 @@ async function createSession(form) {
 // --- wiring ------------------------------------------------------------------
 
 const dome = new Dome($('dome'), { onPick: (d) => pick(d) });
+const align = new AlignPanel(api, {
+  canChange: () => canChange(),
+  toast: (t, k) => toast(t, k),
+  reportError: (w, e) => reportError(w, e),
+  photos: () => state.photos,
+  selectedPhoto: () => state.selected,
+  onAdopted: () => { refreshSession().catch(() => {}); },
+});
 
 function wire() {
   $('capture').addEventListener('click', capture);

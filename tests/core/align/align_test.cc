@@ -95,5 +95,85 @@ TEST(CheckMeshProjects, CountsVerticesInsideTheImage) {
   EXPECT_THROW(CheckMeshProjects(s.mesh, behind, 0.02), InputError);
 }
 
+// Each kind of bad pairs is an AlignInputError naming its problem (the daemon's codes).
+TEST(StartAlignment, BadPairsSayWhichProblem) {
+  Scene s;
+  auto problem = [&](std::vector<ClickedPair> pairs, const std::optional<Camera>& initial = std::nullopt) {
+    try {
+      StartAlignment(s.mesh, s.photo.width(), s.photo.height(), pairs, initial, Fast());
+    } catch (const AlignInputError& e) {
+      return std::optional<AlignProblem>(e.Problem());
+    }
+    return std::optional<AlignProblem>();
+  };
+  EXPECT_EQ(problem(s.pairs), std::nullopt);
+  EXPECT_EQ(problem({s.pairs.begin(), s.pairs.begin() + 3}), AlignProblem::kTooFewPairs);
+  auto range = s.pairs;
+  range[1].vertex = s.mesh.NumVertices() + 5;
+  EXPECT_EQ(problem(range), AlignProblem::kVertexOutOfRange);
+  auto outside = s.pairs;
+  outside[3].pixel = Eigen::Vector2d(s.photo.width() + 3, 4);
+  EXPECT_EQ(problem(outside), AlignProblem::kPixelOutsideImage);
+  auto repeated = s.pairs;
+  repeated[5].vertex = repeated[2].vertex;
+  EXPECT_EQ(problem(repeated), AlignProblem::kRepeatedPoint);
+  std::vector<ClickedPair> line;
+  for (int i = 0; i < 7; ++i) {
+    ClickedPair c;
+    c.point_world = Eigen::Vector3d(-0.6 + 0.2 * i, 0.1, 0.9);
+    c.pixel = Eigen::Vector2d(20 + 12 * i, 30 + 7 * (i % 3));
+    line.push_back(c);
+  }
+  EXPECT_EQ(problem(line), AlignProblem::kCollinearPoints);
+  auto far = s.pairs;
+  for (auto& c : far) {
+    c.point_world = s.mesh.positions[c.vertex].cast<double>() + Eigen::Vector3d(50, 0, 0);
+    c.vertex = -1;
+  }
+  EXPECT_EQ(problem(far), AlignProblem::kMeshNotInPhoto);
+  Camera other = s.truth;
+  other.width = 100;
+  EXPECT_EQ(problem(s.pairs, other), AlignProblem::kCameraMismatch);
+}
+
+// StartAlignment then FinishAlignment is AlignMeshToPhoto; the monitor sees every
+// render, in order, and stops the refinement when it says so.
+TEST(FinishAlignment, SplitEqualsTheWholeAndTheMonitorCanCancel) {
+  Scene s;
+  auto r = MakeCpuAlignRenderer(s.mesh, s.ao);
+  const AlignResult whole = AlignMeshToPhoto(s.mesh, s.photo, s.pairs, std::nullopt, *r, Fast());
+  const AlignStart st = StartAlignment(s.mesh, s.photo.width(), s.photo.height(), s.pairs, std::nullopt, Fast());
+  int calls = 0, last = 0, max_evaluations = 0;
+  const AlignResult split = FinishAlignment(s.mesh, s.photo, st, *r, Fast(), [&](const RefineProgress& p) {
+    ++calls;
+    EXPECT_EQ(p.evaluations, last + 1);
+    last = p.evaluations;
+    max_evaluations = p.max_evaluations;
+    EXPECT_LT(p.level, p.levels);
+    return true;
+  });
+  EXPECT_EQ(split.camera.cam_from_world, whole.camera.cam_from_world);
+  EXPECT_EQ(split.mi_final, whole.mi_final);
+  EXPECT_EQ(calls, split.evaluations);
+  EXPECT_LE(split.evaluations, max_evaluations);
+  EXPECT_THROW(FinishAlignment(s.mesh, s.photo, st, *r, Fast(), [](const RefineProgress& p) { return p.evaluations < 5; }),
+               AlignCancelled);
+}
+
+TEST(PickVertex, NamesTheVisibleVertexUnderThePixel) {
+  Scene s;
+  int picked = 0;
+  for (const ClickedPair& c : s.pairs) {
+    const auto pick = PickVertex(s.mesh, s.truth, c.pixel + Eigen::Vector2d(0.3, -0.2));
+    ASSERT_TRUE(pick);
+    EXPECT_LT(pick->distance_px, 4.0);
+    EXPECT_NEAR((pick->pixel - *s.truth.ImgFromCam(s.truth.CamFromWorld(pick->point_world))).norm(), 0.0, 1e-9);
+    picked += pick->vertex == c.vertex;
+  }
+  EXPECT_GE(picked, static_cast<int>(s.pairs.size()) - 1);  // a click on a vertex names it
+  EXPECT_FALSE(PickVertex(s.mesh, s.truth, Eigen::Vector2d(0, 0)));    // background
+  EXPECT_FALSE(PickVertex(s.mesh, s.truth, Eigen::Vector2d(-5, 10)));  // outside
+}
+
 }  // namespace
 }  // namespace glint

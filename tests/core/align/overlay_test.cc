@@ -9,6 +9,19 @@
 namespace glint {
 namespace {
 
+TEST(MeshViewImage, ShadesTheMeshOverTheBackground) {
+  const Mesh sphere = MakeIcosphere(4, 1.0);
+  const Camera cam = LookAtCamera({0, 0, 5}, {0, 0, 0}, {0, 1, 0}, 120, 100, 40);
+  const cv::Mat v = MeshViewImage(sphere, cam);
+  ASSERT_EQ(v.type(), CV_8UC3);
+  ASSERT_EQ(v.cols, 120);
+  const cv::Vec3b centre = v.at<cv::Vec3b>(50, 60), rim = v.at<cv::Vec3b>(50, 60 + 18), corner = v.at<cv::Vec3b>(0, 0);
+  EXPECT_EQ(corner, cv::Vec3b(60, 30, 20));  // background
+  EXPECT_EQ(centre[0], centre[2]);            // grey
+  EXPECT_GT(centre[0], 220);                  // facing the camera: bright
+  EXPECT_LT(rim[0], centre[0]);               // towards the silhouette: darker
+}
+
 TEST(MeshEdgeMask, SphereSilhouetteIsARing) {
   const Mesh sphere = MakeIcosphere(4, 1.0);
   const Camera cam = LookAtCamera({0, 0, 5}, {0, 0, 0}, {0, 1, 0}, 120, 100, 40);

@@ -68,6 +68,15 @@ TEST(GlintdOptions, BadInputNamesTheField) {
   EXPECT_THROW(OptionsFromJson(proto::Json{{"auth", {{"tokens", {{{"token", "0123456789abcdefg"}, {"role", "root"}}}}}}},
                                "glintd.json"),
                InputError);
+  expect_error({"--align-renderer", "vulkan"}, nullptr, "--align-renderer");
+  EXPECT_EQ(ParseGlintdArgs({"--align-renderer", "cpu"}, nullptr, &help).align.renderer, Backend::kCpu);
+  EXPECT_THROW(OptionsFromJson(proto::Json{{"align", {{"levles", 2}}}}, "glintd.json"), InputError);
+  try {
+    OptionsFromJson(proto::Json{{"align", {{"levels", 0}}}}, "glintd.json").Check();
+    ADD_FAILURE() << "align.levels 0 accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("align.levels"), std::string::npos) << e.what();
+  }
   ParseGlintdArgs({"--help"}, nullptr, &help);
   EXPECT_TRUE(help);
   EXPECT_NE(std::string(GlintdUsage()).find("--data-dir"), std::string::npos);
@@ -85,6 +94,9 @@ TEST(GlintdOptions, TheExampleConfigParses) {
   o.Check();
   EXPECT_EQ(o.data_dir, "/var/lib/glintd");
   EXPECT_EQ(o.min_free_bytes, 512ull << 20);
+  EXPECT_EQ(o.align.renderer, Backend::kGl);
+  EXPECT_EQ(o.align.levels, 2);
+  EXPECT_EQ(o.align.evaluations_per_level, 80);
 }
 
 }  // namespace
