@@ -138,7 +138,9 @@ int RunAlign(const std::vector<std::string>& argv, std::ostream& out, std::ostre
 int RunBenchAlign(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   Args args(argv, {"scenes", "seeds", "clicks", "width", "height", "click-noise", "renderer", "feature", "relief",
                    "wrong-clicks", "weight", "levels", "evaluations", "max-width", "restarts", "methods"},
-            {});
+            {"focal-study"});
+  const bool focal_study = args.Has("focal-study");
+  std::ostringstream study;
   std::vector<AlignRefinement> methods;
   {
     std::stringstream ss(args.Get("methods", "none,mi,mc"));
@@ -214,6 +216,30 @@ int RunBenchAlign(const std::vector<std::string>& argv, std::ostream& out, std::
         } else {
           rows[m == AlignRefinement::kMutualInformation ? 2 : 3].second.Add(run.refined, run.seconds);
         }
+        if (focal_study && m == AlignRefinement::kMutualCorrespondences) {
+          // Is the focal error the objective's or the optimiser's? MI at the true camera
+          // against MI at the refined one, and the same refinement with the focal length
+          // fixed at the truth.
+          RefineInput in;
+          in.photo_rgb = c.photo.rgb;
+          in.unusable = c.photo.unusable;
+          const double mi_truth = MutualInformationAt(*rs.renderer, c.truth, in, ao.refine);
+          const double mi_refined = MutualInformationAt(*rs.renderer, run.result.camera, in, ao.refine);
+          AlignCase fixed = c;
+          fixed.initial.fx = c.truth.fx;
+          fixed.initial.fy = c.truth.fy;
+          AlignOptions af = ao;
+          af.init.estimate_focal = false;
+          af.refine.refine_focal = false;
+          const AlignRun rf = RunAlignCase(mesh, fixed, *rs.renderer, af);
+          const double mi_fixed = MutualInformationAt(*rs.renderer, rf.result.camera, in, ao.refine);
+          study << "| " << AlignSceneName(scene) << " | " << seed << " | " << Fixed(run.start.focal_pct, 2) << " | "
+                << Fixed(run.clicks.focal_pct, 2) << " | " << Fixed(run.refined.focal_pct, 2) << " | "
+                << Fixed(run.refined.center_pct, 2) << " | " << Fixed(run.refined.held_out_px, 2) << " | "
+                << Fixed(mi_truth, 4) << " | " << Fixed(mi_refined, 4) << " | " << Fixed(rf.refined.rotation_deg, 2)
+                << " | " << Fixed(rf.refined.center_pct, 2) << " | " << Fixed(rf.refined.held_out_px, 2) << " | "
+                << Fixed(mi_fixed, 4) << " |\n";
+        }
         err << AlignSceneName(scene) << " seed " << seed << " refine " << static_cast<int>(m) << ": rot "
             << Fixed(run.refined.rotation_deg, 3) << " deg, focal " << Fixed(run.refined.focal_pct, 2) << "%, held-out "
             << Fixed(run.refined.held_out_px, 2) << " px, " << Fixed(run.seconds, 1) << " s\n";
@@ -232,6 +258,13 @@ int RunBenchAlign(const std::vector<std::string>& argv, std::ostream& out, std::
           << (name == "perturbed start" ? std::string("-") : Fixed(med(a.sec), 1)) << " |\n";
     }
   }
+  if (focal_study)
+    out << "\nfocal study (Mutual Correspondences; MI in nats at the finest level; last four columns: the same "
+           "refinement with the focal length fixed at the truth)\n\n"
+        << "| scene | seed | focal err start (%) | clicks (%) | refined (%) | refined centre (% of distance) | refined "
+           "held-out (px) | MI at the truth | MI refined | fixed-focal rotation (deg) | fixed-focal centre (%) | "
+           "fixed-focal held-out (px) | MI fixed-focal |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+        << study.str();
   return 0;
 }
 
