@@ -237,7 +237,7 @@ struct GlintdServer::Impl {
   }
 
   std::shared_ptr<AlignJob> RequireAlignment(const Session& s) {
-    auto job = std::static_pointer_cast<AlignJob>(s.Alignment());
+    auto job = s.Alignment();
     if (!job)
       throw ApiError(404, "no_alignment", "session " + s.Id() + " has no alignment yet (POST .../align with clicked pairs)");
     return job;
@@ -939,7 +939,7 @@ struct GlintdServer::Impl {
       job->publish = [weak](const std::string& type, const Json& data) {
         if (auto locked = weak.lock()) locked->Events().Publish(type, data);
       };
-      if (auto previous = std::static_pointer_cast<AlignJob>(s->Alignment())) previous->cancel = true;
+      if (auto previous = s->Alignment()) previous->cancel = true;
       s->SetAlignment(job);
       const Json j = job->ToJson();
       s->Events().Publish("align_started", j);

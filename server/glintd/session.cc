@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "core/gpu/gl_backend.h"
+#include "server/glintd/align_service.h"
 #include "core/mesh/mesh_io.h"
 #include "core/util/error.h"
 #include "proto/camera_json.h"
@@ -501,12 +502,12 @@ proto::Json Session::Adoption() const {
   return adoption_;
 }
 
-void Session::SetAlignment(std::shared_ptr<void> job) {
+void Session::SetAlignment(std::shared_ptr<AlignJob> job) {
   std::lock_guard<std::mutex> lock(mu_);
   alignment_ = std::move(job);
 }
 
-std::shared_ptr<void> Session::Alignment() const {
+std::shared_ptr<AlignJob> Session::Alignment() const {
   std::lock_guard<std::mutex> lock(mu_);
   return alignment_;
 }

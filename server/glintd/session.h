@@ -23,6 +23,8 @@
 
 namespace glint::glintd {
 
+struct AlignJob;  // server/glintd/align_service.h
+
 struct SessionConfig {
   LiveFitOptions live;          // the fit, the planner and the background convergence
   PhotoOptions photo;           // decoding of stored photos
@@ -109,9 +111,9 @@ class Session {
   // The last adoption record (alignment.json), null when none.
   proto::Json Adoption() const;
 
-  // The session's latest alignment job (server/glintd/align_service.h), kept opaque here.
-  void SetAlignment(std::shared_ptr<void> job);
-  std::shared_ptr<void> Alignment() const;
+  // The session's latest alignment job (server/glintd/align_service.h); not stored.
+  void SetAlignment(std::shared_ptr<AlignJob> job);
+  std::shared_ptr<AlignJob> Alignment() const;
   int NextAlignmentId();
 
   std::vector<SessionStore::StoredPhoto> Photos() const;
@@ -161,7 +163,7 @@ class Session {
   std::vector<std::shared_future<void>> pending_removes_;
   std::vector<std::string> replay_problems_;
   proto::Json adoption_;                           // alignment.json, null when none
-  std::shared_ptr<void> alignment_;                // the latest AlignJob
+  std::shared_ptr<AlignJob> alignment_;            // the latest alignment
   int next_alignment_id_ = 1;
   int next_number_ = 0;
   std::atomic<int> replay_total_{0}, replay_done_{0};
