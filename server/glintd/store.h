@@ -6,6 +6,8 @@
 //   DATA/sessions/<id>/mesh.ply|mesh.obj   the mesh, as uploaded (or the demo scene's)
 //   DATA/sessions/<id>/scene.json          demo sessions: the scene the simulated camera renders
 //   DATA/sessions/<id>/sphere.json         the chrome sphere (proto::SphereRecord), once set
+//   DATA/sessions/<id>/alignment.json      the last adopted alignment (Session::AdoptCamera)
+//   DATA/sessions/<id>/camera.before-align-K.json   the camera each adoption replaced
 //   DATA/sessions/<id>/photos/0007.png     a photo, lossless (the uploaded bytes, or the camera's
 //                                          frame as 8/16-bit PNG)
 //   DATA/sessions/<id>/photos/0007.json    its record (proto::PhotoRecord); written last, so a
