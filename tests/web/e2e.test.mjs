@@ -408,7 +408,7 @@ test('the read-only view shows everything and refuses capture', async () => {
   await page.waitForFunction((k) => document.querySelectorAll('#photo-strip .thumb').length === k, opts.photos - 1);
   await page.waitForSelector('#coverage-image[src]');
   assert.equal(await page.textContent('#role-state'), 'read-only');
-  for (const sel of ['#capture', '#new-session', '#remove-photo', '#use-suggestion'])
+  for (const sel of ['#capture', '#new-session', '#remove-photo', '#use-suggestion', '#align-run', '#align-adopt'])
     assert.equal(await page.isDisabled(sel), true, `${sel} disabled`);
   await page.keyboard.press('Space');
   await page.waitForTimeout(500);
@@ -418,6 +418,7 @@ test('the read-only view shows everything and refuses capture', async () => {
   assert.equal(none, 401);
   assert.equal((await api('POST', `/sessions/${sessionId}/capture`, VIEWER, { light_dir_rti: [0, 0, 1] })).status, 403);
   assert.equal((await api('GET', `/sessions/${sessionId}/photos`)).json.photos.length, opts.photos - 1, 'nothing was captured');
+  assert.equal((await api('POST', `/sessions/${sessionId}/align`, VIEWER, { pairs: [], photo: 0 })).status, 403, 'viewers cannot align');
   await shot(page, '09-read-only');
   // A viewer's token: still read-only, and said so.
   const vctx = await newContext({ width: 800, height: 1280 }, VIEWER);
