@@ -2,9 +2,11 @@
 // Where the per-vertex robust fit runs. The CPU reference (core/fit) is always
 // built; core/gpu adds a GL backend (its own target) behind this interface, created
 // by the caller (the CLI, the daemon's GPU owner thread) and handed to the Fitter.
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "core/fit/sampler.h"
 #include "core/fit/samples.h"
 #include "core/fit/vertex_model.h"
 
@@ -31,6 +33,14 @@ class FitBackend {
   // when `warm`), at most max_steps LM steps each.
   virtual std::vector<VertexModel> Fit(const VertexGeometry& geom, const std::vector<PhotoSamples>& photos,
                                        const FitOptions& options, bool warm, int max_steps) = 0;
+  // Samples one photo on the backend as glint::SamplePhoto does (the same InputErrors,
+  // equal within tests/core/gpu/gl_sampler_test.cc's tolerance); `geom` is the one
+  // last given to SetGeometry. nullopt: not provided, the caller samples on the CPU.
+  virtual std::optional<PhotoSamples> SamplePhoto(const Mesh& /*mesh*/, const Camera& /*camera*/,
+                                                  const VertexGeometry& /*geom*/, const Photo& /*photo*/,
+                                                  const LightSpec& /*light*/, const SamplerOptions& /*options*/) {
+    return std::nullopt;
+  }
 };
 
 }  // namespace glint

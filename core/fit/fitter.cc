@@ -43,6 +43,10 @@ Fitter::Fitter(Mesh mesh, Camera camera, VertexGeometry geometry, FitterOptions 
 }
 
 PhotoSamples Fitter::SamplePhotoOnly(const Photo& photo, const LightSpec& light) const {
+  if (backend_) {  // the backend's own sampler where it has one (GL: rasterised shadow map)
+    std::optional<PhotoSamples> s = backend_->SamplePhoto(mesh_, camera_, geometry_, photo, light, options_.sampler);
+    if (s) return std::move(*s);
+  }
   return SamplePhoto(mesh_, camera_, geometry_, photo, light, options_.sampler);
 }
 

@@ -1,5 +1,6 @@
 #include "core/fit/sampler.h"
 
+#include <cassert>
 #include <cmath>
 #include <optional>
 
@@ -21,16 +22,17 @@ void SamplerOptions::Check() const {
   shadow.Check();
 }
 
-VertexGeometry ComputeVertexGeometry(const Mesh& mesh, const Camera& camera, const SamplerOptions& options) {
+VertexGeometry ProjectVertexGeometry(const Mesh& mesh, const Camera& camera, const std::vector<ScreenVertex>& sv,
+                                     const SamplerOptions& options, std::vector<DepthProbe>* probes) {
   options.Check();
   const int n = mesh.NumVertices();
+  assert(static_cast<int>(sv.size()) == n);
   VertexGeometry g;
   g.normal_world.resize(n);
   g.view_dir_world.resize(n);
   g.pixel.assign(n, Eigen::Vector2d(-1, -1));
   g.visible.assign(n, 0);
-  const std::vector<ScreenVertex> sv = ProjectVertices(mesh, camera);
-  const GBuffer gb = Rasterize(sv, mesh.faces, camera.width, camera.height, camera.model == CameraModel::kPinhole);
+  probes->assign(n, DepthProbe{});
   const double cos_view = CosDeg(options.grazing_view_deg);
   ParallelFor(n, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
@@ -49,12 +51,26 @@ VertexGeometry ComputeVertexGeometry(const Mesh& mesh, const Camera& camera, con
       const double footprint =
           camera.model == CameraModel::kPinhole ? sv[i].z / camera.fx : 1.0 / camera.pixels_per_unit;
       const double tan_view = std::sqrt(std::max(0.0, 1.0 - n_dot_e * n_dot_e)) / n_dot_e;
-      const double tol = options.depth_tolerance_px * footprint * (1.0 + tan_view);
+      (*probes)[i] = {x0, y0, sv[i].z, options.depth_tolerance_px * footprint * (1.0 + tan_view)};
+    }
+  });
+  return g;
+}
+
+VertexGeometry ComputeVertexGeometry(const Mesh& mesh, const Camera& camera, const SamplerOptions& options) {
+  const std::vector<ScreenVertex> sv = ProjectVertices(mesh, camera);
+  std::vector<DepthProbe> probes;
+  VertexGeometry g = ProjectVertexGeometry(mesh, camera, sv, options, &probes);
+  const GBuffer gb = Rasterize(sv, mesh.faces, camera.width, camera.height, camera.model == CameraModel::kPinhole);
+  ParallelFor(probes.size(), [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const DepthProbe& pr = probes[i];
+      if (pr.tolerance < 0) continue;
       bool seen = true;
       for (int dy = 0; dy <= 1 && seen; ++dy)
         for (int dx = 0; dx <= 1 && seen; ++dx) {
-          const float d = gb.DepthAt(x0 + dx, y0 + dy);
-          if (!(std::abs(d - sv[i].z) <= tol)) seen = false;
+          const float d = gb.DepthAt(pr.x0 + dx, pr.y0 + dy);
+          if (!(std::abs(d - pr.depth) <= pr.tolerance)) seen = false;
         }
       g.visible[i] = seen ? 1 : 0;
     }
@@ -62,9 +78,7 @@ VertexGeometry ComputeVertexGeometry(const Mesh& mesh, const Camera& camera, con
   return g;
 }
 
-PhotoSamples SamplePhoto(const Mesh& mesh, const Camera& camera, const VertexGeometry& geom, const Photo& photo,
-                         const LightSpec& light, const SamplerOptions& options) {
-  options.Check();
+PhotoSamples BeginPhotoSamples(const Camera& camera, const Photo& photo, const LightSpec& light, int num_vertices) {
   GLINT_CHECK_INPUT(photo.width() == camera.width && photo.height() == camera.height,
                     light.photo_path << ": photo is " << photo.width() << " x " << photo.height()
                                      << " but the camera is " << camera.width << " x " << camera.height);
@@ -73,9 +87,16 @@ PhotoSamples SamplePhoto(const Mesh& mesh, const Camera& camera, const VertexGeo
   ps.name = light.photo_path;
   ps.light_dir_world = camera.LightDirWorldFromRti(ValidateLightDir(light.dir_rti, light.photo_path));
   ps.light_rgb = light.Rgb();
+  ps.rgb.assign(num_vertices, Eigen::Vector3f::Zero());
+  ps.flags.assign(num_vertices, 0);
+  return ps;
+}
+
+PhotoSamples SamplePhoto(const Mesh& mesh, const Camera& camera, const VertexGeometry& geom, const Photo& photo,
+                         const LightSpec& light, const SamplerOptions& options) {
+  options.Check();
   const int n = mesh.NumVertices();
-  ps.rgb.assign(n, Eigen::Vector3f::Zero());
-  ps.flags.assign(n, 0);
+  PhotoSamples ps = BeginPhotoSamples(camera, photo, light, n);
   std::optional<ShadowMap> shadow;
   if (options.cast_shadows) shadow.emplace(mesh, ps.light_dir_world, options.shadow);
   const double cos_light = CosDeg(options.grazing_light_deg);

@@ -24,6 +24,24 @@ struct SamplerOptions {
 // rasterised mesh, grazing view, image bounds).
 VertexGeometry ComputeVertexGeometry(const Mesh& mesh, const Camera& camera, const SamplerOptions& options);
 
+// ComputeVertexGeometry's two halves, so core/gpu can test against its own rasterised
+// depth map. A vertex is visible when each of the camera depths at pixels (x0, y0) ..
+// (x0 + 1, y0 + 1) is within `tolerance` of `depth`.
+struct DepthProbe {
+  int x0 = 0, y0 = 0;     // top-left pixel of the 2x2 footprint
+  double depth = 0;       // the vertex's own depth along the view axis
+  double tolerance = -1;  // world units; < 0: not visible whatever the depth map says
+};
+// Normals, view directions and pixels of every vertex (`visible` all 0) and one probe
+// per vertex. `screen` = ProjectVertices(mesh, camera) (core/render/renderer.h).
+VertexGeometry ProjectVertexGeometry(const Mesh& mesh, const Camera& camera, const std::vector<ScreenVertex>& screen,
+                                     const SamplerOptions& options, std::vector<DepthProbe>* probes);
+
+// SamplePhoto's checks and header, shared with core/gpu's sampler: InputError (naming
+// `light.photo_path`) when the photo's size differs from the camera's or the light is
+// unusable; else the name, light direction and colour, and zeroed per-vertex arrays.
+PhotoSamples BeginPhotoSamples(const Camera& camera, const Photo& photo, const LightSpec& light, int num_vertices);
+
 // Samples one photo at every vertex (bilinear), with flags. The photo must have the
 // camera's size (InputError otherwise, naming `light.photo_path`).
 PhotoSamples SamplePhoto(const Mesh& mesh, const Camera& camera, const VertexGeometry& geom, const Photo& photo,

@@ -2,6 +2,7 @@
 
 #include "core/fit/simd_fitter.h"
 #include "core/gpu/gl_fitter.h"
+#include "core/gpu/gl_sampler.h"
 #include "core/util/error.h"
 
 namespace glint::gpu {
@@ -10,9 +11,31 @@ namespace {
 class GlBackend : public FitBackend {
  public:
   explicit GlBackend(std::unique_ptr<GlFitter> f) : f_(std::move(f)) {}
-  std::string Name() const override { return "gl (" + f_->Description() + ")"; }
+  std::string Name() const override {
+    return "gl (" + f_->Description() + ")" + (sampler_why_.empty() ? "" : "; sampling on the CPU: " + sampler_why_);
+  }
   void PrepareSamples(PhotoSamples* s) const override { QuantizeToHalf(s); }
-  void SetGeometry(const VertexGeometry& geom) override { f_->SetGeometry(geom); }
+  void SetGeometry(const VertexGeometry& geom) override {
+    f_->SetGeometry(geom);
+    sampler_scene_ = false;
+  }
+  // Photos are sampled on the fitter's context (core/gpu/gl_sampler.h); the mesh and
+  // geometry are uploaded on the first photo after SetGeometry.
+  std::optional<PhotoSamples> SamplePhoto(const Mesh& mesh, const Camera& camera, const VertexGeometry& geom,
+                                          const Photo& photo, const LightSpec& light,
+                                          const SamplerOptions& options) override {
+    if (!sampler_ && sampler_why_.empty()) {
+      sampler_ = GlSampler::Create(&f_->Context(), &sampler_why_);
+      if (!sampler_ && sampler_why_.empty()) sampler_why_ = "the GL sampler could not be made";
+    }
+    if (!sampler_) return std::nullopt;
+    if (!sampler_scene_) {
+      sampler_->SetMesh(mesh, camera);
+      sampler_->SetGeometry(geom);
+      sampler_scene_ = true;
+    }
+    return sampler_->SamplePhoto(photo, light, options);
+  }
   void AddPhotos(const std::vector<PhotoSamples>& photos, std::size_t first) override { f_->AddPhotos(photos, first); }
   std::vector<VertexModel> Fit(const VertexGeometry& geom, const std::vector<PhotoSamples>& photos,
                                const FitOptions& options, bool warm, int max_steps) override {
@@ -21,6 +44,9 @@ class GlBackend : public FitBackend {
 
  private:
   std::unique_ptr<GlFitter> f_;
+  std::unique_ptr<GlSampler> sampler_;
+  std::string sampler_why_;     // why photos are sampled on the CPU ("" while GL samples them)
+  bool sampler_scene_ = false;  // the sampler holds the mesh and geometry of the last SetGeometry
 };
 
 }  // namespace

@@ -3,11 +3,35 @@
 #include <epoxy/egl.h>
 #include <epoxy/gl.h>
 
+#include <map>
+#include <mutex>
 #include <sstream>
 #include <vector>
 
 namespace glint::gpu {
 namespace {
+
+// Contexts per EGL display. eglGetPlatformDisplayEXT hands every context of a platform
+// the same display, and eglTerminate is not reference counted: the last context of a
+// display terminates it, so destroying one context (a GL fit backend) leaves the
+// others (a sampler, an alignment renderer) working.
+std::mutex display_mu;
+std::map<EGLDisplay, int>& DisplayUsers() {
+  static std::map<EGLDisplay, int> users;
+  return users;
+}
+void RetainDisplay(EGLDisplay d) {
+  std::lock_guard<std::mutex> lock(display_mu);
+  ++DisplayUsers()[d];
+}
+// Terminates `d` unless another context uses it.
+void ReleaseDisplay(EGLDisplay d) {
+  std::lock_guard<std::mutex> lock(display_mu);
+  auto it = DisplayUsers().find(d);
+  if (it != DisplayUsers().end() && --it->second > 0) return;
+  if (it != DisplayUsers().end()) DisplayUsers().erase(it);
+  eglTerminate(d);
+}
 
 EGLContext MakeContext(EGLDisplay d, std::string* why) {
   EGLint major = 0, minor = 0;
@@ -15,7 +39,9 @@ EGLContext MakeContext(EGLDisplay d, std::string* why) {
     *why += "eglInitialize failed (0x" + std::to_string(eglGetError()) + "); ";
     return EGL_NO_CONTEXT;
   }
+  RetainDisplay(d);  // released by the failure paths below or ~GlContext
   if (!eglBindAPI(EGL_OPENGL_API)) {
+    ReleaseDisplay(d);
     *why += "eglBindAPI(OpenGL) failed; ";
     return EGL_NO_CONTEXT;
   }
@@ -28,20 +54,20 @@ EGLContext MakeContext(EGLDisplay d, std::string* why) {
   EGLContext c = eglCreateContext(d, n > 0 ? cfg : EGL_NO_CONFIG_KHR, EGL_NO_CONTEXT, ctx_attr);
   if (c == EGL_NO_CONTEXT) {
     *why += "no OpenGL 4.5 core context (0x" + std::to_string(eglGetError()) + "); ";
-    eglTerminate(d);
+    ReleaseDisplay(d);
     return EGL_NO_CONTEXT;
   }
   if (!eglMakeCurrent(d, EGL_NO_SURFACE, EGL_NO_SURFACE, c)) {
     *why += "eglMakeCurrent without a surface failed; ";
     eglDestroyContext(d, c);
-    eglTerminate(d);
+    ReleaseDisplay(d);
     return EGL_NO_CONTEXT;
   }
   if (epoxy_gl_version() < 45) {
     *why += "OpenGL " + std::to_string(epoxy_gl_version()) + " < 4.5; ";
     eglMakeCurrent(d, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
     eglDestroyContext(d, c);
-    eglTerminate(d);
+    ReleaseDisplay(d);
     return EGL_NO_CONTEXT;
   }
   return c;
@@ -99,7 +125,7 @@ GlContext::~GlContext() {
   if (context_) {
     eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
     eglDestroyContext(display_, context_);
-    eglTerminate(display_);
+    ReleaseDisplay(display_);
   }
 }
 

@@ -29,6 +29,8 @@ class GlFitter {
   ~GlFitter();
 
   const std::string& Description() const { return context_->Description(); }
+  // The fitter's context (core/gpu/gl_backend.cc samples photos on it too).
+  const GlContext& Context() const { return *context_; }
 
   // Sets the vertex geometry (and drops every photo).
   void SetGeometry(const VertexGeometry& geom);

@@ -86,34 +86,37 @@ Photo LoadPhoto(const std::string& path, const PhotoOptions& options) {
   return PhotoFromImage(img, options, path);
 }
 
+std::optional<BilinearFootprint> BilinearFootprintAt(int w, int h, const Eigen::Vector2d& px) {
+  // Range check before the int casts: a huge coordinate must not overflow them.
+  if (!px.allFinite() || px.x() < -1 || px.y() < -1 || px.x() > w || px.y() > h) return std::nullopt;
+  BilinearFootprint f;
+  f.x0 = static_cast<int>(std::floor(px.x()));
+  f.y0 = static_cast<int>(std::floor(px.y()));
+  const double fx = px.x() - f.x0, fy = px.y() - f.y0;
+  if (f.x0 < 0 || f.y0 < 0 || f.x0 + 1 >= w || f.y0 + 1 >= h) {
+    // On the last row/column accept an exact hit on the pixel centre.
+    if (f.x0 >= 0 && f.y0 >= 0 && f.x0 < w && f.y0 < h && fx == 0 && fy == 0) {
+      f.weight[0] = 1;
+      return f;
+    }
+    return std::nullopt;
+  }
+  const double wts[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
+  for (int k = 0; k < 4; ++k) f.weight[k] = static_cast<float>(wts[k]);
+  return f;
+}
+
 bool SampleBilinear(const Photo& photo, const Eigen::Vector2d& px, Eigen::Vector3f* rgb, uint8_t* pixel_flags) {
   *pixel_flags = 0;
-  // Range check before the int casts: a huge coordinate must not overflow them.
-  if (!px.allFinite() || px.x() < -1 || px.y() < -1 || px.x() > photo.width() || px.y() > photo.height())
-    return false;
-  const int x0 = static_cast<int>(std::floor(px.x()));
-  const int y0 = static_cast<int>(std::floor(px.y()));
-  const double fx = px.x() - x0, fy = px.y() - y0;
-  const int w = photo.width(), h = photo.height();
-  if (x0 < 0 || y0 < 0 || x0 + 1 >= w || y0 + 1 >= h) {
-    // On the last row/column accept an exact hit on the pixel centre.
-    if (x0 >= 0 && y0 >= 0 && x0 < w && y0 < h && fx == 0 && fy == 0) {
-      const auto& v = photo.rgb.at<cv::Vec3f>(y0, x0);
-      *pixel_flags = photo.unusable.at<uint8_t>(y0, x0);
-      *rgb = Eigen::Vector3f(v[0], v[1], v[2]);
-      return *pixel_flags == 0;
-    }
-    return false;
-  }
+  const std::optional<BilinearFootprint> f = BilinearFootprintAt(photo.width(), photo.height(), px);
+  if (!f) return false;
   Eigen::Vector3f acc = Eigen::Vector3f::Zero();
-  const double wts[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
-  const int xs[4] = {x0, x0 + 1, x0, x0 + 1};
-  const int ys[4] = {y0, y0, y0 + 1, y0 + 1};
   for (int k = 0; k < 4; ++k) {
-    if (wts[k] == 0) continue;
-    *pixel_flags |= photo.unusable.at<uint8_t>(ys[k], xs[k]);
-    const auto& v = photo.rgb.at<cv::Vec3f>(ys[k], xs[k]);
-    acc += static_cast<float>(wts[k]) * Eigen::Vector3f(v[0], v[1], v[2]);
+    if (f->weight[k] == 0) continue;
+    const int x = f->x0 + (k & 1), y = f->y0 + (k >> 1);
+    *pixel_flags |= photo.unusable.at<uint8_t>(y, x);
+    const auto& v = photo.rgb.at<cv::Vec3f>(y, x);
+    acc += f->weight[k] * Eigen::Vector3f(v[0], v[1], v[2]);
   }
   *rgb = acc;
   return *pixel_flags == 0;

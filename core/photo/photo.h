@@ -1,6 +1,7 @@
 #pragma once
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 
 namespace glint {
@@ -45,6 +46,17 @@ Photo LoadPhoto(const std::string& path, const PhotoOptions& options = {});
 // Converts an image already in memory (as cv::imread would return it: BGR order,
 // CV_8U/CV_16U/CV_32F, 1/3/4 channels). `what` names it in error messages.
 Photo PhotoFromImage(const cv::Mat& image, const PhotoOptions& options, const std::string& what);
+
+// The taps of a bilinear read at a pixel position (integer = pixel centre): pixel
+// (x0 + k % 2, y0 + k / 2) with weight[k]; a zero-weight tap is not read (it may lie
+// outside the image). nullopt when the 2x2 footprint leaves the image (an exact hit
+// on a pixel centre of the last row or column is one tap). Shared by SampleBilinear
+// and core/gpu's sampler.
+struct BilinearFootprint {
+  int x0 = 0, y0 = 0;
+  float weight[4] = {0, 0, 0, 0};
+};
+std::optional<BilinearFootprint> BilinearFootprintAt(int width, int height, const Eigen::Vector2d& px);
 
 // Bilinear read at a pixel position (integer = pixel centre). Returns false when the
 // 2x2 footprint leaves the image or touches an unusable pixel; *pixel_flags gets the

@@ -21,6 +21,7 @@ int RunBenchAccuracy(const std::vector<std::string>& args, std::ostream& out, st
 int RunCalibrateLights(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunCalibrateColor(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunAlign(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int RunBenchSample(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunBenchAlign(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunDemo(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 

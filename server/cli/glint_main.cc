@@ -60,6 +60,8 @@ const char* kUsage = R"(usage: glint COMMAND [options]
   bench-align [--scenes bunny,relief] [--seeds 5] [--clicks 8] [--click-noise 3] [--wrong-clicks 0]
       [--width 320] [--height 240] [--renderer cpu|gl|auto] [--feature normals] [--relief bear]
       rotation, centre, focal and held-out reprojection errors: clicks only against MI refinement
+  bench-sample [--vertices 250000,1000000] [--images 640,2048] [--photos 3] [--no-gl]
+      per-photo sampling (shadow map, flags, bilinear reads) on the CPU and on GL, ms per photo
   demo [--out DIR]
       simulate the built-in demo scene, fit it with both methods, print the tables
 )";
@@ -75,7 +77,7 @@ int main(int argc, char** argv) {
       {"bench", &glint::cli::RunBench},       {"bench-latency", &glint::cli::RunBenchLatency},
       {"bench-ceres", &glint::cli::RunBenchCeres},   {"bench-accuracy", &glint::cli::RunBenchAccuracy},
       {"align", &glint::cli::RunAlign},       {"bench-align", &glint::cli::RunBenchAlign},
-      {"demo", &glint::cli::RunDemo},
+      {"demo", &glint::cli::RunDemo},         {"bench-sample", &glint::cli::RunBenchSample},
       {"evaluate", &glint::cli::RunEvaluate},
       {"calibrate-lights", &glint::cli::RunCalibrateLights}, {"calibrate-color", &glint::cli::RunCalibrateColor}};
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {

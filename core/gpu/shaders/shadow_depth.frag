@@ -1,0 +1,2 @@
+// The shadow map pass writes depth only.
+void main() {}
