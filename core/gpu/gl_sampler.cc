@@ -97,6 +97,7 @@ std::unique_ptr<GlSampler> GlSampler::Create(const GlContext* context, std::stri
     s->context_ = s->own_context_.get();
   }
   s->description_ = s->context_->Description();
+  glGetIntegerv(GL_MAX_TEXTURE_SIZE, &s->max_texture_size_);
   const std::string pre = Prelude();
   s->shadow_program_ = LinkProgram({{GL_VERTEX_SHADER, pre + shaders::kShader_shadow_depth_vert},
                                     {GL_FRAGMENT_SHADER, pre + shaders::kShader_shadow_depth_frag}},
@@ -143,6 +144,11 @@ GlSampler::~GlSampler() {
   glDeleteTextures(5, tex);
   for (GLuint p : {shadow_program_, camera_program_, visibility_program_, sample_program_})
     if (p) glDeleteProgram(p);
+}
+
+bool GlSampler::Fits(int photo_width, int photo_height, const SamplerOptions& options) const {
+  return photo_width <= max_texture_size_ && photo_height <= max_texture_size_ &&
+         (!options.cast_shadows || options.shadow.resolution <= max_texture_size_);
 }
 
 void GlSampler::MakeCurrent() const {
@@ -389,6 +395,9 @@ PhotoSamples GlSampler::SamplePhoto(const Photo& photo, const LightSpec& light, 
   assert(has_geometry_);
   options.Check();
   PhotoSamples ps = BeginPhotoSamples(camera_, photo, light, num_vertices_);
+  if (!Fits(photo.width(), photo.height(), options))
+    throw std::runtime_error("gl sampler: " + ps.name + " or its shadow map exceeds GL_MAX_TEXTURE_SIZE " +
+                             std::to_string(max_texture_size_));
   assert(photo.rgb.type() == CV_32FC3 && photo.unusable.type() == CV_8U && photo.unusable.size() == photo.rgb.size());
   MakeCurrent();
   timing_s_ = GlSampleTiming{};

@@ -55,6 +55,10 @@ class GlSampler {
   void SetGeometry(const VertexGeometry& geom);
   bool Ready() const { return has_geometry_; }
 
+  // Whether a photo of this size and the shadow map of `options` fit the GL limits
+  // (GL_MAX_TEXTURE_SIZE); the GL fit backend samples on the CPU when not.
+  bool Fits(int photo_width, int photo_height, const SamplerOptions& options) const;
+
   // glint::SamplePhoto on the mesh and geometry set last: the same InputErrors (photo
   // size, light), the same flags and colours within the parity test's tolerance.
   PhotoSamples SamplePhoto(const Photo& photo, const LightSpec& light, const SamplerOptions& options);
@@ -94,6 +98,7 @@ class GlSampler {
   Eigen::Vector3d centre_ = Eigen::Vector3d::Zero();
   double radius_ = 1;  // of the finite positions around centre_
   int num_vertices_ = 0;
+  int max_texture_size_ = 0;  // GL_MAX_TEXTURE_SIZE
   bool has_mesh_ = false, has_geometry_ = false;
   // The last shadow map, for ReadShadowMap.
   int shadow_width_ = 0, shadow_height_ = 0;

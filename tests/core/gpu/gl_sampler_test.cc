@@ -305,6 +305,12 @@ TEST(GlSampler, WrongPhotoSizeAndBadLightAreTheCpuInputErrors) {
   dark.intensity = -1;
   const std::string cpu_dark = testing::InputErrorOf([&] { SamplePhoto(cap.mesh, cap.camera, geom, photo, dark, o); });
   EXPECT_EQ(testing::InputErrorOf([&] { Gl()->SamplePhoto(photo, dark, o); }), cpu_dark);
+  // Past GL's texture limits the sampler says so (the GL backend then samples on the CPU).
+  EXPECT_TRUE(Gl()->Fits(cap.camera.width, cap.camera.height, o));
+  EXPECT_FALSE(Gl()->Fits(1 << 20, 16, o));
+  SamplerOptions huge_map;
+  huge_map.shadow.resolution = 1 << 20;  // (not a valid option either; Fits only looks at GL)
+  EXPECT_FALSE(Gl()->Fits(cap.camera.width, cap.camera.height, huge_map));
   // The sampler still works after the errors.
   const PhotoSamples ok = Gl()->SamplePhoto(photo, light, o);
   EXPECT_EQ(static_cast<int>(ok.flags.size()), cap.mesh.NumVertices());
