@@ -258,8 +258,10 @@ TEST(GlSampler, ShadowMapRasterEqualsTheCpuRaster) {
 
 TEST(GlSampler, VisibilityFromTheGlDepthMapEqualsTheCpu) {
   REQUIRE_GL();
-  for (const char* name : {"bumpy_shadowed", "concave_shadowed"}) {
-    Scene s = testing::ParityCases({name})[0].scene;
+  for (const char* name : {"bumpy_shadowed", "concave_shadowed", "concave_orthographic"}) {
+    const bool ortho = std::string(name) == "concave_orthographic";
+    Scene s = testing::ParityCases({ortho ? "concave_shadowed" : name})[0].scene;
+    s.camera.orthographic = ortho;
     s.lights.count = 1;
     const SimulatedCapture cap = Simulate(s);
     const SamplerOptions o;
