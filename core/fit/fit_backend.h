@@ -2,10 +2,12 @@
 // Where the per-vertex robust fit runs. The CPU reference (core/fit) is always
 // built; core/gpu adds a GL backend (its own target) behind this interface, created
 // by the caller (the CLI, the daemon's GPU owner thread) and handed to the Fitter.
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "core/fit/sample_store.h"
+#include "core/fit/sampler.h"
 #include "core/fit/samples.h"
 #include "core/fit/vertex_model.h"
 
@@ -33,6 +35,14 @@ class FitBackend {
   // samples decoded from `store`.
   virtual std::vector<VertexModel> Fit(const VertexGeometry& geom, const SampleStore& store,
                                        const FitOptions& options, bool warm, int max_steps) = 0;
+  // Samples one photo on the backend as glint::SamplePhoto does (the same InputErrors,
+  // equal within tests/core/gpu/gl_sampler_test.cc's tolerance); `geom` is the one
+  // last given to SetGeometry. nullopt: not provided, the caller samples on the CPU.
+  virtual std::optional<PhotoSamples> SamplePhoto(const Mesh& /*mesh*/, const Camera& /*camera*/,
+                                                  const VertexGeometry& /*geom*/, const Photo& /*photo*/,
+                                                  const LightSpec& /*light*/, const SamplerOptions& /*options*/) {
+    return std::nullopt;
+  }
 };
 
 }  // namespace glint
