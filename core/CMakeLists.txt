@@ -33,7 +33,7 @@ glint_add_library(glint_render
 
 glint_add_library(glint_fit
   SRCS fit/samples.cc fit/sampler.cc fit/seed_fit.cc fit/robust_fit.cc fit/vertex_model.cc fit/fitter.cc fit/model_io.cc
-       fit/simd_fitter.cc fit/simd_kernel_sse2.cc fit/simd_kernel_avx2.cc
+       fit/simd_fitter.cc fit/simd_kernel_sse2.cc fit/simd_kernel_avx2.cc fit/simd_kernel_avx512.cc
   PUBLIC_DEPS glint_mesh glint_camera glint_photo glint_lights glint_model glint_render glint_util)
 # The vectorised kernel: -O3 (full vectoriser cost model), no errno/trap semantics
 # (lets sqrt and selects vectorise; the kernel never reads errno). One copy for the
@@ -42,6 +42,8 @@ glint_add_library(glint_fit
 set(GLINT_SIMD_FLAGS -O3 -fno-math-errno -fno-trapping-math)
 set_source_files_properties(fit/simd_kernel_sse2.cc PROPERTIES COMPILE_OPTIONS "${GLINT_SIMD_FLAGS}")
 set_source_files_properties(fit/simd_kernel_avx2.cc PROPERTIES COMPILE_OPTIONS "${GLINT_SIMD_FLAGS};-mavx2;-mfma;-mf16c")
+set_source_files_properties(fit/simd_kernel_avx512.cc PROPERTIES COMPILE_OPTIONS
+  "${GLINT_SIMD_FLAGS};-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-mavx2;-mfma;-mf16c;-mprefer-vector-width=512")
 
 
 glint_add_library(glint_sim

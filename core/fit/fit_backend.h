@@ -2,6 +2,7 @@
 // Where the per-vertex robust fit runs. The CPU reference (core/fit) is always
 // built; core/gpu adds a GL backend (its own target) behind this interface, created
 // by the caller (the CLI, the daemon's GPU owner thread) and handed to the Fitter.
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,16 @@ class FitBackend {
   // when `warm`), at most max_steps LM steps each.
   virtual std::vector<VertexModel> Fit(const VertexGeometry& geom, const std::vector<PhotoSamples>& photos,
                                        const FitOptions& options, bool warm, int max_steps) = 0;
+  // The same for the vertices with refine[v] != 0: their entries of *model are
+  // replaced. A backend that refits subsets (cpu-simd) leaves every other vertex's
+  // model and state bit for bit; this default refits every vertex (the whole *model
+  // is replaced), which keeps the backend's warm state and the model consistent.
+  virtual void FitSubset(const VertexGeometry& geom, const std::vector<PhotoSamples>& photos,
+                         const FitOptions& options, bool warm, int max_steps, const std::vector<uint8_t>& refine,
+                         std::vector<VertexModel>* model) {
+    (void)refine;
+    *model = Fit(geom, photos, options, warm, max_steps);
+  }
 };
 
 }  // namespace glint

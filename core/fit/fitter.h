@@ -13,6 +13,14 @@
 
 namespace glint {
 
+// Which vertices a refinement refits. Vertices left out keep their model bit for bit:
+// their data did not change (kTouched) or they converged on it (kUnconverged).
+enum class RefineScope {
+  kAll,          // every vertex
+  kTouched,      // those with a usable sample in a photo added since the last update
+  kUnconverged,  // those touched, and those whose model has not converged
+};
+
 struct FitterOptions {
   SamplerOptions sampler;
   FitOptions fit;
@@ -32,16 +40,19 @@ class Fitter {
   Fitter(Mesh mesh, Camera camera, VertexGeometry geometry, FitterOptions options);
 
   // Samples the photo (InputError when its size or light is wrong: nothing is
-  // added then), appends its samples and refines every vertex by at most
-  // incremental_steps steps, warm-started from the current model. Returns the
-  // photo's index.
+  // added then), appends its samples and refines every vertex it touches (a usable
+  // sample in it) by at most incremental_steps steps, warm-started from the current
+  // model. Returns the photo's index.
   int AddPhoto(const Photo& photo, const LightSpec& light);
   // Appends already-sampled data without refining (batch loading).
   int AddSamples(PhotoSamples samples);
   PhotoSamples SamplePhotoOnly(const Photo& photo, const LightSpec& light) const;
 
-  // Warm-started refinement, at most max_steps per vertex.
-  void Refine(int max_steps);
+  // Warm-started refinement of `scope`, at most max_steps per vertex. The first update
+  // after construction or SetBackend refits every vertex whatever the scope.
+  void Refine(int max_steps, RefineScope scope = RefineScope::kAll);
+  // Vertices refitted by the last update (1) and left as they were (0).
+  const std::vector<uint8_t>& LastRefined() const { return last_refined_; }
   // Warm-started refinement until every vertex converged (or max_cycles).
   void Converge();
   // A full fit from scratch over every photo.
@@ -65,7 +76,7 @@ class Fitter {
   std::string BackendName() const { return backend_ ? backend_->Name() : "cpu"; }
 
  private:
-  void Update(bool warm, int max_steps, const char* stage);
+  void Update(bool warm, int max_steps, const char* stage, RefineScope scope = RefineScope::kAll);
 
   Mesh mesh_;
   Camera camera_;
@@ -77,6 +88,9 @@ class Fitter {
   Progress progress_;
   FitBackend* backend_ = nullptr;
   std::size_t backend_photos_ = 0;  // photos already handed to the backend
+  std::vector<uint8_t> touched_;     // [vertex] a usable sample in a photo since the last update
+  bool all_stale_ = true;            // the next update refits every vertex
+  std::vector<uint8_t> last_refined_;
 };
 
 }  // namespace glint

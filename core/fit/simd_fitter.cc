@@ -31,17 +31,38 @@ bool SimdFitter::CpuHasAvx2() {
 #endif
 }
 
-SimdFitter::SimdFitter(SimdIsa isa) {
-  if (isa == SimdIsa::kAuto) isa = CpuHasAvx2() ? SimdIsa::kAvx2 : SimdIsa::kSse2;
+bool SimdFitter::CpuHasAvx512() {
+#if defined(__x86_64__) || defined(__i386__)
+  return CpuHasAvx2() && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+         __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
+#else
+  return false;
+#endif
+}
+
+SimdIsa SimdFitter::AutoIsa() { return CpuHasAvx2() ? SimdIsa::kAvx2 : SimdIsa::kSse2; }
+
+const char* SimdFitter::IsaName() const {
+  return isa_ == SimdIsa::kAvx512 ? "avx512" : isa_ == SimdIsa::kAvx2 ? "avx2+fma" : "sse2";
+}
+
+SimdFitter::SimdFitter(SimdIsa isa, SimdCycle cycle) : cycle_(cycle) {
+  if (isa == SimdIsa::kAuto) isa = AutoIsa();
   GLINT_CHECK_INPUT(isa != SimdIsa::kAvx2 || CpuHasAvx2(), "cpu-simd: this CPU has no AVX2+FMA+F16C");
+  GLINT_CHECK_INPUT(isa != SimdIsa::kAvx512 || CpuHasAvx512(), "cpu-simd: this CPU has no AVX-512 F/BW/DQ/VL");
   isa_ = isa;
-  kernel_ = isa == SimdIsa::kAvx2 ? &simd::avx2::FitBatches : &simd::sse2::FitBatches;
+  kernel_ = isa == SimdIsa::kAvx512 ? &simd::avx512::FitBatches
+            : isa == SimdIsa::kAvx2 ? &simd::avx2::FitBatches
+                                    : &simd::sse2::FitBatches;
+  lanes_ = isa == SimdIsa::kAvx512 ? simd::kAvx512Lanes : isa == SimdIsa::kAvx2 ? simd::kAvx2Lanes : simd::kSse2Lanes;
 }
 
 void SimdFitter::SetGeometry(const VertexGeometry& geom) {
   constexpr int W = simd::kSimdLanes;
   num_vertices_ = geom.NumVertices();
-  num_batches_ = (static_cast<std::size_t>(num_vertices_) + W - 1) / W;
+  // Store blocks of W vertices; padded to kMaxLanes so that every kernel's batches tile it.
+  constexpr std::size_t kPad = simd::kMaxLanes;
+  num_batches_ = (static_cast<std::size_t>(num_vertices_) + kPad - 1) / kPad * (kPad / W);
   const std::size_t padded = num_batches_ * W;
   for (int k = 0; k < 3; ++k) {
     normal_[k].assign(padded, 0.f);
@@ -103,7 +124,8 @@ void SimdFitter::AddPhotos(const std::vector<PhotoSamples>& photos, std::size_t 
 
 std::size_t SimdFitter::StoreBytes() const { return store_.size() * num_batches_ * sizeof(simd::SampleBlock); }
 
-double SimdFitter::Run(const FitOptions& o, bool warm, int max_iterations, int fixed_cycles, bool minimize_only) {
+double SimdFitter::Run(const FitOptions& o, bool warm, int max_iterations, int fixed_cycles, bool minimize_only,
+                       const uint8_t* refine, const simd::FinishArrays* finish) {
   const double t0 = Now();
   if (num_batches_ == 0) return 0;
   std::vector<const simd::SampleBlock*> photo_ptrs(store_.size());
@@ -131,14 +153,18 @@ double SimdFitter::Run(const FitOptions& o, bool warm, int max_iterations, int f
   a.warm = warm;
   a.fixed_cycles = fixed_cycles;
   a.minimize_only = minimize_only;
+  a.two_pass = cycle_ == SimdCycle::kTwoPass;
+  a.refine = refine;
+  a.finish = finish;
   const std::size_t scratch = simd::ScratchFloats(a.num_photos);
+  const std::size_t kernel_batches = num_batches_ * simd::kSimdLanes / lanes_;
   // Small chunks: batches differ in cost (LM lanes run until their last lane is done).
-  ParallelFor(num_batches_, [&](std::size_t b, std::size_t e) {
+  ParallelFor(kernel_batches, [&](std::size_t b, std::size_t e) {
     std::vector<float> buf(scratch);
     simd::KernelArgs local = a;
     local.scratch = buf.data();
     kernel_(local, b, e);
-  }, 16);
+  }, 128 / lanes_);
   return Now() - t0;
 }
 
@@ -150,26 +176,90 @@ double SimdFitter::RunMinimizer(const FitOptions& o, int max_iterations) { retur
 
 std::vector<VertexModel> SimdFitter::Fit(const VertexGeometry& geom, const std::vector<PhotoSamples>& samples,
                                          const FitOptions& o, bool warm, int max_iterations) {
-  assert(samples.size() == static_cast<std::size_t>(NumPhotos()));
-  Run(o, warm, max_iterations, 0, false);
   std::vector<VertexModel> out(num_vertices_, UndeterminedVertex());
+  FitInto(geom, samples, o, warm, max_iterations, nullptr, &out);
+  return out;
+}
+
+void SimdFitter::FitInto(const VertexGeometry& geom, const std::vector<PhotoSamples>& samples, const FitOptions& o,
+                         bool warm, int max_iterations, const std::vector<uint8_t>* refine,
+                         std::vector<VertexModel>* model) {
+  assert(samples.size() == static_cast<std::size_t>(NumPhotos()));
+  assert(static_cast<int>(model->size()) == num_vertices_);
+  std::vector<uint8_t> padded;
+  if (refine) {
+    assert(static_cast<int>(refine->size()) == num_vertices_);
+    padded.assign(theta_[0].size(), 0);
+    std::copy(refine->begin(), refine->end(), padded.begin());
+  }
+  const bool sums = finish_mode_ == SimdFinish::kFloatSums;
+  if (sums && fin_psi2_.size() != theta_[0].size()) {
+    const std::size_t n = theta_[0].size();
+    for (int k = 0; k < 12; ++k) {
+      fin_h_[k].assign(n, 0.f);
+      finish_.h[k] = fin_h_[k].data();
+    }
+    for (auto* v : {&fin_psi2_, &fin_dpsi_, &fin_sse_, &fin_median_}) v->assign(n, 0.f);
+    fin_usable_.assign(n, 0);
+    fin_specular_.assign(n, 0);
+    finish_.sum_psi2 = fin_psi2_.data();
+    finish_.sum_dpsi = fin_dpsi_.data();
+    finish_.sse = fin_sse_.data();
+    finish_.median_abs_r = fin_median_.data();
+    finish_.num_usable = fin_usable_.data();
+    finish_.num_specular = fin_specular_.data();
+  }
+  Run(o, warm, max_iterations, 0, false, refine ? padded.data() : nullptr, sums ? &finish_ : nullptr);
   ParallelFor(num_vertices_, [&](std::size_t b, std::size_t e) {
     std::vector<VertexSample> vs;
     for (std::size_t v = b; v < e; ++v) {
-      VertexModel& m = out[v];
+      if (refine && !(*refine)[v]) continue;
+      VertexModel& m = (*model)[v];
+      m = UndeterminedVertex();
       m.fitted = true;
       if (!geom.visible[v] || !fit_vertex_[v]) continue;
-      GatherVertexSamples(geom, samples, static_cast<int>(v), &vs);
       RobustTheta t;
       for (int k = 0; k < 5; ++k) t[k] = theta_[k][v];
       m.params = PhongFromRobustParams(t);
       m.cost = cost_[v];
       m.iterations = iterations_[v];
       m.converged = (status_[v] & 1) != 0;
-      FinishVertexModel(vs, o, (status_[v] & 2) != 0, &m);
+      const bool zero_insignificant_ks = (status_[v] & 2) != 0;
+      const int nres = 3 * (sums ? fin_usable_[v] : 0);
+      if (sums && nres - 5 >= 3) {
+        // FinishVertexModel's steps on the kernel's sums (vertex_model.h).
+        m.num_usable = fin_usable_[v];
+        m.num_specular = fin_specular_[v];
+        Eigen::Matrix<double, 5, 5> h = Eigen::Matrix<double, 5, 5>::Zero();
+        for (int c = 0; c < 3; ++c) {
+          h(c, c) = fin_h_[c][v];
+          h(c, 3) = h(3, c) = fin_h_[3 + c][v];
+          h(c, 4) = h(4, c) = fin_h_[6 + c][v];
+        }
+        h(3, 3) = fin_h_[9][v];
+        h(3, 4) = h(4, 3) = fin_h_[10][v];
+        h(4, 4) = fin_h_[11][v];
+        const double sigma2 = RobustNoiseVariance(o, nres, fin_psi2_[v], fin_dpsi_[v], fin_median_[v]);
+        SetParameterSigmas(h, sigma2, true, &m);
+        const bool ks_present = m.params.ks > o.ks_significance * m.ks_sigma;
+        if (!(ks_present || !zero_insignificant_ks || m.params.ks == 0)) {
+          // The lobe goes: the albedo is re-solved from the samples.
+          GatherVertexSamples(geom, samples, static_cast<int>(v), &vs);
+          FinishVertexModel(vs, o, zero_insignificant_ks, &m);
+          continue;
+        }
+        if (!ks_present && (m.params.ks == 0 || zero_insignificant_ks)) {
+          m.params.shininess = kMinShininess;
+          m.log_shininess_sigma = VertexModel{}.log_shininess_sigma;  // the cap
+        }
+        m.rms = std::sqrt(static_cast<double>(fin_sse_[v]) / nres);
+        ClassifyVertexModel(o, ks_present, &m);
+        continue;
+      }
+      GatherVertexSamples(geom, samples, static_cast<int>(v), &vs);
+      FinishVertexModel(vs, o, zero_insignificant_ks, &m);
     }
   }, 64);
-  return out;
 }
 
 void SimdFitter::SetStates(const std::vector<VertexModel>& models) {
@@ -204,6 +294,11 @@ class CpuSimdBackend : public FitBackend {
   std::vector<VertexModel> Fit(const VertexGeometry& geom, const std::vector<PhotoSamples>& photos,
                                const FitOptions& options, bool warm, int max_steps) override {
     return f_.Fit(geom, photos, options, warm, max_steps);
+  }
+  void FitSubset(const VertexGeometry& geom, const std::vector<PhotoSamples>& photos, const FitOptions& options,
+                 bool warm, int max_steps, const std::vector<uint8_t>& refine,
+                 std::vector<VertexModel>* model) override {
+    f_.FitInto(geom, photos, options, warm, max_steps, &refine, model);
   }
 
  private:

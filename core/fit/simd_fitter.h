@@ -1,12 +1,13 @@
 #pragma once
 // The vectorised float CPU path of the robust fit (Backend::kCpuSimd): the method of
-// core/fit/robust_fit.h in float, 16 vertices in lock step per batch (structure of
-// arrays, masks instead of branches, so the compiler vectorises across vertices),
+// core/fit/robust_fit.h in float, 8 (AVX-512: 16) vertices in lock step per batch (structure of
+// arrays, masks instead of branches, so the compiler vectorises across vertices;
+// one fused pass over the samples per LM trial),
 // batches spread over the threads of core/util/parallel.h. Samples are kept in the
 // same compact store as the GL backend: 8 bytes per vertex-photo sample (RGB as half
 // floats and the flags; N.L and R.E recomputed from the normal, the light and the
-// view). The kernel is compiled for SSE2 (the x86-64 baseline) and for AVX2+FMA+F16C
-// and the best one the CPU runs is picked at start. The covariance, determined bits
+// view). The kernel is compiled for SSE2 (the x86-64 baseline), AVX2+FMA+F16C and
+// AVX-512 and the best one the CPU runs is picked at start. The covariance, determined bits
 // and coverage class are then computed in double by the same FinishVertexModel as
 // the reference.
 #include <cstdint>
@@ -26,9 +27,26 @@ namespace glint {
 void QuantizeSamplesToHalf(PhotoSamples* samples);
 
 enum class SimdIsa {
-  kAuto,  // the widest the CPU runs (AVX2+FMA+F16C, else SSE2)
-  kSse2,  // the x86-64 baseline
-  kAvx2,  // AVX2 + FMA + F16C (InputError on a CPU without them)
+  kAuto,    // the fastest the CPU runs (AVX2+FMA+F16C, else SSE2; see SimdFitter::AutoIsa)
+  kSse2,    // the x86-64 baseline, 8 lanes
+  kAvx2,    // AVX2 + FMA + F16C, 8 lanes (InputError on a CPU without them)
+  kAvx512,  // AVX-512 F/BW/DQ/VL, 16 lanes (InputError on a CPU without them)
+};
+
+// How the kernel spends its passes over the samples per LM trial.
+enum class SimdCycle {
+  kFused,    // one pass: the candidate's cost and normal equations together (default)
+  kTwoPass,  // a normal-equation pass after each accepted step and a cost pass per trial
+             // (the earlier kernel; tests hold the fused cycle to it)
+};
+
+// How Fit finishes each vertex (sigmas, determined bits, coverage class).
+enum class SimdFinish {
+  kFloatSums,  // from sums the kernel gathers in its last pass (FinishArrays), the steps of
+               // FinishVertexModel in double on them; the exact FinishVertexModel on the
+               // samples where it needs them (< 8 residuals; a lobe removed as
+               // insignificant). Default: no second look at the samples.
+  kDouble,     // FinishVertexModel on every vertex's gathered samples (the reference)
 };
 
 class SimdFitter {
@@ -36,11 +54,18 @@ class SimdFitter {
   // Bytes the store uses per vertex-photo sample.
   static constexpr int kBytesPerSample = 8;
 
-  explicit SimdFitter(SimdIsa isa = SimdIsa::kAuto);
-  // "avx2+fma" or "sse2".
-  const char* IsaName() const { return isa_ == SimdIsa::kAvx2 ? "avx2+fma" : "sse2"; }
-  // True when the CPU runs the AVX2 kernel.
+  explicit SimdFitter(SimdIsa isa = SimdIsa::kAuto, SimdCycle cycle = SimdCycle::kFused);
+  // "avx512", "avx2+fma" or "sse2".
+  const char* IsaName() const;
+  // Vertices in lock step per batch of the kernel in use.
+  int Lanes() const { return lanes_; }
+  SimdCycle Cycle() const { return cycle_; }
+  void SetFinish(SimdFinish finish) { finish_mode_ = finish; }
+  // True when the CPU runs the AVX2 / the AVX-512 kernel.
   static bool CpuHasAvx2();
+  static bool CpuHasAvx512();
+  // What kAuto picks on this CPU.
+  static SimdIsa AutoIsa();
 
   // Sets the vertex geometry (and drops every photo and the state).
   void SetGeometry(const VertexGeometry& geom);
@@ -51,10 +76,15 @@ class SimdFitter {
   std::size_t StoreBytes() const;
 
   // At most max_iterations LM steps per vertex (warm-started from the previous state
-  // when `warm`), then every vertex finished in double with `samples` (the same
+  // when `warm`), then every vertex finished (SimdFinish) with `samples` (the same
   // photos, quantised as stored).
   std::vector<VertexModel> Fit(const VertexGeometry& geom, const std::vector<PhotoSamples>& samples,
                                const FitOptions& options, bool warm, int max_iterations);
+  // The same for the vertices with refine[v] != 0 only (all when refine is nullptr):
+  // their models in *model are replaced; every other vertex's model and kernel state
+  // stay bit for bit as they were.
+  void FitInto(const VertexGeometry& geom, const std::vector<PhotoSamples>& samples, const FitOptions& options,
+               bool warm, int max_iterations, const std::vector<uint8_t>* refine, std::vector<VertexModel>* model);
   // The kernel alone (no finishing): wall seconds.
   double RunKernel(const FitOptions& options, bool warm, int max_iterations);
   // Projected LM alone (MinimizeRobust) from the state set by SetStates, for every
@@ -69,10 +99,17 @@ class SimdFitter {
   void State(int v, float theta[5], float* cost) const;
 
  private:
-  double Run(const FitOptions& options, bool warm, int max_iterations, int fixed_cycles, bool minimize_only);
+  double Run(const FitOptions& options, bool warm, int max_iterations, int fixed_cycles, bool minimize_only,
+             const uint8_t* refine = nullptr, const simd::FinishArrays* finish = nullptr);
 
   SimdIsa isa_;
+  SimdCycle cycle_;
   simd::FitBatchesFn kernel_;
+  int lanes_ = simd::kSimdLanes;
+  SimdFinish finish_mode_ = SimdFinish::kFloatSums;
+  std::vector<float> fin_h_[12], fin_psi2_, fin_dpsi_, fin_sse_, fin_median_;
+  std::vector<int32_t> fin_usable_, fin_specular_;
+  simd::FinishArrays finish_{};
   int num_vertices_ = 0;
   std::size_t num_batches_ = 0;
   std::vector<float> normal_[3], view_[3];

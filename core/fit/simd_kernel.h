@@ -4,17 +4,23 @@
 // kSimdLanes in lock step: every loop over a batch's lanes is branch-free (masks and
 // selects), so the compiler turns it into SIMD instructions. The same source
 // (simd_kernel.inc) is compiled once per instruction set (SSE2, the x86-64 baseline,
-// and AVX2+FMA+F16C) and simd_fitter.cc picks one at run time.
+// AVX2+FMA+F16C, and AVX-512 F/BW/DQ/VL with 16 lanes) and simd_fitter.cc picks one
+// at run time. Each LM trial is one fused pass over the batch's decoded samples: the
+// candidate's robust cost and its normal equations together (kept if the step is
+// accepted), so a cycle reads the samples once.
 #include <cstddef>
 #include <cstdint>
 
 namespace glint::simd {
 
-// Vertices per batch (lanes in lock step): one AVX2 register of floats.
+// Vertices per store block: one AVX2 register of floats. A kernel's batch is one
+// block (SSE2, AVX2) or two (AVX-512: 16 lanes); the vertex arrays and the store are
+// padded to kMaxLanes vertices.
 constexpr int kSimdLanes = 8;
+constexpr int kMaxLanes = 16;
 
-// One photo's samples of one batch in the compact store: 8 bytes per sample,
-// r, g, b as IEEE half floats and the SampleFlag bits, each as 16 lanes.
+// One photo's samples of one block of kSimdLanes vertices in the compact store: 8
+// bytes per sample, r, g, b as IEEE half floats and the SampleFlag bits.
 struct SampleBlock {
   uint16_t r[kSimdLanes], g[kSimdLanes], b[kSimdLanes], flags[kSimdLanes];
 };
@@ -26,6 +32,22 @@ struct StateArrays {
   float* cost;         // robust cost at theta
   int32_t* iterations; // LM steps of the last fit
   uint8_t* status;     // bit 0 converged, bit 1 theta holds a fitted (warm) start
+};
+
+// Per vertex, at the final theta of a fit, the sums FinishVertexModel takes from the
+// samples (so that the finishing needs no second look at them): J^T J packed as
+// the normal equations (0-2 h_cc, 3-5 h_c3, 6-8 h_c4, 9 h_33, 10 h_34, 11 h_44),
+// sum psi(r)^2, sum psi'(r) and sum r^2 over the usable residuals, their median |r|
+// (to 2^-9 relative: 16 bisection steps on the float bits, then the midpoint), and
+// the usable and specular sample counts.
+struct FinishArrays {
+  float* h[12];
+  float* sum_psi2;
+  float* sum_dpsi;
+  float* sse;
+  float* median_abs_r;
+  int32_t* num_usable;
+  int32_t* num_specular;
 };
 
 struct KernelArgs {
@@ -48,21 +70,33 @@ struct KernelArgs {
   int fixed_cycles = 0;              // > 0: benchmark mode, exactly this many LM cycles from the state
   bool minimize_only = false;        // LM from the state for every vertex with a usable lit sample
                                      // (MinimizeRobust: no class, no linear start)
+  bool two_pass = false;             // tests: the two-pass cycle (a normal-equation pass, then the
+                                     // trial's cost pass) instead of the fused one; same decisions
+  const uint8_t* refine = nullptr;   // [vertex] 1: refit it; 0: its state is left bit for bit;
+                                     // nullptr: every vertex
+  const FinishArrays* finish = nullptr;  // set: also the finishing sums of every refitted vertex
   float* scratch = nullptr;          // ScratchFloats(num_photos) floats, one batch's decoded samples
 };
 
-// Floats of scratch one batch needs.
+// Floats of scratch one batch needs (any kernel).
 inline std::size_t ScratchFloats(int num_photos) {
-  return static_cast<std::size_t>(num_photos) * kSimdLanes * 6 + 64;
+  return static_cast<std::size_t>(num_photos) * (kMaxLanes * 9 + 3) + 64;
 }
 
-// Fits batches [batch_begin, batch_end): reads the store, writes the state.
+// Vertices per batch of each kernel.
+constexpr int kSse2Lanes = 8, kAvx2Lanes = 8, kAvx512Lanes = 16;
+
+// Fits batches [batch_begin, batch_end) of the kernel's lane count: reads the store,
+// writes the state.
 using FitBatchesFn = void (*)(const KernelArgs& args, std::size_t batch_begin, std::size_t batch_end);
 
 namespace sse2 {
 void FitBatches(const KernelArgs& args, std::size_t batch_begin, std::size_t batch_end);
 }
 namespace avx2 {
+void FitBatches(const KernelArgs& args, std::size_t batch_begin, std::size_t batch_end);
+}
+namespace avx512 {
 void FitBatches(const KernelArgs& args, std::size_t batch_begin, std::size_t batch_end);
 }
 

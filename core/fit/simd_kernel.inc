@@ -14,7 +14,8 @@
 
 namespace {
 
-constexpr int W = kSimdLanes;
+constexpr int W = kLanes;  // set by the including file
+constexpr int kBlockLanes = kSimdLanes;
 constexpr uint32_t kUnusableBits = 1u | 2u | 4u | 16u | 32u;  // kSampleUnusable
 constexpr float kMaxLogShininessF = 9.210340372f;             // ln 10000
 constexpr float kMaxKsF = 4.0f;
@@ -39,14 +40,14 @@ inline uint32_t FloatToBits(float f) {
 
 // IEEE half (in the low 16 bits) to float; exact for zero, subnormal and normal halves
 // (the store never holds Inf or NaN: such pixels are flagged and stored as 0).
-inline float HalfToFloat(uint32_t h) {
+__attribute__((always_inline)) inline float HalfToFloat(uint32_t h) {
   const uint32_t sign = (h & 0x8000u) << 16;
   const float mag = BitsToFloat((h & 0x7fffu) << 13) * 0x1p112f;
   return BitsToFloat(FloatToBits(mag) | sign);
 }
 
 // exp(x) (Cephes' expf polynomial, ~1 ulp); 0 below -87 as the GLSL SpecularLobe.
-inline float Exp(float x) {
+__attribute__((always_inline)) inline float Exp(float x) {
   const float xc = Min(Max(x, -87.0f), 88.0f);
   const float t = xc * 1.44269504088896341f + 12582912.0f;  // round(x / ln 2) in the mantissa
   const int32_t n = static_cast<int32_t>(FloatToBits(t)) - 0x4B400000;
@@ -66,7 +67,7 @@ inline float Exp(float x) {
 }
 
 // ln(x) for finite normal x > 0 (Cephes' logf polynomial, ~1 ulp).
-inline float Log(float x) {
+__attribute__((always_inline)) inline float Log(float x) {
   const uint32_t bits = FloatToBits(x);
   const int32_t e0 = static_cast<int32_t>(bits >> 23) - 127;
   const float m0 = BitsToFloat((bits & 0x007FFFFFu) | 0x3F800000u);  // [1, 2)
@@ -90,6 +91,12 @@ inline float Log(float x) {
   return f + y + fe * 0.693359375f;
 }
 
+// out = ln(clamp(x, 1e-30, 1)) per lane (0 for x >= 1). Its own function: inside
+// FitBatch's decode loop GCC does not if-convert (vectorise) the log.
+__attribute__((noinline)) void LogLanes(const float* __restrict x, float* __restrict out) {
+  for (int l = 0; l < W; ++l) out[l] = Log(Min(Max(x[l], 1e-30f), 1.0f));
+}
+
 // ln(1 + d) for d >= 0, accurate for small d.
 inline float Log1p(float d) {
   const float u = 1.0f + d;
@@ -99,7 +106,54 @@ inline float Log1p(float d) {
   return du == 0.0f ? d : lu * ratio;
 }
 
-// IRLS weight w(r) of the loss (kLoss: 0 none, 1 Huber, 2 Cauchy).
+// The loss of one sample's three channel residuals and their IRLS weights, shared by
+// every pass (so the fused pass and the cost-only pass give bit-identical costs).
+// *term is the sample's cost divided by LossScale<kLoss>(s) (applied once per pass).
+// Cauchy: 0.5 s^2 sum_c ln(1 + z_c^2) = 0.5 s^2 ln(P), P = prod_c (1 + z_c^2): one
+// log and one division a sample: inv = 1/P gives every weight,
+// w_c = 1/(1 + z_c^2) = (product of the other two) * inv, and the correction that
+// makes ln(fl(P)) a log1p: ln(1 + d) = ln(u) + (d - (u - 1)) / u + O(ulp^2), u = fl(1 + d).
+// z^2 is clamped at 1e12 (|r| > 1e6 s: weight < 1e-12 either way).
+template <int kLoss>
+inline void SampleLoss(float r0, float r1, float r2, float s, float inv_s, float* term, float* w0, float* w1,
+                       float* w2) {
+  if (kLoss == 2) {
+    const float z0 = r0 * inv_s, z1 = r1 * inv_s, z2 = r2 * inv_s;
+    const float a = Min(z0 * z0, 1e12f), b = Min(z1 * z1, 1e12f), c = Min(z2 * z2, 1e12f);
+    const float d = a + b + c + (a * b + a * c + b * c) + a * b * c;
+    const float u = 1.0f + d;
+    const float inv = 1.0f / u;
+    const float pa = 1.0f + a, pb = 1.0f + b, pc = 1.0f + c;
+    *w0 = pb * pc * inv;
+    *w1 = pa * pc * inv;
+    *w2 = pa * pb * inv;
+    *term = Log(u) + (d - (u - 1.0f)) * inv;
+  } else if (kLoss == 1) {
+    const float rr[3] = {r0, r1, r2};
+    float ww[3], out = 0.f;
+    for (int k = 0; k < 3; ++k) {
+      const float x = Abs(rr[k]);
+      const float quad = 0.5f * x * x, lin = s * x - 0.5f * s * s;
+      out += x <= s ? quad : lin;
+      ww[k] = x <= s ? 1.0f : s / (x > s ? x : s);
+    }
+    *term = out;
+    *w0 = ww[0];
+    *w1 = ww[1];
+    *w2 = ww[2];
+  } else {
+    *term = r0 * r0 + r1 * r1 + r2 * r2;
+    *w0 = *w1 = *w2 = 1.0f;
+  }
+}
+
+// The factor SampleLoss's terms are summed with.
+template <int kLoss>
+inline float LossScale(float s) {
+  return kLoss == 2 ? 0.5f * s * s : kLoss == 1 ? 1.0f : 0.5f;
+}
+
+// IRLS weight w(r) of one residual (the diffuse IRLS).
 template <int kLoss>
 inline float Weight(float r, float s, float inv_s) {
   if (kLoss == 2) {
@@ -111,29 +165,6 @@ inline float Weight(float r, float s, float inv_s) {
     return a <= s ? 1.0f : q;
   }
   return 1.0f;
-}
-
-// Sum of the loss over one sample's three channel residuals.
-template <int kLoss>
-inline float Loss3(float r0, float r1, float r2, float s, float inv_s) {
-  if (kLoss == 2) {
-    // 0.5 s^2 sum_c ln(1 + z_c^2) = 0.5 s^2 ln(prod_c (1 + z_c^2)): one log a sample.
-    const float a = Min(r0 * inv_s * r0 * inv_s, 1e12f);
-    const float b = Min(r1 * inv_s * r1 * inv_s, 1e12f);
-    const float c = Min(r2 * inv_s * r2 * inv_s, 1e12f);
-    const float d = a + b + c + (a * b + a * c + b * c) + a * b * c;
-    return 0.5f * s * s * Log1p(d);
-  } else if (kLoss == 1) {
-    float out = 0.f;
-    const float rr[3] = {r0, r1, r2};
-    for (int k = 0; k < 3; ++k) {
-      const float x = Abs(rr[k]);
-      const float quad = 0.5f * x * x, lin = s * x - 0.5f * s * s;
-      out += x <= s ? quad : lin;
-    }
-    return out;
-  }
-  return 0.5f * (r0 * r0 + r1 * r1 + r2 * r2);
 }
 
 // One batch's samples, decoded from the 8-byte store into the scratch: per photo,
@@ -164,7 +195,8 @@ inline void Project(Theta* th) {
   }
 }
 
-// Robust cost of every lane at its theta.
+// Robust cost of every lane at its theta. Unusable samples need no mask: their
+// colour, N.L and lobe are 0 (see FitBatch's decode), so their residual is 0.
 template <int kLoss>
 void CostPass(const Batch& bt, const Theta& th, float s, float* cost) {
   const float inv_s = 1.0f / s;
@@ -172,26 +204,34 @@ void CostPass(const Batch& bt, const Theta& th, float s, float* cost) {
   for (int l = 0; l < W; ++l) alpha[l] = Exp(th.t[4][l]);
   float acc[W] = {};
   for (int p = 0; p < bt.num_photos; ++p) {
-    const float s0 = bt.light_rgb[3 * p], s1 = bt.light_rgb[3 * p + 1], s2 = bt.light_rgb[3 * p + 2];
-    const float *r = bt.r + p * W, *g = bt.g + p * W, *b = bt.b + p * W;
-    const float *nl = bt.nl + p * W, *lg = bt.log_re + p * W, *u = bt.usable + p * W;
+    const float sc[3] = {bt.light_rgb[3 * p], bt.light_rgb[3 * p + 1], bt.light_rgb[3 * p + 2]};
+    const float* rgb[3] = {bt.r + p * W, bt.g + p * W, bt.b + p * W};
+    const float *nl = bt.nl + p * W, *lg = bt.log_re + p * W;
     for (int l = 0; l < W; ++l) {
       const float lobe = Exp(alpha[l] * lg[l]);
-      const float spec = th.t[3][l] * lobe;
-      const float r0 = r[l] - s0 * (th.t[0][l] * nl[l] + spec);
-      const float r1 = g[l] - s1 * (th.t[1][l] * nl[l] + spec);
-      const float r2 = b[l] - s2 * (th.t[2][l] * nl[l] + spec);
-      acc[l] += u[l] * Loss3<kLoss>(r0, r1, r2, s, inv_s);
+      float res[3];
+      for (int c = 0; c < 3; ++c) {
+        const float ja = sc[c] * nl[l], jk = sc[c] * lobe;
+        res[c] = rgb[c][l] - (th.t[c][l] * ja + th.t[3][l] * jk);
+      }
+      float term, w0, w1, w2;
+      SampleLoss<kLoss>(res[0], res[1], res[2], s, inv_s, &term, &w0, &w1, &w2);
+      acc[l] += term;
     }
   }
-  for (int l = 0; l < W; ++l) cost[l] = acc[l];
+  const float scale = LossScale<kLoss>(s);
+  for (int l = 0; l < W; ++l) cost[l] = acc[l] * scale;
 }
 
 // Gauss-Newton normal equations J^T W J and J^T W r of every lane at its theta.
 // Layout of `out`: 0-2 h_cc, 3-5 h_c3, 6-8 h_c4, 9 h_33, 10 h_34, 11 h_44, 12-16 g.
+// kWithCost: also the robust cost (the fused pass: one sweep over the samples per LM
+// trial, one Exp and, for Cauchy, one division a sample). Without it, the
+// normal-equation pass of the two-pass cycle (kept for the test that holds the two
+// equal); both compute every shared quantity with the same expressions.
 constexpr int kNe = 17;
-template <int kLoss>
-void NormalPass(const Batch& bt, const Theta& th, float s, float (*out)[W]) {
+template <int kLoss, bool kWithCost>
+void NormalPass(const Batch& bt, const Theta& th, float s, float (*out)[W], float* cost) {
   const float inv_s = 1.0f / s;
   float alpha[W], ksal[W];
   for (int l = 0; l < W; ++l) {
@@ -201,26 +241,33 @@ void NormalPass(const Batch& bt, const Theta& th, float s, float (*out)[W]) {
   float acc[kNe][W];
   for (int k = 0; k < kNe; ++k)
     for (int l = 0; l < W; ++l) acc[k][l] = 0.f;
+  float cacc[W] = {};
   for (int p = 0; p < bt.num_photos; ++p) {
     const float sc[3] = {bt.light_rgb[3 * p], bt.light_rgb[3 * p + 1], bt.light_rgb[3 * p + 2]};
     const float* rgb[3] = {bt.r + p * W, bt.g + p * W, bt.b + p * W};
-    const float *nl = bt.nl + p * W, *lg = bt.log_re + p * W, *u = bt.usable + p * W;
+    const float *nl = bt.nl + p * W, *lg = bt.log_re + p * W;
     for (int l = 0; l < W; ++l) {
       const float lobe = Exp(alpha[l] * lg[l]);
       const float lgj = lobe > 0.0f ? lg[l] : 0.0f;
       const float q = ksal[l] * lgj;  // d lobe-term / d ln alpha = jk * q
+      float ja[3], jk[3], res[3], w[3];
+      for (int c = 0; c < 3; ++c) {
+        ja[c] = sc[c] * nl[l];
+        jk[c] = sc[c] * lobe;
+        res[c] = rgb[c][l] - (th.t[c][l] * ja[c] + th.t[3][l] * jk[c]);
+      }
+      float term;
+      SampleLoss<kLoss>(res[0], res[1], res[2], s, inv_s, &term, &w[0], &w[1], &w[2]);
+      if (kWithCost) cacc[l] += term;
       float t33 = 0.f, tg3 = 0.f;
       for (int c = 0; c < 3; ++c) {
-        const float ja = sc[c] * nl[l], jk = sc[c] * lobe;
-        const float res = rgb[c][l] - (th.t[c][l] * ja + th.t[3][l] * jk);
-        const float w = u[l] * Weight<kLoss>(res, s, inv_s);
-        const float a = w * ja, bb = w * jk;
-        acc[c][l] += a * ja;
-        acc[3 + c][l] += a * jk;
-        acc[6 + c][l] += a * jk * q;
-        acc[12 + c][l] += a * res;
-        t33 += bb * jk;
-        tg3 += bb * res;
+        const float a = w[c] * ja[c], bb = w[c] * jk[c];
+        acc[c][l] += a * ja[c];
+        acc[3 + c][l] += a * jk[c];
+        acc[6 + c][l] += a * jk[c] * q;
+        acc[12 + c][l] += a * res[c];
+        t33 += bb * jk[c];
+        tg3 += bb * res[c];
       }
       acc[9][l] += t33;
       acc[10][l] += t33 * q;
@@ -231,6 +278,10 @@ void NormalPass(const Batch& bt, const Theta& th, float s, float (*out)[W]) {
   }
   for (int k = 0; k < kNe; ++k)
     for (int l = 0; l < W; ++l) out[k][l] = acc[k][l];
+  if (kWithCost) {
+    const float scale = LossScale<kLoss>(s);
+    for (int l = 0; l < W; ++l) cost[l] = cacc[l] * scale;
+  }
 }
 
 // Full symmetric 5x5 from the packed normal equations.
@@ -390,11 +441,96 @@ void LinearInit(const Batch& bt, float s, float init_shininess, const float (*di
   }
 }
 
-// One LM trial per active lane from the held normal equations; accepted candidates
-// replace theta. Returns through the lane arrays.
+// The finishing sums (FinishArrays) of every lane at its theta; abs_r: scratch for
+// 3 * num_photos lanes of |r| (+inf bits where unusable, so they sort last).
+template <int kLoss>
+void FinishPass(const Batch& bt, const Theta& th, float s, const int32_t* num_usable, float* abs_r,
+                float (*h)[W], float* psi2, float* dpsi, float* sse, float* median) {
+  const float inv_s = 1.0f / s;
+  float alpha[W], ksal[W];
+  for (int l = 0; l < W; ++l) {
+    alpha[l] = Exp(th.t[4][l]);
+    ksal[l] = th.t[3][l] * alpha[l];
+  }
+  float acc[12][W], apsi2[W] = {}, adpsi[W] = {}, asse[W] = {};
+  for (int k = 0; k < 12; ++k)
+    for (int l = 0; l < W; ++l) acc[k][l] = 0.f;
+  const uint32_t kInfBits = 0x7f800000u;
+  for (int p = 0; p < bt.num_photos; ++p) {
+    const float sc[3] = {bt.light_rgb[3 * p], bt.light_rgb[3 * p + 1], bt.light_rgb[3 * p + 2]};
+    const float* rgb[3] = {bt.r + p * W, bt.g + p * W, bt.b + p * W};
+    const float *nl = bt.nl + p * W, *lg = bt.log_re + p * W, *u = bt.usable + p * W;
+    float* ar = abs_r + 3 * p * W;
+    for (int l = 0; l < W; ++l) {
+      const float lobe = Exp(alpha[l] * lg[l]);
+      const float lgj = lobe > 0.0f ? lg[l] : 0.0f;
+      const float q = ksal[l] * lgj;
+      float ja[3], jk[3], res[3], w[3];
+      for (int c = 0; c < 3; ++c) {
+        ja[c] = sc[c] * nl[l];
+        jk[c] = sc[c] * lobe;
+        res[c] = rgb[c][l] - (th.t[c][l] * ja[c] + th.t[3][l] * jk[c]);
+      }
+      float term;
+      SampleLoss<kLoss>(res[0], res[1], res[2], s, inv_s, &term, &w[0], &w[1], &w[2]);
+      float t33 = 0.f;
+      for (int c = 0; c < 3; ++c) {
+        acc[c][l] += ja[c] * ja[c];
+        acc[3 + c][l] += ja[c] * jk[c];
+        acc[6 + c][l] += ja[c] * jk[c] * q;
+        t33 += jk[c] * jk[c];
+        const float psi = w[c] * res[c];
+        const float z = res[c] * inv_s;
+        const float z2 = Min(z * z, 1e12f);
+        const float dp = kLoss == 2 ? (1.0f - z2) * w[c] * w[c] : kLoss == 1 ? (Abs(res[c]) <= s ? 1.0f : 0.0f) : 1.0f;
+        apsi2[l] += psi * psi;
+        adpsi[l] += u[l] * dp;
+        asse[l] += res[c] * res[c];
+        ar[c * W + l] = BitsToFloat(u[l] > 0.f ? FloatToBits(Abs(res[c])) : kInfBits);
+      }
+      acc[9][l] += t33;
+      acc[10][l] += t33 * q;
+      acc[11][l] += t33 * q * q;
+    }
+  }
+  for (int k = 0; k < 12; ++k)
+    for (int l = 0; l < W; ++l) h[k][l] = acc[k][l];
+  for (int l = 0; l < W; ++l) {
+    psi2[l] = apsi2[l];
+    dpsi[l] = adpsi[l];
+    sse[l] = asse[l];
+  }
+  // The median: the element of rank k = 3 num_usable / 2 (as FinishVertexModel's
+  // nth_element), by bisection on the bits (non-negative floats order as integers).
+  const int m = 3 * bt.num_photos;
+  int32_t rank[W];
+  uint32_t ans[W];
+  for (int l = 0; l < W; ++l) {
+    rank[l] = (3 * num_usable[l]) / 2;
+    ans[l] = 0;
+  }
+  const uint32_t* bits = reinterpret_cast<const uint32_t*>(abs_r);
+  for (int bit = 30; bit >= 15; --bit) {
+    uint32_t cand[W];
+    int32_t below[W];
+    for (int l = 0; l < W; ++l) {
+      cand[l] = ans[l] | (1u << bit);
+      below[l] = 0;
+    }
+    for (int e = 0; e < m; ++e)
+      for (int l = 0; l < W; ++l) below[l] += bits[e * W + l] < cand[l] ? 1 : 0;
+    for (int l = 0; l < W; ++l) ans[l] = below[l] <= rank[l] ? cand[l] : ans[l];
+  }
+  for (int l = 0; l < W; ++l) median[l] = BitsToFloat(ans[l] | (1u << 14));
+}
+
+// One LM trial per lane from the held normal equations; accepted candidates replace
+// theta. With `cand_ne` (the fused cycle) the candidate's normal equations come out
+// of the same pass as its cost (the caller keeps them where the step is accepted);
+// without, the cost alone (the two-pass cycle).
 template <int kLoss>
 void Trial(const Batch& bt, float s, const float (*ne)[W], float* lambda, Theta* th, float* cost, int32_t* accepted,
-           int32_t* solved, float* drop) {
+           int32_t* solved, float* drop, float (*cand_ne)[W]) {
   float step[5][W];
   DampedSolve(ne, lambda, step, solved);
   Theta cand;
@@ -402,7 +538,8 @@ void Trial(const Batch& bt, float s, const float (*ne)[W], float* lambda, Theta*
     for (int l = 0; l < W; ++l) cand.t[k][l] = th->t[k][l] + (solved[l] ? step[k][l] : 0.f);
   Project(&cand);
   float cnew[W];
-  CostPass<kLoss>(bt, cand, s, cnew);
+  if (cand_ne) NormalPass<kLoss, true>(bt, cand, s, cand_ne, cnew);
+  else CostPass<kLoss>(bt, cand, s, cnew);
   for (int l = 0; l < W; ++l) {
     const bool acc = solved[l] && cnew[l] < cost[l];
     accepted[l] = acc ? 1 : 0;
@@ -412,66 +549,95 @@ void Trial(const Batch& bt, float s, const float (*ne)[W], float* lambda, Theta*
   }
 }
 
+// held = cand where mask (lanes whose step was accepted).
+inline void KeepWhere(const int32_t* mask, const float (*cand)[W], float (*held)[W]) {
+  for (int k = 0; k < kNe; ++k)
+    for (int l = 0; l < W; ++l) held[k][l] = mask[l] ? cand[k][l] : held[k][l];
+}
+
 template <int kLoss>
 void FitBatch(const KernelArgs& a, std::size_t batch) {
   const std::size_t v0 = batch * W;
-  const int np = a.num_photos;
+  constexpr int kBlocks = W / kBlockLanes;  // store blocks per batch
+  const bool fused = !a.two_pass;
+  // Lanes refitted: every fitted vertex, or those of a.refine. The others keep their
+  // state bit for bit; a batch with none is not even decoded.
+  int32_t vfit[W], run[W];
+  for (int l = 0; l < W; ++l) {
+    vfit[l] = a.fit_vertex[v0 + l] ? 1 : 0;
+    run[l] = a.refine ? (a.refine[v0 + l] ? 1 : 0) : 1;
+  }
+  if (!Any(run)) return;
+  const int np_all = a.num_photos;
   const float s = a.loss_scale;
   float* sp = a.scratch;
-  Batch bt{np, sp, sp + np * W, sp + 2 * np * W, sp + 3 * np * W, sp + 4 * np * W, sp + 5 * np * W, a.light_rgb};
+  // Per kept photo: W lanes each of r, g, b, n_dot_l, ln(R.E), usable; then its S.
+  Batch bt{0, sp, sp + np_all * W, sp + 2 * np_all * W, sp + 3 * np_all * W, sp + 4 * np_all * W,
+           sp + 5 * np_all * W, sp + 6 * np_all * W};
+  float* light_rgb = sp + 6 * np_all * W;
 
-  // Decode the batch's samples; the angle terms from N, L and E.
-  float n[3][W], e[3][W], ne_dot[W];
-  int32_t vfit[W];
+  // Decode the batch's samples; the angle terms from N, L and E. A photo in which no
+  // lane has a usable sample contributes exactly 0 to every sum: it is left out.
+  // (1-D lane arrays throughout: GCC does not vectorise the loop over a 2-D local.)
+  float nx[W], ny[W], nz[W], ex[W], ey[W], ez[W], ne_dot[W];
   const float cos_cone = a.cos_specular_cone;
-  for (int k = 0; k < 3; ++k)
-    for (int l = 0; l < W; ++l) {
-      n[k][l] = a.normal[k][v0 + l];
-      e[k][l] = a.view[k][v0 + l];
-    }
   for (int l = 0; l < W; ++l) {
-    ne_dot[l] = n[0][l] * e[0][l] + n[1][l] * e[1][l] + n[2][l] * e[2][l];
-    vfit[l] = a.fit_vertex[v0 + l] ? 1 : 0;
+    nx[l] = a.normal[0][v0 + l];
+    ny[l] = a.normal[1][v0 + l];
+    nz[l] = a.normal[2][v0 + l];
+    ex[l] = a.view[0][v0 + l];
+    ey[l] = a.view[1][v0 + l];
+    ez[l] = a.view[2][v0 + l];
   }
-  int32_t usable[W] = {}, specular[W] = {};
-  for (int p = 0; p < np; ++p) {
-    const SampleBlock& blk = a.photos[p][batch];
+  for (int l = 0; l < W; ++l) ne_dot[l] = nx[l] * ex[l] + ny[l] * ey[l] + nz[l] * ez[l];
+  int32_t usable[W] = {}, specular[W] = {}, ok_total[W] = {};
+  int np = 0;
+  for (int p = 0; p < np_all; ++p) {
+    const SampleBlock* blocks = a.photos[p] + batch * kBlocks;
     const float l0 = a.light_dir[3 * p], l1 = a.light_dir[3 * p + 1], l2 = a.light_dir[3 * p + 2];
     uint32_t hr[W], hg[W], hb[W], fl[W];
+    for (int j = 0; j < kBlocks; ++j)
+      for (int i = 0; i < kBlockLanes; ++i) {
+        hr[j * kBlockLanes + i] = blocks[j].r[i];
+        hg[j * kBlockLanes + i] = blocks[j].g[i];
+        hb[j * kBlockLanes + i] = blocks[j].b[i];
+        fl[j * kBlockLanes + i] = blocks[j].flags[i];
+      }
+    float *r = bt.r + np * W, *g = bt.g + np * W, *b = bt.b + np * W;
+    float *nl = bt.nl + np * W, *lg = bt.log_re + np * W, *u = bt.usable + np * W;
+    int32_t ok[W], lit[W];
+    float d[W], re[W];
     for (int l = 0; l < W; ++l) {
-      hr[l] = blk.r[l];
-      hg[l] = blk.g[l];
-      hb[l] = blk.b[l];
-      fl[l] = blk.flags[l];
-    }
-    float *r = bt.r + p * W, *g = bt.g + p * W, *b = bt.b + p * W;
-    float *nl = bt.nl + p * W, *lg = bt.log_re + p * W, *u = bt.usable + p * W;
-    for (int l = 0; l < W; ++l) {
-      r[l] = HalfToFloat(hr[l]);
-      g[l] = HalfToFloat(hg[l]);
-      b[l] = HalfToFloat(hb[l]);
+      ok[l] = ((fl[l] & kUnusableBits) == 0 ? 1 : 0) & vfit[l];
+      d[l] = nx[l] * l0 + ny[l] * l1 + nz[l] * l2;
+      const float le = ex[l] * l0 + ey[l] * l1 + ez[l] * l2;
+      re[l] = 2.0f * d[l] * ne_dot[l] - le;
+      lit[l] = ok[l] & (d[l] > 0.f ? 1 : 0);
     }
     for (int l = 0; l < W; ++l) {
-      const int32_t flag_ok = (fl[l] & kUnusableBits) == 0 ? 1 : 0;
-      const int32_t ok = flag_ok & vfit[l];
-      const float d = n[0][l] * l0 + n[1][l] * l1 + n[2][l] * l2;
-      const float le = e[0][l] * l0 + e[1][l] * l1 + e[2][l] * l2;
-      const float re = 2.0f * d * ne_dot[l] - le;
-      const int32_t lit = ok & (d > 0.f ? 1 : 0);
-      const int32_t has_lobe = lit & (re > 1e-30f ? 1 : 0);
-      const int32_t spec = ok & (re > cos_cone ? 1 : 0);
-      const float log_re = Log(Min(Max(re, 1e-30f), 1.0f));  // 0 for re >= 1
-      const float rv = r[l], gv = g[l], bv = b[l];
-      r[l] = ok ? rv : 0.f;
-      g[l] = ok ? gv : 0.f;
-      b[l] = ok ? bv : 0.f;
-      nl[l] = lit ? d : 0.f;
-      lg[l] = has_lobe ? log_re : kNoLobe;
-      u[l] = ok ? 1.f : 0.f;
-      usable[l] += lit;
-      specular[l] += spec;
+      const float okf = ok[l] ? 1.f : 0.f;
+      r[l] = okf * HalfToFloat(hr[l]);  // halves are finite: 0 where unusable
+      g[l] = okf * HalfToFloat(hg[l]);
+      b[l] = okf * HalfToFloat(hb[l]);
+      u[l] = okf;
     }
+    float log_re[W];
+    LogLanes(re, log_re);
+    for (int l = 0; l < W; ++l) {
+      const int32_t has_lobe = lit[l] & (re[l] > 1e-30f ? 1 : 0);
+      nl[l] = lit[l] ? d[l] : 0.f;
+      lg[l] = has_lobe ? log_re[l] : kNoLobe;
+    }
+    for (int l = 0; l < W; ++l) {
+      usable[l] += lit[l];
+      ok_total[l] += ok[l];
+      specular[l] += ok[l] & (re[l] > cos_cone ? 1 : 0);
+    }
+    for (int c = 0; c < 3; ++c) light_rgb[3 * np + c] = a.light_rgb[3 * p + c];
+    np += Any(ok) ? 1 : 0;
   }
+  bt.num_photos = np;
+  bt.light_rgb = light_rgb;
 
   Theta th;
   for (int k = 0; k < 5; ++k)
@@ -479,24 +645,28 @@ void FitBatch(const KernelArgs& a, std::size_t batch) {
   uint8_t status_in[W];
   for (int l = 0; l < W; ++l) status_in[l] = a.state.status[v0 + l];
   float cost[W], lambda[W];
-  float ne[kNe][W];
+  float ne[kNe][W], cand_ne[kNe][W];
   int32_t solved[W], accepted[W];
   float drop[W];
 
   if (a.fixed_cycles > 0) {
-    // Benchmark mode (as RunFixedCycles and the shader): one normal-equation pass
-    // and one cost pass per cycle, no early exit.
-    CostPass<kLoss>(bt, th, s, cost);
+    // Benchmark mode (as RunFixedCycles and the shader), no early exit. Fused: one
+    // pass at the start for the cost and the normal equations, then one pass per
+    // cycle (the candidate's cost and normal equations). Two-pass: a normal-equation
+    // pass and a cost pass per cycle.
+    if (fused) NormalPass<kLoss, true>(bt, th, s, ne, cost);
+    else CostPass<kLoss>(bt, th, s, cost);
     for (int l = 0; l < W; ++l) lambda[l] = 1e-3f;
     for (int it = 0; it < a.fixed_cycles; ++it) {
-      NormalPass<kLoss>(bt, th, s, ne);
-      Trial<kLoss>(bt, s, ne, lambda, &th, cost, accepted, solved, drop);
+      if (!fused) NormalPass<kLoss, false>(bt, th, s, ne, nullptr);
+      Trial<kLoss>(bt, s, ne, lambda, &th, cost, accepted, solved, drop, fused ? cand_ne : nullptr);
+      if (fused) KeepWhere(accepted, cand_ne, ne);
       for (int l = 0; l < W; ++l)
         lambda[l] = accepted[l] ? Max(lambda[l] * 0.3f, 1e-9f) : Min(lambda[l] * 10.f, 1e10f);
     }
     for (int k = 0; k < 5; ++k)
-      for (int l = 0; l < W; ++l) a.state.theta[k][v0 + l] = th.t[k][l];
-    for (int l = 0; l < W; ++l) a.state.cost[v0 + l] = cost[l];
+      for (int l = 0; l < W; ++l) a.state.theta[k][v0 + l] = run[l] ? th.t[k][l] : a.state.theta[k][v0 + l];
+    for (int l = 0; l < W; ++l) a.state.cost[v0 + l] = run[l] ? cost[l] : a.state.cost[v0 + l];
     return;
   }
 
@@ -521,7 +691,21 @@ void FitBatch(const KernelArgs& a, std::size_t batch) {
       th.t[k][l] = v;
     }
   }
-  CostPass<kLoss>(bt, th, s, cost);
+  int32_t active[W], need_ne[W], converged[W], iters[W];
+  for (int l = 0; l < W; ++l) {
+    active[l] = cls_full[l] & run[l] & (a.max_iterations > 0 ? 1 : 0);
+    need_ne[l] = active[l];
+    converged[l] = 0;
+    iters[l] = 0;
+    lambda[l] = 1e-3f;
+  }
+  // The cost at the start. Fused, where no lane needs the linear start: it comes out
+  // of the first normal-equation pass instead (the same function of theta).
+  bool cost_known = false;
+  if (!fused || Any(need_init) || !Any(active)) {
+    CostPass<kLoss>(bt, th, s, cost);
+    cost_known = true;
+  }
   if (Any(need_init)) {
     Theta init;
     float init_cost[W];
@@ -534,22 +718,19 @@ void FitBatch(const KernelArgs& a, std::size_t batch) {
   }
 
   // Projected Levenberg-Marquardt, each lane its own state machine (MinimizeRobust).
-  int32_t active[W], need_ne[W], converged[W], iters[W];
-  for (int l = 0; l < W; ++l) {
-    active[l] = cls_full[l] && a.max_iterations > 0 ? 1 : 0;
-    need_ne[l] = active[l];
-    converged[l] = 0;
-    iters[l] = 0;
-    lambda[l] = 1e-3f;
-  }
   float held[kNe][W] = {};
+  bool first = true;
   while (Any(active)) {
     int32_t want[W];
     for (int l = 0; l < W; ++l) want[l] = active[l] & need_ne[l];
     if (Any(want)) {
-      NormalPass<kLoss>(bt, th, s, ne);
-      for (int k = 0; k < kNe; ++k)
-        for (int l = 0; l < W; ++l) held[k][l] = want[l] ? ne[k][l] : held[k][l];
+      // Fused, the normal equations after an accepted step are already held.
+      if (!fused || first) {
+        if (!cost_known) NormalPass<kLoss, true>(bt, th, s, ne, cost);
+        else NormalPass<kLoss, false>(bt, th, s, ne, nullptr);
+        cost_known = true;
+        KeepWhere(want, ne, held);
+      }
       for (int l = 0; l < W; ++l) {
         float gn = 0.f;
         for (int k = 12; k < kNe; ++k) gn += held[k][l] * held[k][l];
@@ -561,16 +742,19 @@ void FitBatch(const KernelArgs& a, std::size_t batch) {
       }
       if (!Any(active)) break;
     }
+    first = false;
     float prev[W];
     for (int l = 0; l < W; ++l) prev[l] = cost[l];
     Theta before = th;
-    Trial<kLoss>(bt, s, held, lambda, &th, cost, accepted, solved, drop);
+    Trial<kLoss>(bt, s, held, lambda, &th, cost, accepted, solved, drop, fused ? cand_ne : nullptr);
     // Inactive lanes keep what they had.
     for (int k = 0; k < 5; ++k)
       for (int l = 0; l < W; ++l) th.t[k][l] = active[l] ? th.t[k][l] : before.t[k][l];
+    int32_t keep[W];
     for (int l = 0; l < W; ++l) {
       const bool act = active[l] != 0;
       const bool acc = act & (accepted[l] != 0);
+      keep[l] = acc ? 1 : 0;
       cost[l] = act ? cost[l] : prev[l];
       const bool small = acc & (drop[l] <= a.tolerance * prev[l]);
       const float lam_acc = Max(lambda[l] * 0.3f, 1e-9f), lam_rej = lambda[l] * 10.f;
@@ -582,11 +766,30 @@ void FitBatch(const KernelArgs& a, std::size_t batch) {
       active[l] &= (small | gave_up | out_of_steps) ? 0 : 1;
       need_ne[l] = acc ? 1 : 0;
     }
+    if (fused) KeepWhere(keep, cand_ne, held);
   }
 
+  if (a.finish) {
+    float h[12][W], psi2[W], dpsi[W], sse[W], median[W];
+    int32_t ok_count[W];
+    for (int l = 0; l < W; ++l) ok_count[l] = ok_total[l];
+    FinishPass<kLoss>(bt, th, s, ok_count, light_rgb + 3 * np_all, h, psi2, dpsi, sse, median);
+    const FinishArrays& f = *a.finish;
+    for (int l = 0; l < W; ++l) {
+      if (!run[l]) continue;
+      for (int k = 0; k < 12; ++k) f.h[k][v0 + l] = h[k][l];
+      f.sum_psi2[v0 + l] = psi2[l];
+      f.sum_dpsi[v0 + l] = dpsi[l];
+      f.sse[v0 + l] = sse[l];
+      f.median_abs_r[v0 + l] = median[l];
+      f.num_usable[v0 + l] = ok_total[l];
+      f.num_specular[v0 + l] = specular[l];
+    }
+  }
   for (int k = 0; k < 5; ++k)
-    for (int l = 0; l < W; ++l) a.state.theta[k][v0 + l] = th.t[k][l];
+    for (int l = 0; l < W; ++l) a.state.theta[k][v0 + l] = run[l] ? th.t[k][l] : a.state.theta[k][v0 + l];
   for (int l = 0; l < W; ++l) {
+    if (!run[l]) continue;
     const bool none = !cls_full[l] && !cls_diffuse[l];
     a.state.cost[v0 + l] = none ? 0.f : cost[l];  // as FitVertexRobust: no usable lit sample, no cost
     a.state.iterations[v0 + l] = iters[l];

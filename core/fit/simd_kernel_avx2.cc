@@ -7,5 +7,6 @@
 #include "core/fit/simd_kernel.h"
 
 namespace glint::simd::avx2 {
+constexpr int kLanes = kAvx2Lanes;
 #include "core/fit/simd_kernel.inc"
 }  // namespace glint::simd::avx2

@@ -6,5 +6,6 @@
 #include "core/fit/simd_kernel.h"
 
 namespace glint::simd::sse2 {
+constexpr int kLanes = kSse2Lanes;
 #include "core/fit/simd_kernel.inc"
 }  // namespace glint::simd::sse2

@@ -1,5 +1,6 @@
 #include "core/fit/vertex_model.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -63,6 +64,94 @@ double Rms(const std::vector<VertexSample>& samples, const PhongParams& p) {
 }
 }  // namespace
 
+void SetParameterSigmas(const Eigen::Matrix<double, 5, 5>& h, double sigma2, bool cholesky_when_conditioned,
+                        VertexModel* m) {
+  Eigen::Matrix<double, 5, 1> var = Eigen::Matrix<double, 5, 1>::Zero();
+  bool done = false;
+  if (cholesky_when_conditioned) {
+    // Parameters whose row of h is exactly 0 (no sample moves them) span an exact null
+    // eigenspace: infinite variance. The rest: (h^-1)_kk by Cholesky where that is
+    // provably what the eigen-decomposition below gives, i.e. where every eigenvalue is
+    // above 1e-10 * the largest: lambda_min >= 1 / trace(h^-1), lambda_max <= trace(h)
+    // (with a factor 10 of margin).
+    int idx[5], n = 0;
+    for (int k = 0; k < 5; ++k)
+      if (h(k, k) != 0) idx[n++] = k;
+    Eigen::Matrix<double, 5, 5> r = Eigen::Matrix<double, 5, 5>::Identity();
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) r(i, j) = h(idx[i], idx[j]);
+    double tr = 0;
+    for (int i = 0; i < n; ++i) tr += r(i, i);
+    Eigen::LLT<Eigen::Matrix<double, 5, 5>> llt(r);
+    if (n > 0 && llt.info() == Eigen::Success) {
+      const Eigen::Matrix<double, 5, 5> inv = llt.solve(Eigen::Matrix<double, 5, 5>::Identity());
+      double tr_inv = 0, min_diag = std::numeric_limits<double>::infinity();
+      for (int i = 0; i < n; ++i) {
+        tr_inv += inv(i, i);
+        min_diag = std::min(min_diag, inv(i, i));
+      }
+      if (std::isfinite(tr_inv) && min_diag > 0 && 1.0 / tr_inv > 1e-9 * tr) {
+        for (int k = 0; k < 5; ++k) var[k] = std::numeric_limits<double>::infinity();
+        for (int i = 0; i < n; ++i) var[idx[i]] = inv(i, i);
+        done = true;
+      }
+    }
+  }
+  if (!done) {
+    var.setZero();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 5, 5>> es(h);
+    const auto& ev = es.eigenvalues();
+    const auto& vec = es.eigenvectors();
+    const double emax = std::max(ev.maxCoeff(), 1e-300);
+    for (int j = 0; j < 5; ++j) {
+      for (int k = 0; k < 5; ++k) {
+        const double c2 = vec(k, j) * vec(k, j);
+        if (ev[j] > 1e-10 * emax && ev[j] > 1e-300) var[k] += c2 / ev[j];
+        else if (c2 > 1e-8) var[k] = std::numeric_limits<double>::infinity();
+      }
+    }
+  }
+  var *= sigma2;
+  for (int c = 0; c < 3; ++c) m->albedo_sigma[c] = Cap(std::sqrt(var[c]));
+  int cmax = 0;
+  m->params.Albedo().maxCoeff(&cmax);
+  m->kd_sigma = m->albedo_sigma[cmax];
+  m->ks_sigma = Cap(std::sqrt(var[3]));
+  m->log_shininess_sigma = Cap(std::sqrt(var[4]));
+}
+
+void ClassifyVertexModel(const FitOptions& options, bool ks_present, VertexModel* m) {
+  m->determined = 0;
+  const double rel = options.determined_rel_sigma, floor = options.determined_floor;
+  if (m->num_usable >= options.min_diffuse_samples &&
+      (m->albedo_sigma.array() < rel * m->params.Albedo().array().max(floor)).all())
+    m->determined |= kAlbedoDetermined;
+  if (m->num_specular >= 1 && m->ks_sigma < rel * std::max(m->params.ks, floor)) m->determined |= kKsDetermined;
+  if ((m->determined & kKsDetermined) && ks_present && m->num_specular >= options.min_specular_samples &&
+      m->log_shininess_sigma < options.determined_log_sigma)
+    m->determined |= kShininessDetermined;
+
+  if (!(m->determined & kAlbedoDetermined)) m->coverage = Coverage::kNone;
+  else if (m->num_specular == 0) m->coverage = Coverage::kDiffuse;
+  else if ((m->determined & kKsDetermined) &&
+           ((m->determined & kShininessDetermined) || (!ks_present && m->num_specular >= options.min_specular_samples)))
+    m->coverage = Coverage::kWellDetermined;
+  else m->coverage = Coverage::kSpecular;
+}
+
+double RobustNoiseVariance(const FitOptions& options, int num_residuals, double sum_psi2, double sum_dpsi,
+                           double median_abs_residual) {
+  const int dof = num_residuals - 5;
+  const double mean_dpsi = sum_dpsi / num_residuals;
+  // No net curvature: the noise swamps the loss's bend and nothing is determined.
+  double sigma2 = mean_dpsi > 1e-6 ? std::max(sum_psi2 / dof / (mean_dpsi * mean_dpsi), 1e-12)
+                                   : std::numeric_limits<double>::infinity();
+  // Never below least squares at the median noise scale: when the noise is many
+  // loss scales wide the asymptotic formula above is itself unreliable.
+  const double mad_sigma = 1.4826 * median_abs_residual;
+  return std::max(sigma2, mad_sigma * mad_sigma);
+}
+
 void FinishVertexModel(const std::vector<VertexSample>& samples, const FitOptions& options,
                        bool zero_insignificant_ks, VertexModel* m) {
   m->num_usable = 0;
@@ -99,38 +188,13 @@ void FinishVertexModel(const std::vector<VertexSample>& samples, const FitOption
         abs_r.push_back(std::abs(r[c]));
       }
     }
-    const double mean_dpsi = sum_dpsi / nres;
-    // No net curvature: the noise swamps the loss's bend and nothing is determined.
-    sigma2 = mean_dpsi > 1e-6 ? std::max(sum_psi2 / dof / (mean_dpsi * mean_dpsi), 1e-12)
-                              : std::numeric_limits<double>::infinity();
-    // Never below least squares at the median noise scale: when the noise is many
-    // loss scales wide the asymptotic formula above is itself unreliable.
     std::nth_element(abs_r.begin(), abs_r.begin() + abs_r.size() / 2, abs_r.end());
-    const double mad_sigma = 1.4826 * abs_r[abs_r.size() / 2];
-    sigma2 = std::max(sigma2, mad_sigma * mad_sigma);
+    sigma2 = RobustNoiseVariance(options, nres, sum_psi2, sum_dpsi, abs_r[abs_r.size() / 2]);
     FitOptions least_squares = options;
     least_squares.loss = RobustLoss::kNone;
     NormalEquations(samples, theta, least_squares, &h, &g, &cost, &wsse, &nres);  // h = J^T J
   }
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 5, 5>> es(h);
-  const auto& ev = es.eigenvalues();
-  const auto& vec = es.eigenvectors();
-  const double emax = std::max(ev.maxCoeff(), 1e-300);
-  Eigen::Matrix<double, 5, 1> var = Eigen::Matrix<double, 5, 1>::Zero();
-  for (int j = 0; j < 5; ++j) {
-    for (int k = 0; k < 5; ++k) {
-      const double c2 = vec(k, j) * vec(k, j);
-      if (ev[j] > 1e-10 * emax && ev[j] > 1e-300) var[k] += c2 / ev[j];
-      else if (c2 > 1e-8) var[k] = std::numeric_limits<double>::infinity();
-    }
-  }
-  var *= sigma2;
-  for (int c = 0; c < 3; ++c) m->albedo_sigma[c] = Cap(std::sqrt(var[c]));
-  int cmax = 0;
-  m->params.Albedo().maxCoeff(&cmax);
-  m->kd_sigma = m->albedo_sigma[cmax];
-  m->ks_sigma = Cap(std::sqrt(var[3]));
-  m->log_shininess_sigma = Cap(std::sqrt(var[4]));
+  SetParameterSigmas(h, sigma2, false, m);
 
   bool ks_present = m->params.ks > options.ks_significance * m->ks_sigma;
   if (!ks_present) {
@@ -144,22 +208,7 @@ void FinishVertexModel(const std::vector<VertexSample>& samples, const FitOption
   }
   m->rms = Rms(samples, m->params);
 
-  m->determined = 0;
-  const double rel = options.determined_rel_sigma, floor = options.determined_floor;
-  if (m->num_usable >= options.min_diffuse_samples &&
-      (m->albedo_sigma.array() < rel * m->params.Albedo().array().max(floor)).all())
-    m->determined |= kAlbedoDetermined;
-  if (m->num_specular >= 1 && m->ks_sigma < rel * std::max(m->params.ks, floor)) m->determined |= kKsDetermined;
-  if ((m->determined & kKsDetermined) && ks_present && m->num_specular >= options.min_specular_samples &&
-      m->log_shininess_sigma < options.determined_log_sigma)
-    m->determined |= kShininessDetermined;
-
-  if (!(m->determined & kAlbedoDetermined)) m->coverage = Coverage::kNone;
-  else if (m->num_specular == 0) m->coverage = Coverage::kDiffuse;
-  else if ((m->determined & kKsDetermined) &&
-           ((m->determined & kShininessDetermined) || (!ks_present && m->num_specular >= options.min_specular_samples)))
-    m->coverage = Coverage::kWellDetermined;
-  else m->coverage = Coverage::kSpecular;
+  ClassifyVertexModel(options, ks_present, m);
 }
 
 }  // namespace glint

@@ -82,6 +82,22 @@ Eigen::Vector3d PredictSample(const PhongParams& p, const VertexSample& s);
 void FinishVertexModel(const std::vector<VertexSample>& samples, const FitOptions& options,
                        bool zero_insignificant_ks, VertexModel* m);
 
+// The steps of FinishVertexModel, for a caller that has the sums over the samples
+// from elsewhere (the vectorised kernel, core/fit/simd_fitter.cc):
+// the noise variance of the M-estimator covariance (with the MAD floor) from
+// num_residuals (>= 8), sum psi(r)^2, sum psi'(r) and the median |r|;
+double RobustNoiseVariance(const FitOptions& options, int num_residuals, double sum_psi2, double sum_dpsi,
+                           double median_abs_residual);
+// the 1-sigma of every parameter from h (J^T J, or J^T W J with too few residuals)
+// and sigma2 (kd_sigma picks m->params' largest albedo channel). With
+// `cholesky_when_conditioned`, (h^-1)_kk by Cholesky where every eigenvalue provably
+// passes the eigen path's cut (the same values up to rounding, 10x cheaper);
+void SetParameterSigmas(const Eigen::Matrix<double, 5, 5>& h, double sigma2, bool cholesky_when_conditioned,
+                        VertexModel* m);
+// the determined bits and the coverage class from the sigmas, the counts and whether
+// the lobe is significant.
+void ClassifyVertexModel(const FitOptions& options, bool ks_present, VertexModel* m);
+
 // A vertex that cannot be fitted (no samples, invalid): finite values, nothing determined.
 VertexModel UndeterminedVertex();
 

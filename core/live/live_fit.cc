@@ -151,7 +151,8 @@ struct LiveFit::Impl {
     }
     if (added.empty()) return pending;
     try {
-      fitter->Refine(options.fitter.incremental_steps);
+      // Only the vertices the new photos touch: every other vertex's data is unchanged.
+      fitter->Refine(options.fitter.incremental_steps, RefineScope::kTouched);
       steps_since_photo = options.fitter.incremental_steps;
       Publish(SnapshotStage::kIncremental, true, Ms(t0, Clock::now()));
     } catch (...) {
@@ -198,7 +199,8 @@ struct LiveFit::Impl {
       Publish(SnapshotStage::kConverged, true, 0);
       return false;
     }
-    fitter->Refine(options.background_steps);
+    // Converged vertices are left as they are (their data did not change since).
+    fitter->Refine(options.background_steps, RefineScope::kUnconverged);
     steps_since_photo += options.background_steps;
     const bool done = AllConverged() || steps_since_photo >= options.fitter.fit.max_cycles;
     // The suggestion is recomputed once convergence ends (it is the costly part).

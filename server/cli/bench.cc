@@ -93,7 +93,7 @@ double CpuCycles(const SyntheticSamples& s, const std::vector<VertexModel>& warm
 }  // namespace
 
 int RunBench(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
-  Args args(argv, {"vertices", "photos", "backends", "cycles"}, {});
+  Args args(argv, {"vertices", "photos", "backends", "cycles", "simd-isas", "simd-cycles"}, {});
   const std::vector<int> verts = ParseList(args.Get("vertices", "10000,100000,1000000"), "--vertices");
   const std::vector<int> photos = ParseList(args.Get("photos", "16,64,256"), "--photos");
   const int cycles = args.GetInt("cycles", 4);
@@ -109,8 +109,34 @@ int RunBench(const std::vector<std::string>& argv, std::ostream& out, std::ostre
       else GLINT_THROW_INPUT("--backends: expected a list of cpu, cpu-simd, gl (got '" << b << "')");
     }
   }
-  std::unique_ptr<SimdFitter> simd;
-  if (want_simd) simd = std::make_unique<SimdFitter>();
+  // cpu-simd variants: kernels (default: the one `auto` picks) x cycle kinds (default:
+  // fused; two-pass is the earlier kernel, for before/after in one run).
+  std::vector<std::unique_ptr<SimdFitter>> simds;
+  if (want_simd) {
+    std::vector<SimdIsa> isas;
+    std::vector<SimdCycle> kinds;
+    std::stringstream si(args.Get("simd-isas", "auto")), sc(args.Get("simd-cycles", "fused"));
+    std::string t;
+    while (std::getline(si, t, ',')) {
+      if (t == "auto") isas.push_back(SimdFitter::AutoIsa());
+      else if (t == "sse2") isas.push_back(SimdIsa::kSse2);
+      else if (t == "avx2") isas.push_back(SimdIsa::kAvx2);
+      else if (t == "avx512") isas.push_back(SimdIsa::kAvx512);
+      else GLINT_THROW_INPUT("--simd-isas: expected a list of auto, sse2, avx2, avx512 (got '" << t << "')");
+    }
+    while (std::getline(sc, t, ',')) {
+      if (t == "fused") kinds.push_back(SimdCycle::kFused);
+      else if (t == "two-pass") kinds.push_back(SimdCycle::kTwoPass);
+      else GLINT_THROW_INPUT("--simd-cycles: expected a list of fused, two-pass (got '" << t << "')");
+    }
+    for (SimdIsa isa : isas) {
+      if ((isa == SimdIsa::kAvx2 && !SimdFitter::CpuHasAvx2()) || (isa == SimdIsa::kAvx512 && !SimdFitter::CpuHasAvx512())) {
+        err << "bench: cpu-simd kernel skipped: this CPU does not run it\n";
+        continue;
+      }
+      for (SimdCycle k : kinds) simds.push_back(std::make_unique<SimdFitter>(isa, k));
+    }
+  }
   std::unique_ptr<gpu::GlFitter> gl;
   std::string why;
   if (want_gl) {
@@ -123,11 +149,19 @@ int RunBench(const std::vector<std::string>& argv, std::ostream& out, std::ostre
                 std::thread::hardware_concurrency(), bw);
   out << buf;
   if (gl) out << "GL: " << gl->Description() << "\n";
-  if (simd) out << "cpu-simd: " << simd->IsaName() << " kernel, " << simd::kSimdLanes << " vertices in lock step, " << NumThreads() << " threads\n";
-  out << "one cycle = one LM step per vertex: a pass for the normal equations and a pass for the trial cost\n\n"
+  for (const auto& f : simds)
+    out << "cpu-simd: " << f->IsaName() << " kernel, " << f->Lanes() << " vertices in lock step, " << NumThreads()
+        << " threads\n";
+  out << "one cycle = one LM step per vertex (damped solve, candidate, its robust cost, accept or reject).\n"
+         "cpu (double), gl, cpu-simd two-pass: a pass over the vertex's samples for the normal equations and one for "
+         "the candidate's cost; cpu-simd fused: one pass for the candidate's cost and normal equations together.\n"
+         "s / cycle = (time of cycles+1 cycles - time of 1 cycle) / cycles: the per-fit set-up (decoding the 8-byte "
+         "store into the batch's float scratch, the first pass at the start) is not in it and is printed after the "
+         "table.\n\n"
       << "| backend | vertices | photos | samples | s / cycle | G samples/s/cycle | bytes/sample | GB/s moved | of bandwidth |\n"
       << "|---|---|---|---|---|---|---|---|---|\n";
   FitOptions o;
+  std::string setup_notes;
   for (int n : verts) {
     for (int p : photos) {
       err << "bench: " << n << " vertices x " << p << " photos: generating\n";
@@ -139,10 +173,11 @@ int RunBench(const std::vector<std::string>& argv, std::ostream& out, std::ostre
         warm[v].params.shininess *= 1.2;
       }
       const double samples = static_cast<double>(n) * p;
-      auto row = [&](const char* name, double per_cycle, int bytes) {
+      auto row = [&](const char* name, double per_cycle, int bytes, int passes) {
         const double rate = samples / per_cycle;
-        // Two passes per cycle, each reading every sample once.
-        const double moved = 2.0 * rate * bytes / 1e9;
+        // `passes` per cycle, each reading every sample once (cpu-simd: from the
+        // decoded, cache-resident float scratch; the column is what the store would move).
+        const double moved = passes * rate * bytes / 1e9;
         std::snprintf(buf, sizeof buf, "| %s | %d | %d | %.3g | %.4f | %.3f | %d | %.1f | %.0f%% |\n", name, n, p, samples,
                       per_cycle, rate / 1e9, bytes, moved, 100.0 * moved / bw);
         out << buf << std::flush;
@@ -150,9 +185,9 @@ int RunBench(const std::vector<std::string>& argv, std::ostream& out, std::ostre
       if (want_cpu) {
         const double t1 = CpuCycles(s, warm, o, 1);
         const double tk = CpuCycles(s, warm, o, cycles + 1);
-        row("cpu (double)", std::max(1e-9, (tk - t1) / cycles), 13);
+        row("cpu (double)", std::max(1e-9, (tk - t1) / cycles), 13, 2);
       }
-      if (simd) {
+      for (const auto& simd : simds) {
         std::vector<PhotoSamples> half = s.photos;
         for (auto& ph : half) QuantizeSamplesToHalf(&ph);
         simd->SetGeometry(s.geometry);
@@ -161,8 +196,14 @@ int RunBench(const std::vector<std::string>& argv, std::ostream& out, std::ostre
         const double t1 = simd->RunFixedCycles(o, 1);
         simd->SetStates(warm);
         const double tk = simd->RunFixedCycles(o, cycles + 1);
-        const std::string name = std::string("cpu-simd (float, half samples, ") + simd->IsaName() + ")";
-        row(name.c_str(), std::max(1e-9, (tk - t1) / cycles), SimdFitter::kBytesPerSample);
+        const double per_cycle = std::max(1e-9, (tk - t1) / cycles);
+        const bool fused = simd->Cycle() == SimdCycle::kFused;
+        const std::string name = std::string("cpu-simd (float, half samples, ") + simd->IsaName() + ", " +
+                                 (fused ? "fused" : "two-pass") + ")";
+        row(name.c_str(), per_cycle, SimdFitter::kBytesPerSample, fused ? 1 : 2);
+        std::snprintf(buf, sizeof buf, "%s set-up per fit (decode + first pass): %.4f s\n", name.c_str(),
+                      std::max(0.0, t1 - per_cycle));
+        setup_notes += buf;
         simd->SetGeometry(VertexGeometry{});  // frees the store before the next size
       }
       if (gl) {
@@ -172,12 +213,13 @@ int RunBench(const std::vector<std::string>& argv, std::ostream& out, std::ostre
         const double t1 = gl->RunFixedCycles(o, 1);
         gl->SetStates(warm);
         const double tk = gl->RunFixedCycles(o, cycles + 1);
-        row("gl (float, half samples)", std::max(1e-9, (tk - t1) / cycles), gpu::kBytesPerSample);
+        row("gl (float, half samples)", std::max(1e-9, (tk - t1) / cycles), gpu::kBytesPerSample, 2);
       }
       std::snprintf(buf, sizeof buf, "peak resident memory so far: %.2f GB\n", PeakRssGb());
       err << buf;
     }
   }
+  out << "\n" << setup_notes;
   std::snprintf(buf, sizeof buf,
                 "\npeak resident memory: %.2f GB (cpu store 13 bytes/sample: float RGB + flags; cpu-simd and GL stores %d)\n",
                 PeakRssGb(), gpu::kBytesPerSample);

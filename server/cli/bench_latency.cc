@@ -33,7 +33,7 @@ double Percentile(std::vector<double> v, double q) {
 }  // namespace
 
 int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
-  Args args(argv, {"resolution", "photos", "image", "planner", "backend", "candidates"}, {});
+  Args args(argv, {"resolution", "photos", "image", "planner", "backend", "candidates", "steps", "refine"}, {});
   const int res = args.GetInt("resolution", 500);  // relief vertices per side: 500 -> 250k
   const int photos = args.GetInt("photos", 64);
   const int image = args.GetInt("image", 640);
@@ -70,11 +70,15 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
                                                  : Backend::kCpu,
       &note);
   FitterOptions fo;
+  fo.incremental_steps = args.GetInt("steps", fo.incremental_steps);
+  const std::string refine = args.Get("refine", "touched");
+  GLINT_CHECK_INPUT(refine == "touched" || refine == "all", "--refine must be touched or all (got '" << refine << "')");
+  const RefineScope scope = refine == "all" ? RefineScope::kAll : RefineScope::kTouched;
   Fitter fitter(big.Capture().mesh, big.Capture().camera, fo);
   if (backend) fitter.SetBackend(backend.get());
   PlannerOptions po;
   po.num_candidates = args.GetInt("candidates", po.num_candidates);
-  std::vector<double> t_sample, t_fit, t_cov, t_bins, t_unc, t_total_bins, t_total_unc;
+  std::vector<double> t_sample, t_fit, t_cov, t_bins, t_unc, t_total_bins, t_total_unc, t_own, refined_share;
   // Session setup, before the first photo (the mesh and camera are known then): the
   // uncertainty planner's per-candidate shadow tests, kept in its cache.
   PlannerCache plan_cache;
@@ -91,8 +95,10 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
     const auto t0 = std::chrono::steady_clock::now();
     fitter.AddSamples(fitter.SamplePhotoOnly(photo, shots[i].light));
     const auto t1 = std::chrono::steady_clock::now();
-    fitter.Refine(fo.incremental_steps);
+    fitter.Refine(fo.incremental_steps, scope);
     const auto t2 = std::chrono::steady_clock::now();
+    const std::vector<uint8_t>& refined = fitter.LastRefined();
+    refined_share.push_back(std::count(refined.begin(), refined.end(), 1) / static_cast<double>(refined.size()));
     SummarizeCoverage(fitter.GetMesh(), fitter.Geometry(), fitter.Model(), fo.fit);
     const auto t3 = std::chrono::steady_clock::now();
     double bins = 0, unc = 0;
@@ -114,6 +120,7 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
     t_sample.push_back(Seconds(t0, t1));
     t_fit.push_back(Seconds(t1, t2));
     t_cov.push_back(Seconds(t2, t3));
+    t_own.push_back(Seconds(t0, t3));
     t_bins.push_back(bins);
     t_total_bins.push_back(Seconds(t0, t3) + bins);
     if (unc > 0) t_total_unc.push_back(Seconds(t0, t3) + unc);
@@ -129,12 +136,19 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
     out << buf;
   };
   row("sample the photo (camera depth test, shadow map, bilinear reads)", t_sample);
-  row("refine the model (<= 4 LM steps per vertex, warm)", t_fit);
+  const std::string fit_row = std::string("refine the model (") +
+                              (scope == RefineScope::kAll ? "every vertex" : "the vertices the photo touches") + ", <= " +
+                              std::to_string(fo.incremental_steps) + " LM steps each, warm; finishing included)";
+  row(fit_row.c_str(), t_fit);
   row("coverage summary", t_cov);
+  row("sample + refine + coverage (before the suggestion)", t_own);
   if (planner != "uncertainty") row("next light, seed bins", t_bins);
   if (planner != "uncertainty") row("total with seed bins", t_total_bins);
   if (planner != "bins") row("next light, uncertainty planner", t_unc);
   if (planner != "bins") row("total with the uncertainty planner", t_total_unc);
+  std::snprintf(buf, sizeof buf, "\nvertices refitted per photo: median %.0f%%, min %.0f%% (a usable sample in the photo)\n",
+                100 * Percentile(refined_share, 0.5), 100 * Percentile(refined_share, 0));
+  out << buf;
   if (planner != "bins") {
     std::snprintf(buf, sizeof buf,
                   "\nsession setup, once before the first photo: %.0f ms (the uncertainty planner's %d candidate shadow "

@@ -87,6 +87,63 @@ TEST(Fitter, IncrementalThenConvergeEqualsFitAll) {
   EXPECT_GT(well, 20);
 }
 
+bool SameModel(const VertexModel& a, const VertexModel& b) {
+  return a.params.kd == b.params.kd && a.params.color == b.params.color && a.params.ks == b.params.ks &&
+         a.params.shininess == b.params.shininess && a.albedo_sigma == b.albedo_sigma && a.ks_sigma == b.ks_sigma &&
+         a.log_shininess_sigma == b.log_shininess_sigma && a.rms == b.rms && a.cost == b.cost &&
+         a.determined == b.determined && a.coverage == b.coverage && a.iterations == b.iterations &&
+         a.converged == b.converged && a.num_usable == b.num_usable && a.fitted == b.fitted;
+}
+
+// AddPhoto refits only the vertices the photo touches (a usable sample in it): those
+// get exactly what refitting every vertex gives them, the others keep their model bit
+// for bit. kUnconverged adds the vertices whose model has not converged.
+TEST(Fitter, RefineScopesRefitTheTouchedOrUnconvergedVerticesOnly) {
+  const Capture& c = SphereCapture();
+  Fitter all(c.mesh, c.camera, Options()), part(c.mesh, c.camera, Options());
+  const std::size_t last = c.photos.size() - 1;
+  for (std::size_t i = 0; i < last; ++i) {
+    PhotoSamples s = all.SamplePhotoOnly(c.photos[i], c.lights[i]);
+    all.AddSamples(s);
+    part.AddSamples(std::move(s));
+  }
+  all.Refine(2);
+  part.Refine(2, RefineScope::kTouched);  // the first update refits every vertex anyway
+  const int n = c.mesh.NumVertices();
+  for (int v = 0; v < n; ++v) ASSERT_TRUE(SameModel(all.Model()[v], part.Model()[v])) << "vertex " << v;
+  const std::vector<VertexModel> before = part.Model();
+  const PhotoSamples s = all.SamplePhotoOnly(c.photos[last], c.lights[last]);
+  all.AddSamples(s);
+  part.AddSamples(s);
+  all.Refine(2, RefineScope::kAll);
+  part.Refine(2, RefineScope::kTouched);
+  int touched = 0, untouched = 0;
+  for (int v = 0; v < n; ++v) {
+    const bool t = (s.flags[v] & kSampleUnusable) == 0;
+    ASSERT_EQ(part.LastRefined()[v], t ? 1 : 0) << "vertex " << v;
+    if (t) {
+      ++touched;
+      ASSERT_TRUE(SameModel(part.Model()[v], all.Model()[v])) << "touched vertex " << v;
+    } else {
+      ++untouched;
+      ASSERT_TRUE(SameModel(part.Model()[v], before[v])) << "untouched vertex " << v;
+    }
+  }
+  EXPECT_GT(touched, 100);
+  EXPECT_GT(untouched, 20) << "the last light must leave part of the sphere unlit";
+  // No new photo: kUnconverged refits exactly the visible vertices not converged.
+  const std::vector<VertexModel> now = part.Model();
+  part.Refine(2, RefineScope::kUnconverged);
+  int refit = 0;
+  for (int v = 0; v < n; ++v) {
+    const bool want = !now[v].converged && part.GetMesh().valid[v] && part.Geometry().visible[v];
+    ASSERT_EQ(part.LastRefined()[v], want ? 1 : 0) << "vertex " << v;
+    refit += want;
+    if (!want) ASSERT_TRUE(SameModel(part.Model()[v], now[v])) << "converged vertex " << v;
+  }
+  EXPECT_GT(refit, 0) << "2 steps leave some vertices unconverged";
+}
+
 TEST(Fitter, WrongPhotoSizeIsRejectedAndNothingIsAdded) {
   const Capture& c = SphereCapture();
   Fitter f(c.mesh, c.camera, Options());

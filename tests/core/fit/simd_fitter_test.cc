@@ -46,6 +46,8 @@ class SimdParity : public ::testing::TestWithParam<SimdIsa> {
   void SetUp() override {
     if (GetParam() == SimdIsa::kAvx2 && !SimdFitter::CpuHasAvx2())
       GTEST_SKIP() << "this CPU has no AVX2+FMA+F16C: the AVX2 kernel cannot run here";
+    if (GetParam() == SimdIsa::kAvx512 && !SimdFitter::CpuHasAvx512())
+      GTEST_SKIP() << "this CPU has no AVX-512 F/BW/DQ/VL: the AVX-512 kernel cannot run here";
   }
 };
 
@@ -178,7 +180,9 @@ TEST_P(SimdParity, IncrementalWarmStartMatchesAFullFit) {
     inc = f.Fit(geom, photos, fo, /*warm=*/true, 4);
   }
   EXPECT_EQ(f.NumPhotos(), static_cast<int>(cap.photos.size()));
-  EXPECT_EQ(f.StoreBytes(), static_cast<std::size_t>(f.NumPhotos()) * ((cap.mesh.NumVertices() + simd::kSimdLanes - 1) / simd::kSimdLanes) * simd::kSimdLanes * 8);
+  // 8 bytes a sample, the vertices padded to a whole number of the widest kernel's batches.
+  EXPECT_EQ(f.StoreBytes(), static_cast<std::size_t>(f.NumPhotos()) *
+                                ((cap.mesh.NumVertices() + simd::kMaxLanes - 1) / simd::kMaxLanes) * simd::kMaxLanes * 8);
   inc = f.Fit(geom, photos, fo, true, fo.max_cycles);
   const std::vector<VertexModel> full = f.Fit(geom, photos, fo, false, fo.max_cycles);
   int compared = 0, differ = 0;
@@ -192,8 +196,209 @@ TEST_P(SimdParity, IncrementalWarmStartMatchesAFullFit) {
   EXPECT_LE(differ, compared / 50);
 }
 
-INSTANTIATE_TEST_SUITE_P(Isa, SimdParity, ::testing::Values(SimdIsa::kSse2, SimdIsa::kAvx2),
-                         [](const auto& info) { return info.param == SimdIsa::kSse2 ? "sse2" : "avx2"; });
+// The fused cycle (one pass per trial: the candidate's cost and normal equations
+// together) takes exactly the decisions of the two-pass cycle: both compute every
+// shared quantity with the same expressions, so theta, cost and step counts agree
+// bit for bit, in the LM fit and in the benchmark's fixed cycles.
+TEST_P(SimdParity, FusedCycleTakesTheTwoPassDecisions) {
+  const std::vector<ParityCase> cases = Cases();
+  for (const ParityCase& c : cases) {
+    const std::string name = c.name;
+    if (name != "concave_shadowed" && name != "heavy_noise") continue;  // (test time)
+    SCOPED_TRACE(name);
+    const Sampled s = SampleScene(c.scene);
+    const FitOptions fo;
+    SimdFitter fused(GetParam(), SimdCycle::kFused), two(GetParam(), SimdCycle::kTwoPass);
+    for (SimdFitter* f : {&fused, &two}) {
+      f->SetGeometry(s.geom);
+      f->AddPhotos(s.photos, 0);
+    }
+    const std::vector<VertexModel> a = fused.Fit(s.geom, s.photos, fo, false, fo.max_cycles);
+    const std::vector<VertexModel> b = two.Fit(s.geom, s.photos, fo, false, fo.max_cycles);
+    int fitted = 0;
+    for (int v = 0; v < s.mesh.NumVertices(); ++v) {
+      float ta[5], tb[5], ca, cb;
+      fused.State(v, ta, &ca);
+      two.State(v, tb, &cb);
+      for (int k = 0; k < 5; ++k) ASSERT_EQ(ta[k], tb[k]) << "vertex " << v << " parameter " << k;
+      ASSERT_EQ(ca, cb) << "vertex " << v;
+      ASSERT_EQ(a[v].iterations, b[v].iterations) << "vertex " << v;
+      ASSERT_EQ(a[v].converged, b[v].converged) << "vertex " << v;
+      fitted += a[v].iterations > 0;
+    }
+    EXPECT_GT(fitted, 100);
+  }
+  const SyntheticSamples syn = MakeSyntheticSamples(1000, 32, 9);
+  std::vector<PhotoSamples> photos = syn.photos;
+  for (auto& p : photos) QuantizeSamplesToHalf(&p);
+  std::vector<VertexModel> warm(1000);
+  for (int v = 0; v < 1000; ++v) {
+    warm[v].params = syn.truth[v];
+    warm[v].params.ks *= 0.7;
+    warm[v].params.shininess *= 1.3;
+  }
+  SimdFitter fused(GetParam(), SimdCycle::kFused), two(GetParam(), SimdCycle::kTwoPass);
+  for (SimdFitter* f : {&fused, &two}) {
+    f->SetGeometry(syn.geometry);
+    f->AddPhotos(photos, 0);
+    f->SetStates(warm);
+    f->RunFixedCycles(FitOptions{}, 5);
+  }
+  for (int v = 0; v < 1000; ++v) {
+    float ta[5], tb[5], ca, cb;
+    fused.State(v, ta, &ca);
+    two.State(v, tb, &cb);
+    for (int k = 0; k < 5; ++k) ASSERT_EQ(ta[k], tb[k]) << "fixed cycles, vertex " << v;
+    ASSERT_EQ(ca, cb) << "fixed cycles, vertex " << v;
+  }
+}
+
+// Refitting only some vertices (the ones a new photo touches) gives those vertices
+// exactly what a refit of every vertex gives them, and leaves every other vertex's
+// model and kernel state bit for bit.
+TEST_P(SimdParity, SubsetRefitEqualsTheFullRefitAndLeavesTheRest) {
+  const SimulatedCapture cap = Simulate(glint::testing::ParityBaseScene());
+  const SamplerOptions so;
+  const VertexGeometry geom = ComputeVertexGeometry(cap.mesh, cap.camera, so);
+  std::vector<PhotoSamples> photos;
+  for (const auto& p : cap.photos) {
+    PhotoSamples ps = SamplePhoto(cap.mesh, cap.camera, geom, PhotoFromImage(p.image, {}, p.light.photo_path), p.light, so);
+    QuantizeSamplesToHalf(&ps);
+    photos.push_back(std::move(ps));
+  }
+  const int n = cap.mesh.NumVertices(), last = static_cast<int>(photos.size()) - 1;
+  const FitOptions fo;
+  SimdFitter full(GetParam()), part(GetParam());
+  std::vector<PhotoSamples> first(photos.begin(), photos.end() - 1);
+  std::vector<VertexModel> full_model, part_model;
+  for (SimdFitter* f : {&full, &part}) {
+    f->SetGeometry(geom);
+    f->AddPhotos(first, 0);
+  }
+  full_model = full.Fit(geom, first, fo, false, fo.max_cycles);
+  part_model = part.Fit(geom, first, fo, false, fo.max_cycles);
+  const std::vector<VertexModel> before = part_model;
+  for (SimdFitter* f : {&full, &part}) f->AddPhotos(photos, last);
+  // Touched by the last photo: a usable sample in it; and every 7th vertex besides.
+  std::vector<uint8_t> refine(n, 0);
+  int touched = 0, untouched = 0;
+  for (int v = 0; v < n; ++v) {
+    refine[v] = (photos[last].flags[v] & kSampleUnusable) == 0 || v % 7 == 0;
+    touched += refine[v];
+  }
+  std::vector<float> theta_before(5 * n), cost_before(n);
+  for (int v = 0; v < n; ++v) part.State(v, &theta_before[5 * v], &cost_before[v]);
+  full.FitInto(geom, photos, fo, true, 4, nullptr, &full_model);
+  part.FitInto(geom, photos, fo, true, 4, &refine, &part_model);
+  auto same = [](const VertexModel& a, const VertexModel& b) {
+    return a.params.kd == b.params.kd && a.params.color == b.params.color && a.params.ks == b.params.ks &&
+           a.params.shininess == b.params.shininess && a.albedo_sigma == b.albedo_sigma && a.ks_sigma == b.ks_sigma &&
+           a.log_shininess_sigma == b.log_shininess_sigma && a.rms == b.rms && a.cost == b.cost &&
+           a.determined == b.determined && a.coverage == b.coverage && a.iterations == b.iterations &&
+           a.converged == b.converged && a.num_usable == b.num_usable && a.fitted == b.fitted;
+  };
+  for (int v = 0; v < n; ++v) {
+    float t[5], c;
+    part.State(v, t, &c);
+    if (refine[v]) {
+      float tf[5], cf;
+      full.State(v, tf, &cf);
+      for (int k = 0; k < 5; ++k) ASSERT_EQ(t[k], tf[k]) << "refitted vertex " << v;
+      ASSERT_EQ(c, cf) << "refitted vertex " << v;
+      ASSERT_TRUE(same(part_model[v], full_model[v])) << "refitted vertex " << v;
+    } else {
+      ++untouched;
+      for (int k = 0; k < 5; ++k) ASSERT_EQ(t[k], theta_before[5 * v + k]) << "untouched vertex " << v;
+      ASSERT_EQ(c, cost_before[v]) << "untouched vertex " << v;
+      ASSERT_TRUE(same(part_model[v], before[v])) << "untouched vertex " << v;
+    }
+  }
+  EXPECT_GT(touched, 100);
+  EXPECT_GT(untouched, 50) << "the scene must leave some vertices out of the last photo";
+}
+
+// The finishing from the kernel's float sums against FinishVertexModel on the same
+// final theta (SimdFinish::kDouble). Stated tolerance (README "Vectorised CPU path"):
+// every sigma below the cap within 1% (float sums over <= 3 x photos residuals; the
+// median |r| to 2^-9), rms within 1e-4 relative, parameters equal; determined bits
+// and coverage class equal on >= 99% of the fitted vertices (a sigma within 1% of a
+// threshold may cross it).
+TEST_P(SimdParity, FloatSumsFinishingMatchesFinishVertexModel) {
+  for (const ParityCase& c : Cases()) {
+    const std::string name = c.name;
+    // Specular, shadowed, and noise many loss scales wide (the MAD floor decides).
+    if (name != "sphere" && name != "concave_shadowed" && name != "heavy_noise") continue;  // (test time)
+    SCOPED_TRACE(c.name);
+    const Sampled s = SampleScene(c.scene);
+    const FitOptions fo;
+    SimdFitter fast(GetParam()), ref(GetParam());
+    ref.SetFinish(SimdFinish::kDouble);
+    for (SimdFitter* f : {&fast, &ref}) {
+      f->SetGeometry(s.geom);
+      f->AddPhotos(s.photos, 0);
+    }
+    const std::vector<VertexModel> a = fast.Fit(s.geom, s.photos, fo, false, fo.max_cycles);
+    const std::vector<VertexModel> b = ref.Fit(s.geom, s.photos, fo, false, fo.max_cycles);
+    int fitted = 0, differ = 0;
+    auto near = [](double x, double y) { return (x >= 1e3 && y >= 1e3) || std::abs(x - y) <= 0.01 * std::abs(y) + 1e-12; };
+    for (int v = 0; v < s.mesh.NumVertices(); ++v) {
+      if (!b[v].fitted || b[v].num_usable == 0) continue;
+      ++fitted;
+      ASSERT_EQ(a[v].params.ks, b[v].params.ks) << "vertex " << v;
+      ASSERT_EQ(a[v].params.shininess, b[v].params.shininess) << "vertex " << v;
+      ASSERT_EQ(a[v].num_usable, b[v].num_usable) << "vertex " << v;
+      EXPECT_LE(std::abs(a[v].num_specular - b[v].num_specular), 1) << "vertex " << v;
+      EXPECT_LT((a[v].params.Albedo() - b[v].params.Albedo()).norm(), 1e-12) << "vertex " << v;
+      for (int k = 0; k < 3; ++k) EXPECT_TRUE(near(a[v].albedo_sigma[k], b[v].albedo_sigma[k])) << "vertex " << v;
+      EXPECT_TRUE(near(a[v].ks_sigma, b[v].ks_sigma)) << "vertex " << v << ": " << a[v].ks_sigma << " vs " << b[v].ks_sigma;
+      EXPECT_TRUE(near(a[v].log_shininess_sigma, b[v].log_shininess_sigma))
+          << "vertex " << v << ": " << a[v].log_shininess_sigma << " vs " << b[v].log_shininess_sigma;
+      EXPECT_NEAR(a[v].rms, b[v].rms, 1e-4 * b[v].rms + 1e-9) << "vertex " << v;
+      differ += a[v].determined != b[v].determined || a[v].coverage != b[v].coverage;
+    }
+    EXPECT_GT(fitted, 300);
+    EXPECT_LE(differ, fitted / 100) << differ << " of " << fitted << " classes differ";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Isa, SimdParity, ::testing::Values(SimdIsa::kSse2, SimdIsa::kAvx2, SimdIsa::kAvx512),
+                         [](const auto& info) {
+                           return info.param == SimdIsa::kSse2 ? "sse2" : info.param == SimdIsa::kAvx2 ? "avx2" : "avx512";
+                         });
+
+// The wider kernels against the SSE2 one on the same inputs (all three are also held
+// to the double reference above): FMA contraction changes float rounding, so the
+// final cost within 1e-4 relative on >= 99% of the vertices and the coverage class
+// on >= 98%.
+TEST(SimdIsas, WiderKernelsMatchTheSse2Kernel) {
+  const SyntheticSamples syn = MakeSyntheticSamples(3000, 40, 11);
+  std::vector<PhotoSamples> photos = syn.photos;
+  for (auto& p : photos) QuantizeSamplesToHalf(&p);
+  const FitOptions fo;
+  SimdFitter base(SimdIsa::kSse2);
+  base.SetGeometry(syn.geometry);
+  base.AddPhotos(photos, 0);
+  const std::vector<VertexModel> ref = base.Fit(syn.geometry, photos, fo, false, fo.max_cycles);
+  int ran = 0;
+  for (SimdIsa isa : {SimdIsa::kAvx2, SimdIsa::kAvx512}) {
+    if ((isa == SimdIsa::kAvx2 && !SimdFitter::CpuHasAvx2()) || (isa == SimdIsa::kAvx512 && !SimdFitter::CpuHasAvx512()))
+      continue;
+    ++ran;
+    SimdFitter f(isa);
+    SCOPED_TRACE(f.IsaName());
+    f.SetGeometry(syn.geometry);
+    f.AddPhotos(photos, 0);
+    const std::vector<VertexModel> got = f.Fit(syn.geometry, photos, fo, false, fo.max_cycles);
+    int close = 0, same_class = 0;
+    for (int v = 0; v < 3000; ++v) {
+      close += std::abs(got[v].cost - ref[v].cost) <= 1e-4 * ref[v].cost + 1e-9;
+      same_class += got[v].coverage == ref[v].coverage;
+    }
+    EXPECT_GE(close, 2970);
+    EXPECT_GE(same_class, 2940);
+  }
+  if (ran == 0) GTEST_SKIP() << "this CPU runs only the SSE2 kernel";
+}
 
 // Through the Fitter's public API, as the CLI and the daemon use it.
 TEST(SimdBackend, DrivesTheFitterAndNamesItself) {
