@@ -38,8 +38,9 @@ struct StateArrays {
 // samples (so that the finishing needs no second look at them): J^T J packed as
 // the normal equations (0-2 h_cc, 3-5 h_c3, 6-8 h_c4, 9 h_33, 10 h_34, 11 h_44),
 // sum psi(r)^2, sum psi'(r) and sum r^2 over the usable residuals, their median |r|
-// (to 2^-9 relative: 16 bisection steps on the float bits, then the midpoint), and
-// the usable and specular sample counts.
+// where the MAD floor can bind (1.4826 median > the M-estimator sigma from those
+// sums; to 2^-9 relative: 16 bisection steps on the float bits, then the midpoint)
+// and 0 where it cannot, and the usable and specular sample counts.
 struct FinishArrays {
   float* h[12];
   float* sum_psi2;

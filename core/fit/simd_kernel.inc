@@ -97,15 +97,6 @@ __attribute__((noinline)) void LogLanes(const float* __restrict x, float* __rest
   for (int l = 0; l < W; ++l) out[l] = Log(Min(Max(x[l], 1e-30f), 1.0f));
 }
 
-// ln(1 + d) for d >= 0, accurate for small d.
-inline float Log1p(float d) {
-  const float u = 1.0f + d;
-  const float du = u - 1.0f;
-  const float ratio = d / (du == 0.0f ? 1.0f : du);
-  const float lu = Log(u);
-  return du == 0.0f ? d : lu * ratio;
-}
-
 // The loss of one sample's three channel residuals and their IRLS weights, shared by
 // every pass (so the fused pass and the cost-only pass give bit-identical costs).
 // *term is the sample's cost divided by LossScale<kLoss>(s) (applied once per pass).
@@ -151,20 +142,6 @@ inline void SampleLoss(float r0, float r1, float r2, float s, float inv_s, float
 template <int kLoss>
 inline float LossScale(float s) {
   return kLoss == 2 ? 0.5f * s * s : kLoss == 1 ? 1.0f : 0.5f;
-}
-
-// IRLS weight w(r) of one residual (the diffuse IRLS).
-template <int kLoss>
-inline float Weight(float r, float s, float inv_s) {
-  if (kLoss == 2) {
-    const float z = r * inv_s;
-    return 1.0f / (1.0f + z * z);
-  } else if (kLoss == 1) {
-    const float a = Abs(r);
-    const float q = s / (a > s ? a : s);
-    return a <= s ? 1.0f : q;
-  }
-  return 1.0f;
 }
 
 // One batch's samples, decoded from the 8-byte store into the scratch: per photo,
@@ -358,14 +335,28 @@ void DiffuseAlbedo(const Batch& bt, float s, float (*a)[W]) {
       const float sc[3] = {bt.light_rgb[3 * p], bt.light_rgb[3 * p + 1], bt.light_rgb[3 * p + 2]};
       const float* rgb[3] = {bt.r + p * W, bt.g + p * W, bt.b + p * W};
       const float* nl = bt.nl + p * W;
-      for (int c = 0; c < 3; ++c)
-        for (int l = 0; l < W; ++l) {
-          const float j = sc[c] * nl[l];  // 0 where unusable or unlit
-          const float wr = Weight<kLoss>(rgb[c][l] - a[c][l] * j, s, inv_s);
-          const float w = iter == 0 ? 1.0f : wr;
-          num[c][l] += w * j * rgb[c][l];
-          den[c][l] += w * j * j;
+      if (iter == 0) {  // unweighted start
+        for (int c = 0; c < 3; ++c)
+          for (int l = 0; l < W; ++l) {
+            const float j = sc[c] * nl[l];  // 0 where unusable or unlit
+            num[c][l] += j * rgb[c][l];
+            den[c][l] += j * j;
+          }
+        continue;
+      }
+      for (int l = 0; l < W; ++l) {
+        float j[3], res[3], w[3], term;
+        for (int c = 0; c < 3; ++c) {
+          j[c] = sc[c] * nl[l];
+          res[c] = rgb[c][l] - a[c][l] * j[c];
         }
+        // The three weights with one division (SampleLoss; its cost term is unused).
+        SampleLoss<kLoss>(res[0], res[1], res[2], s, inv_s, &term, &w[0], &w[1], &w[2]);
+        for (int c = 0; c < 3; ++c) {
+          num[c][l] += w[c] * j[c] * rgb[c][l];
+          den[c][l] += w[c] * j[c] * j[c];
+        }
+      }
     }
     for (int c = 0; c < 3; ++c)
       for (int l = 0; l < W; ++l) {
@@ -500,28 +491,45 @@ void FinishPass(const Batch& bt, const Theta& th, float s, const int32_t* num_us
     dpsi[l] = adpsi[l];
     sse[l] = asse[l];
   }
-  // The median: the element of rank k = 3 num_usable / 2 (as FinishVertexModel's
-  // nth_element), by bisection on the bits (non-negative floats order as integers).
+  // The median |r| (rank k = 3 num_usable / 2, as FinishVertexModel's nth_element)
+  // only matters where the MAD floor binds: 1.4826 median > sigma_M, the M-estimator's
+  // sigma from the sums above (RobustNoiseVariance). One counting sweep settles that
+  // per lane (median <= t = sigma_M / 1.4826 iff more than k residuals are <= t); only
+  // where it binds, bisection on the bits (non-negative floats order as integers).
   const int m = 3 * bt.num_photos;
-  int32_t rank[W];
-  uint32_t ans[W];
+  const uint32_t* bits = reinterpret_cast<const uint32_t*>(abs_r);
+  int32_t rank[W], need[W];
+  uint32_t ans[W], tbits[W];
   for (int l = 0; l < W; ++l) {
-    rank[l] = (3 * num_usable[l]) / 2;
+    const int nres = 3 * num_usable[l];
+    rank[l] = nres / 2;
+    const float mean_dpsi = adpsi[l] / static_cast<float>(nres > 0 ? nres : 1);
+    const float dof = static_cast<float>(nres - 5 > 1 ? nres - 5 : 1);
+    const float s2 = Max(apsi2[l] / dof / (mean_dpsi * mean_dpsi), 1e-12f);
+    const float t = mean_dpsi > 1e-6f ? __builtin_sqrtf(s2) * (1.0f / 1.4826f) : 3.0e38f;
+    tbits[l] = FloatToBits(t);
     ans[l] = 0;
   }
-  const uint32_t* bits = reinterpret_cast<const uint32_t*>(abs_r);
-  for (int bit = 30; bit >= 15; --bit) {
-    uint32_t cand[W];
-    int32_t below[W];
-    for (int l = 0; l < W; ++l) {
-      cand[l] = ans[l] | (1u << bit);
-      below[l] = 0;
-    }
+  {
+    int32_t at_most[W] = {};
     for (int e = 0; e < m; ++e)
-      for (int l = 0; l < W; ++l) below[l] += bits[e * W + l] < cand[l] ? 1 : 0;
-    for (int l = 0; l < W; ++l) ans[l] = below[l] <= rank[l] ? cand[l] : ans[l];
+      for (int l = 0; l < W; ++l) at_most[l] += bits[e * W + l] <= tbits[l] ? 1 : 0;
+    for (int l = 0; l < W; ++l) need[l] = at_most[l] > rank[l] ? 0 : 1;
   }
-  for (int l = 0; l < W; ++l) median[l] = BitsToFloat(ans[l] | (1u << 14));
+  if (Any(need)) {
+    for (int bit = 30; bit >= 15; --bit) {
+      uint32_t cand[W];
+      int32_t below[W];
+      for (int l = 0; l < W; ++l) {
+        cand[l] = ans[l] | (1u << bit);
+        below[l] = 0;
+      }
+      for (int e = 0; e < m; ++e)
+        for (int l = 0; l < W; ++l) below[l] += bits[e * W + l] < cand[l] ? 1 : 0;
+      for (int l = 0; l < W; ++l) ans[l] = below[l] <= rank[l] ? cand[l] : ans[l];
+    }
+  }
+  for (int l = 0; l < W; ++l) median[l] = need[l] ? BitsToFloat(ans[l] | (1u << 14)) : 0.0f;
 }
 
 // One LM trial per lane from the held normal equations; accepted candidates replace

@@ -1,6 +1,5 @@
 #include "core/fit/vertex_model.h"
 
-#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -77,22 +76,44 @@ void SetParameterSigmas(const Eigen::Matrix<double, 5, 5>& h, double sigma2, boo
     int idx[5], n = 0;
     for (int k = 0; k < 5; ++k)
       if (h(k, k) != 0) idx[n++] = k;
-    Eigen::Matrix<double, 5, 5> r = Eigen::Matrix<double, 5, 5>::Identity();
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; j < n; ++j) r(i, j) = h(idx[i], idx[j]);
-    double tr = 0;
-    for (int i = 0; i < n; ++i) tr += r(i, i);
-    Eigen::LLT<Eigen::Matrix<double, 5, 5>> llt(r);
-    if (n > 0 && llt.info() == Eigen::Success) {
-      const Eigen::Matrix<double, 5, 5> inv = llt.solve(Eigen::Matrix<double, 5, 5>::Identity());
-      double tr_inv = 0, min_diag = std::numeric_limits<double>::infinity();
+    // Cholesky r = L L^T of the reduced matrix by hand (5x5 at most), then
+    // (r^-1)_ii = sum_j (L^-1)_ji^2.
+    double l[5][5] = {}, tr = 0;
+    bool pd = n > 0;
+    for (int j = 0; j < n && pd; ++j) {
+      tr += h(idx[j], idx[j]);
+      double d = h(idx[j], idx[j]);
+      for (int k = 0; k < j; ++k) d -= l[j][k] * l[j][k];
+      if (!(d > 0)) {
+        pd = false;
+        break;
+      }
+      l[j][j] = std::sqrt(d);
+      for (int i = j + 1; i < n; ++i) {
+        double x = h(idx[i], idx[j]);
+        for (int k = 0; k < j; ++k) x -= l[i][k] * l[j][k];
+        l[i][j] = x / l[j][j];
+      }
+    }
+    if (pd) {
+      double li[5][5] = {};  // L^-1, lower triangular
       for (int i = 0; i < n; ++i) {
-        tr_inv += inv(i, i);
-        min_diag = std::min(min_diag, inv(i, i));
+        li[i][i] = 1.0 / l[i][i];
+        for (int j = 0; j < i; ++j) {
+          double x = 0;
+          for (int k = j; k < i; ++k) x -= l[i][k] * li[k][j];
+          li[i][j] = x / l[i][i];
+        }
+      }
+      double inv[5] = {}, tr_inv = 0, min_diag = std::numeric_limits<double>::infinity();
+      for (int i = 0; i < n; ++i) {
+        for (int j = i; j < n; ++j) inv[i] += li[j][i] * li[j][i];
+        tr_inv += inv[i];
+        min_diag = std::min(min_diag, inv[i]);
       }
       if (std::isfinite(tr_inv) && min_diag > 0 && 1.0 / tr_inv > 1e-9 * tr) {
         for (int k = 0; k < 5; ++k) var[k] = std::numeric_limits<double>::infinity();
-        for (int i = 0; i < n; ++i) var[idx[i]] = inv(i, i);
+        for (int i = 0; i < n; ++i) var[idx[i]] = inv[i];
         done = true;
       }
     }
