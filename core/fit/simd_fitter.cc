@@ -40,7 +40,11 @@ bool SimdFitter::CpuHasAvx512() {
 #endif
 }
 
-SimdIsa SimdFitter::AutoIsa() { return CpuHasAvx2() ? SimdIsa::kAvx2 : SimdIsa::kSse2; }
+// AVX-512 where the CPU has it: on Zen 4 (512-bit ops double-pumped) its 16 lanes and 32
+// registers still take ~13% less CPU time per cycle than AVX2 (README "Throughput").
+SimdIsa SimdFitter::AutoIsa() {
+  return CpuHasAvx512() ? SimdIsa::kAvx512 : CpuHasAvx2() ? SimdIsa::kAvx2 : SimdIsa::kSse2;
+}
 
 const char* SimdFitter::IsaName() const {
   return isa_ == SimdIsa::kAvx512 ? "avx512" : isa_ == SimdIsa::kAvx2 ? "avx2+fma" : "sse2";

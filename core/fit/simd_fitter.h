@@ -27,7 +27,7 @@ namespace glint {
 void QuantizeSamplesToHalf(PhotoSamples* samples);
 
 enum class SimdIsa {
-  kAuto,    // the fastest the CPU runs (AVX2+FMA+F16C, else SSE2; see SimdFitter::AutoIsa)
+  kAuto,    // the fastest the CPU runs (AVX-512, else AVX2+FMA+F16C, else SSE2; SimdFitter::AutoIsa)
   kSse2,    // the x86-64 baseline, 8 lanes
   kAvx2,    // AVX2 + FMA + F16C, 8 lanes (InputError on a CPU without them)
   kAvx512,  // AVX-512 F/BW/DQ/VL, 16 lanes (InputError on a CPU without them)
