@@ -2,6 +2,7 @@
 // with the machine's measured memory bandwidth beside it. Inputs are synthetic
 // samples drawn from the Phong model (core/sim/synthetic_samples.h).
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -50,6 +51,14 @@ double MeasureBandwidth() {
     best = std::max(best, n * sizeof(float) / dt / 1e9);
   }
   return best;
+}
+
+// CPU seconds of the whole process (every thread, llvmpipe's included): on a machine
+// shared with other work, CPU time per cycle moves far less than wall time.
+double CpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
 double PeakRssGb() {
@@ -158,8 +167,10 @@ int RunBench(const std::vector<std::string>& argv, std::ostream& out, std::ostre
          "s / cycle = (time of cycles+1 cycles - time of 1 cycle) / cycles: the per-fit set-up (decoding the 8-byte "
          "store into the batch's float scratch, the first pass at the start) is not in it and is printed after the "
          "table.\n\n"
-      << "| backend | vertices | photos | samples | s / cycle | G samples/s/cycle | bytes/sample | GB/s moved | of bandwidth |\n"
-      << "|---|---|---|---|---|---|---|---|---|\n";
+      << "CPU s / cycle: the same difference in process CPU time (all threads); G/CPU-s = samples per CPU second "
+         "per cycle (x the thread count = the idle-machine rate where the threads scale).\n\n"
+      << "| backend | vertices | photos | samples | s / cycle | G samples/s/cycle | CPU s / cycle | G/CPU-s | bytes/sample | GB/s moved | of bandwidth |\n"
+      << "|---|---|---|---|---|---|---|---|---|---|---|\n";
   FitOptions o;
   std::string setup_notes;
   for (int n : verts) {
@@ -173,18 +184,23 @@ int RunBench(const std::vector<std::string>& argv, std::ostream& out, std::ostre
         warm[v].params.shininess *= 1.2;
       }
       const double samples = static_cast<double>(n) * p;
+      double cpu_per_cycle = 0;  // set by each measurement before its row
       auto row = [&](const char* name, double per_cycle, int bytes, int passes) {
         const double rate = samples / per_cycle;
         // `passes` per cycle, each reading every sample once (cpu-simd: from the
         // decoded, cache-resident float scratch; the column is what the store would move).
         const double moved = passes * rate * bytes / 1e9;
-        std::snprintf(buf, sizeof buf, "| %s | %d | %d | %.3g | %.4f | %.3f | %d | %.1f | %.0f%% |\n", name, n, p, samples,
-                      per_cycle, rate / 1e9, bytes, moved, 100.0 * moved / bw);
+        std::snprintf(buf, sizeof buf, "| %s | %d | %d | %.3g | %.4f | %.3f | %.4f | %.3f | %d | %.1f | %.0f%% |\n", name,
+                      n, p, samples, per_cycle, rate / 1e9, cpu_per_cycle, samples / std::max(cpu_per_cycle, 1e-9) / 1e9,
+                      bytes, moved, 100.0 * moved / bw);
         out << buf << std::flush;
       };
       if (want_cpu) {
+        const double c0 = CpuSeconds();
         const double t1 = CpuCycles(s, warm, o, 1);
+        const double c1 = CpuSeconds();
         const double tk = CpuCycles(s, warm, o, cycles + 1);
+        cpu_per_cycle = std::max(0.0, (CpuSeconds() - c1) - (c1 - c0)) / cycles;
         row("cpu (double)", std::max(1e-9, (tk - t1) / cycles), 13, 2);
       }
       for (const auto& simd : simds) {
@@ -193,9 +209,13 @@ int RunBench(const std::vector<std::string>& argv, std::ostream& out, std::ostre
         simd->SetGeometry(s.geometry);
         simd->AddPhotos(half, 0);
         simd->SetStates(warm);
+        const double c0 = CpuSeconds();
         const double t1 = simd->RunFixedCycles(o, 1);
+        const double c1 = CpuSeconds();
         simd->SetStates(warm);
+        const double c2 = CpuSeconds();
         const double tk = simd->RunFixedCycles(o, cycles + 1);
+        cpu_per_cycle = std::max(0.0, (CpuSeconds() - c2) - (c1 - c0)) / cycles;
         const double per_cycle = std::max(1e-9, (tk - t1) / cycles);
         const bool fused = simd->Cycle() == SimdCycle::kFused;
         const std::string name = std::string("cpu-simd (float, half samples, ") + simd->IsaName() + ", " +
@@ -210,9 +230,13 @@ int RunBench(const std::vector<std::string>& argv, std::ostream& out, std::ostre
         gl->SetGeometry(s.geometry);
         gl->AddPhotos(s.photos, 0);
         gl->SetStates(warm);
+        const double c0 = CpuSeconds();
         const double t1 = gl->RunFixedCycles(o, 1);
+        const double c1 = CpuSeconds();
         gl->SetStates(warm);
+        const double c2 = CpuSeconds();
         const double tk = gl->RunFixedCycles(o, cycles + 1);
+        cpu_per_cycle = std::max(0.0, (CpuSeconds() - c2) - (c1 - c0)) / cycles;
         row("gl (float, half samples)", std::max(1e-9, (tk - t1) / cycles), gpu::kBytesPerSample, 2);
       }
       std::snprintf(buf, sizeof buf, "peak resident memory so far: %.2f GB\n", PeakRssGb());
