@@ -8,8 +8,9 @@
 // floats and the flags; N.L and R.E recomputed from the normal, the light and the
 // view). The kernel is compiled for SSE2 (the x86-64 baseline), AVX2+FMA+F16C and
 // AVX-512 and the best one the CPU runs is picked at start. The covariance, determined bits
-// and coverage class are then computed in double by the same FinishVertexModel as
-// the reference.
+// and coverage class are then computed by FinishVertexModel's steps in double, on sums
+// the kernel gathers at the final theta (SimdFinish::kFloatSums, the default) or on the
+// gathered samples (kDouble, and where the sums do not suffice).
 #include <cstdint>
 #include <memory>
 #include <string>
