@@ -25,6 +25,7 @@ Fitter::Fitter(Mesh mesh, Camera camera, FitterOptions options)
   GLINT_CHECK_INPUT(mesh_.normals.size() == mesh_.positions.size(), "fitter: the mesh has no normals");
   geometry_ = ComputeVertexGeometry(mesh_, camera_, options_.sampler);
   model_.assign(mesh_.NumVertices(), UndeterminedVertex());
+  touched_.assign(mesh_.NumVertices(), 0);
 }
 
 Fitter::Fitter(Mesh mesh, Camera camera, VertexGeometry geometry, FitterOptions options)
@@ -41,6 +42,7 @@ Fitter::Fitter(Mesh mesh, Camera camera, VertexGeometry geometry, FitterOptions 
                     "fitter: the vertex geometry does not match the mesh");
   geometry_ = std::move(geometry);
   model_.assign(mesh_.NumVertices(), UndeterminedVertex());
+  touched_.assign(mesh_.NumVertices(), 0);
 }
 
 PhotoSamples Fitter::SamplePhotoOnly(const Photo& photo, const LightSpec& light) const {
@@ -69,6 +71,7 @@ void Fitter::SetBackend(FitBackend* backend) {
   }
   backend_ = backend;
   backend_photos_ = 0;
+  all_stale_ = true;  // the backend's state starts empty
   if (backend_) backend_->SetGeometry(geometry_);
 }
 
@@ -77,7 +80,16 @@ int Fitter::AddSamples(PhotoSamples samples) {
                         samples.flags.size() == samples.rgb.size(),
                     "fitter: photo '" << samples.name << "' has " << samples.rgb.size() << " samples for "
                                       << mesh_.NumVertices() << " vertices");
-  if (store_) return store_->Append(samples);
+  auto mark_touched = [&] {
+    for (std::size_t v = 0; v < samples.flags.size(); ++v)
+      touched_[v] |= (samples.flags[v] & kSampleUnusable) == 0 ? 1 : 0;
+  };
+  if (store_) {
+    const int index = store_->Append(samples);  // throws with nothing added
+    mark_touched();
+    return index;
+  }
+  mark_touched();
   photos_.push_back(std::move(samples));
   return static_cast<int>(photos_.size()) - 1;
 }
@@ -94,33 +106,58 @@ void Fitter::RemovePhoto(int index) {
   }
   // The removed photo must not linger in a warm start: the model starts again.
   model_.assign(mesh_.NumVertices(), UndeterminedVertex());
+  all_stale_ = true;
   ++version_;
 }
 
 int Fitter::AddPhoto(const Photo& photo, const LightSpec& light) {
   const int index = AddSamples(SamplePhotoOnly(photo, light));
-  Refine(options_.incremental_steps);
+  Refine(options_.incremental_steps, RefineScope::kTouched);
   return index;
 }
 
-void Fitter::Refine(int max_steps) { Update(true, max_steps, "refine"); }
+void Fitter::Refine(int max_steps, RefineScope scope) { Update(true, max_steps, "refine", scope); }
 void Fitter::Converge() { Update(true, options_.fit.max_cycles, "converge"); }
 void Fitter::FitAll() { Update(false, options_.fit.max_cycles, "fit"); }
 
-void Fitter::Update(bool warm, int max_steps, const char* stage) {
+void Fitter::Update(bool warm, int max_steps, const char* stage, RefineScope scope) {
   const int n = mesh_.NumVertices();
+  // Which vertices to refit. Invalid or unseen vertices are never touched (no usable
+  // sample): they keep the undetermined model the first update gave them.
+  if (all_stale_ || options_.fit.method == FitMethod::kSeed) scope = RefineScope::kAll;
+  last_refined_.assign(n, 1);
+  if (scope != RefineScope::kAll) {
+    for (int v = 0; v < n; ++v)
+      last_refined_[v] = touched_[v] || (scope == RefineScope::kUnconverged && !model_[v].converged &&
+                                         mesh_.valid[v] && geometry_.visible[v]);
+  }
+  all_stale_ = false;
+  std::fill(touched_.begin(), touched_.end(), 0);
   if (backend_ && options_.fit.method == FitMethod::kRobust) {
     const std::size_t np = static_cast<std::size_t>(store_->NumPhotos());
-    if (backend_photos_ < np) backend_->AddPhotos(*store_, backend_photos_);
-    backend_photos_ = np;
-    std::vector<VertexModel> fitted = backend_->Fit(geometry_, *store_, options_.fit, warm, max_steps);
+    try {
+      if (backend_photos_ < np) backend_->AddPhotos(*store_, backend_photos_);
+      backend_photos_ = np;
+      if (scope == RefineScope::kAll) {
+        model_ = backend_->Fit(geometry_, *store_, options_.fit, warm, max_steps);
+      } else if (store_->NumSpilled() == 0) {
+        backend_->FitSubset(geometry_, *store_, options_.fit, warm, max_steps, last_refined_, &model_);
+      } else {
+        // A spilled photo may fail to read back: into a copy, so the model stays as it was.
+        std::vector<VertexModel> copy = model_;
+        backend_->FitSubset(geometry_, *store_, options_.fit, warm, max_steps, last_refined_, &copy);
+        model_ = std::move(copy);
+      }
+    } catch (...) {
+      all_stale_ = true;  // the touched vertices are forgotten: the next update refits every vertex
+      throw;
+    }
     for (int v = 0; v < n; ++v) {
-      if (!mesh_.valid[v] || !geometry_.visible[v]) {
-        fitted[v] = UndeterminedVertex();
-        fitted[v].fitted = true;
+      if (last_refined_[v] && (!mesh_.valid[v] || !geometry_.visible[v])) {
+        model_[v] = UndeterminedVertex();
+        model_[v].fitted = true;
       }
     }
-    model_ = std::move(fitted);
     if (progress_) progress_(stage, n, n);
     ++version_;
     return;
@@ -134,21 +171,30 @@ void Fitter::Update(bool warm, int max_steps, const char* stage) {
   std::vector<VertexModel> copy;
   if (store_) copy = model_;
   std::vector<VertexModel>& model = store_ ? copy : model_;
-  Photos().ForEachVertex(geometry_, nullptr, [&](std::size_t v, const std::vector<VertexSample>& samples) {
-    if (!mesh_.valid[v] || !geometry_.visible[v]) {
-      model[v] = UndeterminedVertex();
-      model[v].fitted = true;
-      return;
-    }
-    if (options_.fit.method == FitMethod::kSeed) {
-      model[v] = FitVertexSeed(samples, seed_options);
-    } else {
-      const VertexModel prev = model[v];
-      model[v] = FitVertexRobust(samples, options_.fit, warm ? &prev : nullptr, max_steps);
-    }
-    const int d = ++done;
-    if (progress_ && (d % 16384 == 0)) progress_(stage, d, n);
-  });
+  std::vector<int> refit;
+  for (int v = 0; v < n; ++v)
+    if (last_refined_[v]) refit.push_back(v);
+  try {
+    Photos().ForEachVertex(geometry_, &refit, [&](std::size_t i, const std::vector<VertexSample>& samples) {
+      const int v = refit[i];
+      if (!mesh_.valid[v] || !geometry_.visible[v]) {
+        model[v] = UndeterminedVertex();
+        model[v].fitted = true;
+        return;
+      }
+      if (options_.fit.method == FitMethod::kSeed) {
+        model[v] = FitVertexSeed(samples, seed_options);
+      } else {
+        const VertexModel prev = model[v];
+        model[v] = FitVertexRobust(samples, options_.fit, warm ? &prev : nullptr, max_steps);
+      }
+      const int d = ++done;
+      if (progress_ && (d % 16384 == 0)) progress_(stage, d, n);
+    });
+  } catch (...) {
+    all_stale_ = true;  // the touched vertices are forgotten: the next update refits every vertex
+    throw;
+  }
   if (store_) model_ = std::move(copy);
   if (progress_) progress_(stage, n, n);
   ++version_;

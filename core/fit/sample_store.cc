@@ -86,7 +86,10 @@ void SampleStore::CloseSpillFile() {
 void SampleStore::Reset(int num_vertices) {
   assert(num_vertices >= 0);
   num_vertices_ = num_vertices;
-  num_batches_ = (static_cast<std::size_t>(num_vertices) + W - 1) / W;
+  // Blocks of W vertices, padded to simd::kMaxLanes so that every kernel's batches
+  // (one block, or two for the 16-lane AVX-512 kernel) tile the store and its chunks.
+  constexpr std::size_t kPad = simd::kMaxLanes;
+  num_batches_ = (static_cast<std::size_t>(num_vertices) + kPad - 1) / kPad * (kPad / W);
   info_.clear();
   ram_.clear();
   file_offset_.clear();
@@ -201,7 +204,10 @@ std::size_t SampleStore::ChunkBatches() const {
   const int spilled = NumSpilled();
   if (spilled == 0 || num_batches_ == 0) return std::max<std::size_t>(num_batches_, 1);
   const std::size_t per_batch = static_cast<std::size_t>(spilled) * kBlockBytes;
-  return std::clamp<std::size_t>(options_.chunk_bytes / per_batch, 1, num_batches_);
+  // A whole number of kMaxLanes-vertex groups (num_batches_ is one too).
+  constexpr std::size_t kGroup = simd::kMaxLanes / W;
+  const std::size_t fit = options_.chunk_bytes / per_batch / kGroup * kGroup;
+  return std::clamp<std::size_t>(fit, kGroup, num_batches_);
 }
 
 void SampleStore::ForEachChunk(std::size_t batch_begin, std::size_t batch_end,
