@@ -38,10 +38,11 @@ void ExpectSameSamples(const std::vector<VertexSample>& a, const std::vector<Ver
   }
 }
 
-// 3 photos of 100 vertices (13 batches, 832 bytes each) in RAM, the rest spilled.
+// 3 photos of 100 vertices (14 blocks: padded to 112 = 7 x kMaxLanes vertices; 896
+// bytes each) in RAM, the rest spilled.
 SampleStoreOptions ThreeInRam() {
   SampleStoreOptions o;
-  o.ram_budget_bytes = 3 * 13 * 64;
+  o.ram_budget_bytes = 3 * 14 * 64;
   o.chunk_bytes = 4 * 64 * 5;  // 4 batches of 5 spilled photos per chunk
   return o;
 }
@@ -53,9 +54,9 @@ TEST(SampleStore, KeepsPhotosInRamWithinTheBudgetAndSpillsTheRest) {
   for (const auto& p : s.photos) store.Append(p);
   EXPECT_EQ(store.NumPhotos(), 8);
   EXPECT_EQ(store.NumSpilled(), 5);
-  EXPECT_EQ(store.RamSampleBytes(), 3u * 13 * 64);
-  EXPECT_EQ(store.SpilledBytes(), 5u * 13 * 64);
-  EXPECT_EQ(store.SpillFileBytes(), 5u * 13 * 64);
+  EXPECT_EQ(store.RamSampleBytes(), 3u * 14 * 64);
+  EXPECT_EQ(store.SpilledBytes(), 5u * 14 * 64);
+  EXPECT_EQ(store.SpillFileBytes(), 5u * 14 * 64);
   ASSERT_FALSE(store.SpillPath().empty());
   struct stat st;
   EXPECT_NE(stat(store.SpillPath().c_str(), &st), 0) << "the spill file is unlinked at creation";
@@ -138,7 +139,7 @@ TEST(SampleStore, AFailedSpillWriteNamesTheFileAndLosesNothing) {
     EXPECT_NE(what.find("photo4"), std::string::npos) << what;
   }
   EXPECT_EQ(store.NumPhotos(), 4);
-  EXPECT_EQ(store.SpillFileBytes(), 13u * 64);
+  EXPECT_EQ(store.SpillFileBytes(), 14u * 64);
   // An I/O error is reported the same way.
   store.SetWriteFunctionForTesting([](int, const void*, std::size_t, off_t) -> ssize_t {
     errno = EIO;
@@ -185,7 +186,7 @@ TEST(SampleStore, RemoveDropsAPhotoInRamOrSpilled) {
   store.Remove(4);  // spilled
   store.Remove(1);  // in RAM
   ASSERT_EQ(store.NumPhotos(), 4);
-  EXPECT_EQ(store.RamSampleBytes(), 2u * 13 * 64);
+  EXPECT_EQ(store.RamSampleBytes(), 2u * 14 * 64);
   const int kept[4] = {0, 2, 3, 5};
   for (int p = 0; p < 4; ++p) {
     EXPECT_EQ(store.Info(p).name, s.photos[kept[p]].name);

@@ -444,14 +444,14 @@ void ExpectIdentical(const std::vector<VertexModel>& a, const std::vector<Vertex
   }
 }
 
-// The spilled store (every photo in the file, read back in chunks of 3 batches)
+// The spilled store (every photo in the file, read back in chunks of 4 blocks)
 // gives the very same fit as the store in RAM, cold and warm.
 TEST(SimdFitter, SpilledStoreFitsBitIdenticallyToTheStoreInRam) {
   const SyntheticSamples s = MakeSyntheticSamples(1000, 48, 3);
   SampleStoreOptions ram, spilled;
   ram.spill = SpillPolicy::kNever;
   spilled.spill = SpillPolicy::kAlways;
-  spilled.chunk_bytes = 3 * 48 * 64;
+  spilled.chunk_bytes = 4 * 48 * 64;  // chunks are whole kMaxLanes groups (2 blocks)
   SimdFitter a(SimdIsa::kAuto, SimdCycle::kFused, ram), b(SimdIsa::kAuto, SimdCycle::kFused, spilled);
   FitOptions fo;
   std::vector<VertexModel> ma, mb;
@@ -462,11 +462,11 @@ TEST(SimdFitter, SpilledStoreFitsBitIdenticallyToTheStoreInRam) {
   EXPECT_EQ(a.Store().NumSpilled(), 0);
   EXPECT_EQ(b.Store().NumSpilled(), 40);
   ExpectIdentical(a.Fit(s.geometry, fo, false, fo.max_cycles), b.Fit(s.geometry, fo, false, fo.max_cycles));
-  // 3 batches per chunk: 42 chunks; a warm refinement after more photos.
-  EXPECT_EQ(b.Store().ChunkBatches(), 3u);
+  // 4 blocks per chunk: 32 chunks; a warm refinement after more photos.
+  EXPECT_EQ(b.Store().ChunkBatches(), 4u);
   for (SimdFitter* f : {&a, &b}) f->AddPhotos(s.photos, 40);
   EXPECT_EQ(b.Store().NumSpilled(), 48);
-  EXPECT_EQ(b.Store().ChunkBatches(), 3u);  // 3 * 48 blocks fit the chunk
+  EXPECT_EQ(b.Store().ChunkBatches(), 4u);  // 4 * 48 blocks fit the chunk
   ExpectIdentical(a.Fit(s.geometry, fo, true, 4), b.Fit(s.geometry, fo, true, 4));
 }
 
