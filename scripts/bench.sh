@@ -40,6 +40,7 @@ for entry in "${benches[@]}"; do
     # shellcheck disable=SC2086
     "$glint" ${cmd#glint }
   } > "$file.tmp" 2> "$out/$name.log"
+  rm -f "$out/$name.log"
   mv "$file.tmp" "$file"
   # The README block: a fenced copy of the file.
   awk -v name="$name" -v file="$file" '
