@@ -16,6 +16,7 @@
 #include "proto/api_json.h"
 #include "proto/camera_json.h"
 #include "server/glintd/server.h"
+#include "tests/server/glintd/glintd_http_test.h"
 #include "tests/server/glintd/glintd_test_util.h"
 
 namespace glint::glintd {
@@ -53,37 +54,14 @@ Camera Perturbed(const Camera& truth) {
   return c;
 }
 
-class GlintdAlignTest : public ::testing::TestWithParam<Backend> {
+class GlintdAlignTest : public GlintdHttpTest<::testing::TestWithParam<Backend>> {
  protected:
   void SetUp() override {
-    std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    for (char& c : name)
-      if (c == '/') c = '-';
-    dir_ = std::make_unique<TempDir>("align-" + name);
+    SetUpDaemon("align", kAlignScene);
     options_.align.renderer = GetParam();
-    WriteText(dir_->File("scene.json"), kAlignScene);
-    options_.port = 0;
-    options_.data_dir = dir_->File("data");
-    options_.demo_scene_file = dir_->File("scene.json");
-    options_.planner_candidates = 40;
     options_.http_threads = 6;
-    options_.min_free_bytes = 0;
-    options_.auth.tokens = {{kViewerToken, Role::kViewer, "observer"}, {kOperatorToken, Role::kOperator, "tablet"}};
     scene_ = proto::SceneFromJson(proto::ParseJson(kAlignScene, "scene"), "", "scene");
     truth_ = CaptureRenderer(scene_).Capture();
-  }
-  void TearDown() override {
-    server_.reset();
-    dir_.reset();
-  }
-  void StartServer() {
-    server_ = std::make_unique<GlintdServer>(options_, ServerHooks{});
-    port_ = server_->StartInBackground();
-  }
-  httplib::Client Client() {
-    httplib::Client c("127.0.0.1", port_);
-    c.set_read_timeout(120, 0);
-    return c;
   }
   httplib::Result Post(const std::string& path, const std::string& body, const char* token = kOperatorToken) {
     return Client().Post(path.c_str(), Bearer(token), body, "application/json");
@@ -150,12 +128,8 @@ class GlintdAlignTest : public ::testing::TestWithParam<Backend> {
     return false;
   }
 
-  std::unique_ptr<TempDir> dir_;
-  GlintdOptions options_;
-  std::unique_ptr<GlintdServer> server_;
   Scene scene_;
   SimulatedCapture truth_;
-  int port_ = 0;
 };
 
 // The renders on GL (llvmpipe here; the CPU when no context can be made) and on the CPU.

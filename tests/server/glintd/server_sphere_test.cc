@@ -14,6 +14,7 @@
 #include "core/sim/simulator.h"
 #include "proto/api_json.h"
 #include "server/glintd/server.h"
+#include "tests/server/glintd/glintd_http_test.h"
 #include "tests/server/glintd/glintd_test_util.h"
 
 namespace glint::glintd {
@@ -45,33 +46,9 @@ Eigen::Vector3d Dir(double az_deg, double el_deg) {
 
 Eigen::Vector3d Vec3(const Json& j) { return Eigen::Vector3d(j[0].get<double>(), j[1].get<double>(), j[2].get<double>()); }
 
-class GlintdSphereTest : public ::testing::Test {
+class GlintdSphereTest : public GlintdHttpTest<> {
  protected:
-  void SetUp() override {
-    dir_ = std::make_unique<TempDir>(std::string("sphere-") +
-                                     ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    WriteText(dir_->File("scene.json"), kSphereScene);
-    options_.port = 0;
-    options_.data_dir = dir_->File("data");
-    options_.demo_scene_file = dir_->File("scene.json");
-    options_.planner_candidates = 40;
-    options_.http_threads = 4;
-    options_.min_free_bytes = 0;
-    options_.auth.tokens = {{kViewerToken, Role::kViewer, "observer"}, {kOperatorToken, Role::kOperator, "tablet"}};
-  }
-  void TearDown() override {
-    server_.reset();
-    dir_.reset();
-  }
-  void StartServer() {
-    server_ = std::make_unique<GlintdServer>(options_, ServerHooks{});
-    port_ = server_->StartInBackground();
-  }
-  httplib::Client Client() {
-    httplib::Client c("127.0.0.1", port_);
-    c.set_read_timeout(120, 0);
-    return c;
-  }
+  void SetUp() override { SetUpDaemon("sphere", kSphereScene); }
   httplib::Result Put(const std::string& path, const Json& body, const char* token = kOperatorToken) {
     return Client().Put(path.c_str(), Bearer(token), body.dump(), "application/json");
   }
@@ -84,11 +61,6 @@ class GlintdSphereTest : public ::testing::Test {
     ASSERT_TRUE(r);
     ASSERT_EQ(r->status, 201) << r->body;
   }
-
-  std::unique_ptr<TempDir> dir_;
-  GlintdOptions options_;
-  std::unique_ptr<GlintdServer> server_;
-  int port_ = 0;
 };
 
 TEST_F(GlintdSphereTest, DetectedLightsFlaggedPhotoOverrideAndRestart) {

@@ -15,6 +15,7 @@
 #include "core/sim/simulator.h"
 #include "proto/api_json.h"
 #include "proto/camera_json.h"
+#include "tests/server/glintd/glintd_http_test.h"
 #include "tests/server/glintd/glintd_test_util.h"
 
 namespace glint::glintd {
@@ -24,38 +25,17 @@ using namespace glint::glintd::testing;
 using proto::Json;
 namespace fs = std::filesystem;
 
-class GlintdServerTest : public ::testing::Test {
+class GlintdServerTest : public GlintdHttpTest<> {
  protected:
   void SetUp() override {
-    dir_ = std::make_unique<TempDir>(std::string("server-") +
-                                     ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    WriteText(dir_->File("scene.json"), SmallSceneJson());
-    options_.port = 0;
-    options_.data_dir = dir_->File("data");
-    options_.demo_scene_file = dir_->File("scene.json");
-    options_.planner_candidates = 40;
+    SetUpDaemon("server", SmallSceneJson());
     options_.http_threads = 8;
     options_.max_photo_bytes = 1 << 20;
     options_.max_mesh_bytes = 2 << 20;
-    options_.min_free_bytes = 0;
     options_.event_keepalive_ms = 200;
-    options_.auth.tokens = {{kViewerToken, Role::kViewer, "observer"},
-                            {kOperatorToken, Role::kOperator, "tablet"},
-                            {kAdminToken, Role::kAdmin, "lead"}};
-  }
-  void TearDown() override {
-    server_.reset();
-    dir_.reset();
-  }
-  void StartServer() {
-    server_ = std::make_unique<GlintdServer>(options_, hooks_);
-    port_ = server_->StartInBackground();
-  }
-  httplib::Client Client() {
-    httplib::Client c("127.0.0.1", port_);
-    c.set_read_timeout(180, 0);
-    c.set_write_timeout(60, 0);
-    return c;
+    options_.auth.tokens.push_back({kAdminToken, Role::kAdmin, "lead"});
+    read_timeout_s_ = 180;
+    write_timeout_s_ = 60;
   }
   // Creates a demo session and returns its JSON.
   Json CreateDemo(const std::string& id) {
@@ -72,12 +52,6 @@ class GlintdServerTest : public ::testing::Test {
     static const CaptureRenderer renderer(SmallScene());
     return PngBytes(renderer.Render(light, index).image);
   }
-
-  std::unique_ptr<TempDir> dir_;
-  GlintdOptions options_;
-  ServerHooks hooks_;
-  std::unique_ptr<GlintdServer> server_;
-  int port_ = 0;
 };
 
 std::vector<Eigen::Vector3d> Lights(int n) {
