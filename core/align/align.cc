@@ -67,6 +67,7 @@ AlignResult FinishAlignment(const Mesh& mesh, const Photo& photo, const AlignSta
   in.pair_pixels = st.pixels;
   for (const auto& pr : res.init.pairs) in.pair_use.push_back(res.init.pairs_used < n ? !pr.outlier : 1);
   in.object_center_world = MeshCenter(mesh);
+  SampleShapePoints(mesh, 2000, &in);
   const RefineResult rr = RefineCamera(renderer, res.init.camera, in, options.refine, monitor);
   res.camera = rr.camera;
   res.mi_init = rr.mi_initial;

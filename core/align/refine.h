@@ -23,6 +23,15 @@ enum class AlignRefinement {
   kMutualCorrespondences,  // MI plus the clicks' reprojection error (default)
 };
 
+// How the focal length is searched (with refine_focal).
+enum class FocalSearch {
+  kJoint,       // log focal length as one more simplex coordinate next to the depth (the earlier search)
+  kDolly,       // simplex coordinates along the focal/distance valley (dolly-zoom) and across it (image scale)
+  kDollyLine,   // kJoint's pyramid, then at the finest level a line search along the dolly with the other
+                // parameters moved to keep the mesh's image (RefineInput::shape_points_world), and a
+                // short polish in kDolly's coordinates (default)
+};
+
 struct RefineOptions {
   AlignRefinement method = AlignRefinement::kMutualCorrespondences;  // default: MI + correspondences
   MiOptions mi;                        // the MI's features and bins (defaults in MiOptions)
@@ -39,6 +48,11 @@ struct RefineOptions {
   double depth_step = 0.03;            // ... of the translation along the view axis, fraction of the distance (default 3%)
   double focal_step = 0.03;            // ... of log focal length (default 0.03: 3%)
   bool refine_focal = true;            // include the focal length (default true; false: 6 pose parameters)
+  FocalSearch focal_search = FocalSearch::kDollyLine;  // default: dolly coordinates and a line search along the dolly
+  double dolly_step = 0.05;            // initial simplex step of the dolly's log focal length, coarsest level (default 5%)
+  double dolly_range = 0.16;           // the line search covers log focal change in +-this (default 0.16: about +-17%)
+  int dolly_points = 17;               // renders on that line, evenly spaced (default 17: 2% apart)
+  int polish_evaluations = 40;         // Nelder-Mead budget after the line search (default 40)
   void Check() const;
 };
 
@@ -48,12 +62,20 @@ struct RefineLevel {
   int evaluations = 0;
 };
 
+// One render of the line search along the dolly.
+struct DollySample {
+  double log_focal_change = 0;         // dolly coordinate: log of the focal length's factor from the polished level's camera
+  double objective = 0;                // -MI + correspondence term
+  double mi = 0;                       // mutual information (nats)
+};
+
 struct RefineResult {
   Camera camera;                       // refined (full-resolution photo's camera)
   double mi_initial = 0;               // MI at the finest level, initial camera
   double mi_final = 0;                 // MI at the finest level, refined camera
   int evaluations = 0;                 // renders made
   std::vector<RefineLevel> levels;
+  std::vector<DollySample> dolly_line;  // the line search's renders (kDollyLine with the focal length refined)
 };
 
 // The Mutual Correspondences objective's inputs: the photo and the pairs.
@@ -64,7 +86,16 @@ struct RefineInput {
   std::vector<Eigen::Vector2d> pair_pixels;
   std::vector<uint8_t> pair_use;       // 1: pair enters the correspondence term (outliers 0); empty: all
   Eigen::Vector3d object_center_world = Eigen::Vector3d::Zero();  // rotations pivot here
+  // Points on the mesh's surface with their normals (world frame), a subsample: they
+  // tell the line search along the dolly how to move the other parameters so the mesh's
+  // image stays put. Empty (or too few in view): no line search (kDollyLine acts as kDolly).
+  std::vector<Eigen::Vector3d> shape_points_world;
+  std::vector<Eigen::Vector3d> shape_normals_world;
 };
+
+// The surface sample RefineInput::shape_points_world wants: at most `max_points`
+// valid vertices with a normal, evenly strided in index order.
+void SampleShapePoints(const Mesh& mesh, int max_points, RefineInput* input);
 
 // Where a refinement is, reported after every render.
 struct RefineProgress {

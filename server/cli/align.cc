@@ -43,6 +43,22 @@ Backend ParseRenderBackend(const std::string& s) {
   GLINT_THROW_INPUT("--renderer must be cpu, gl or auto (got '" << s << "')");
 }
 
+FocalSearch ParseFocalSearch(const std::string& s) {
+  if (s == "joint") return FocalSearch::kJoint;
+  if (s == "dolly") return FocalSearch::kDolly;
+  if (s == "line") return FocalSearch::kDollyLine;
+  GLINT_THROW_INPUT("--focal-search must be joint, dolly or line (got '" << s << "')");
+}
+
+const char* FocalSearchName(FocalSearch f) {
+  switch (f) {
+    case FocalSearch::kJoint: return "joint";
+    case FocalSearch::kDolly: return "dolly";
+    case FocalSearch::kDollyLine: return "line";
+  }
+  return "?";
+}
+
 PhotoEncoding ParsePhotoEncoding(const std::string& s) {
   if (s == "auto") return PhotoEncoding::kAuto;
   if (s == "linear") return PhotoEncoding::kLinear;
@@ -77,7 +93,7 @@ std::string Fixed(double v, int digits) {
 int RunAlign(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   Args args(argv,
             {"mesh", "photo", "pairs", "camera", "out", "overlay", "report", "refine", "feature", "renderer", "encoding",
-             "weight", "click-sigma", "levels", "evaluations", "max-width"},
+             "weight", "click-sigma", "levels", "evaluations", "max-width", "focal-search"},
             {"fix-focal"});
   AlignOptions options;
   options.refine.method = ParseRefinement(args.Get("refine", "mc"));
@@ -87,6 +103,7 @@ int RunAlign(const std::vector<std::string>& argv, std::ostream& out, std::ostre
   options.refine.levels = args.GetInt("levels", options.refine.levels);
   options.refine.evaluations_per_level = args.GetInt("evaluations", options.refine.evaluations_per_level);
   options.refine.max_working_width = args.GetInt("max-width", options.refine.max_working_width);
+  options.refine.focal_search = ParseFocalSearch(args.Get("focal-search", "line"));
   options.init.estimate_focal = !args.Has("fix-focal");
   options.refine.refine_focal = !args.Has("fix-focal");
   GLINT_CHECK_INPUT(!args.Has("fix-focal") || args.Has("camera"), "--fix-focal needs --camera (the focal length to keep)");
@@ -137,7 +154,7 @@ int RunAlign(const std::vector<std::string>& argv, std::ostream& out, std::ostre
 
 int RunBenchAlign(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   Args args(argv, {"scenes", "seeds", "clicks", "width", "height", "click-noise", "renderer", "feature", "relief",
-                   "wrong-clicks", "weight", "levels", "evaluations", "max-width", "restarts", "methods"},
+                   "wrong-clicks", "weight", "levels", "evaluations", "max-width", "restarts", "methods", "focal-search"},
             {"focal-study"});
   const bool focal_study = args.Has("focal-study");
   std::ostringstream study;
@@ -148,6 +165,13 @@ int RunBenchAlign(const std::vector<std::string>& argv, std::ostream& out, std::
     while (std::getline(ss, m, ',')) methods.push_back(ParseRefinement(m));
     GLINT_CHECK_INPUT(!methods.empty() && methods.front() == AlignRefinement::kNone,
                       "--methods must start with none (the clicks' camera is every row's reference)");
+  }
+  std::vector<FocalSearch> searches;
+  {
+    std::stringstream ss(args.Get("focal-search", "line"));
+    std::string f;
+    while (std::getline(ss, f, ',')) searches.push_back(ParseFocalSearch(f));
+    GLINT_CHECK_INPUT(!searches.empty(), "--focal-search needs at least one of joint, dolly, line");
   }
   AlignOptions base;
   base.refine.levels = args.GetInt("levels", base.refine.levels);
@@ -176,7 +200,8 @@ int RunBenchAlign(const std::vector<std::string>& argv, std::ostream& out, std::
       << " wrong clicks, " << seeds << " seeds; errors as median (max) over seeds; held-out: RMS reprojection of 300 "
       << "visible vertices not clicked; refinement: " << base.refine.levels << " levels, "
       << base.refine.evaluations_per_level << " evaluations per level and restart, " << base.refine.restarts
-      << " restarts, finest level at most " << base.refine.max_working_width << " px wide; renderer "
+      << " restarts, finest level at most " << base.refine.max_working_width << " px wide; focal search "
+      << args.Get("focal-search", "line") << "; renderer "
       << args.Get("renderer", "cpu") << "\n\n"
       << "| scene | camera | rotation (deg) | centre (% of distance) | focal (%) | held-out RMS (px) | s per photo |\n"
       << "|---|---|---|---|---|---|---|\n";
@@ -194,9 +219,13 @@ int RunBenchAlign(const std::vector<std::string>& argv, std::ostream& out, std::
         sec.push_back(s);
       }
     };
-    std::vector<std::pair<std::string, Acc>> rows = {{"perturbed start", {}}, {"clicks only (PnP + focal search)", {}},
-                                                     {"clicks + MI (Corsini)", {}},
-                                                     {"clicks + MI + correspondences (Mutual Correspondences)", {}}};
+    std::vector<std::pair<std::string, Acc>> rows = {{"perturbed start", {}}, {"clicks only (PnP + focal search)", {}}};
+    auto row = [&](const std::string& name) -> Acc& {
+      for (auto& [n, a] : rows)
+        if (n == name) return a;
+      rows.emplace_back(name, Acc{});
+      return rows.back().second;
+    };
     for (int seed = 1; seed <= seeds; ++seed) {
       AlignCaseOptions co = AlignSceneOptions(scene, width, height);
       co.seed = static_cast<uint64_t>(seed);
@@ -204,9 +233,12 @@ int RunBenchAlign(const std::vector<std::string>& argv, std::ostream& out, std::
       co.click_noise_px = args.GetDouble("click-noise", 3.0);
       co.wrong_clicks = args.GetInt("wrong-clicks", 0);
       const AlignCase c = MakeAlignCase(mesh, co);
-      for (AlignRefinement m : methods) {
+      for (AlignRefinement m : methods)
+      for (FocalSearch fs : searches) {
+        if (m == AlignRefinement::kNone && fs != searches.front()) continue;
         AlignOptions ao = base;
         ao.refine.method = m;
+        ao.refine.focal_search = fs;
         ao.refine.mi.feature = feature;
         ao.refine.correspondence_weight = args.GetDouble("weight", ao.refine.correspondence_weight);
         const AlignRun run = RunAlignCase(mesh, c, *rs.renderer, ao);
@@ -214,7 +246,10 @@ int RunBenchAlign(const std::vector<std::string>& argv, std::ostream& out, std::
           rows[0].second.Add(run.start, 0);
           rows[1].second.Add(run.clicks, run.seconds);
         } else {
-          rows[m == AlignRefinement::kMutualInformation ? 2 : 3].second.Add(run.refined, run.seconds);
+          std::string name = m == AlignRefinement::kMutualInformation ? "clicks + MI (Corsini)"
+                                                                     : "clicks + MI + correspondences (Mutual Correspondences)";
+          if (searches.size() > 1) name += std::string(", focal search ") + FocalSearchName(fs);
+          row(name).Add(run.refined, run.seconds);
         }
         if (focal_study && m == AlignRefinement::kMutualCorrespondences) {
           // Is the focal error the objective's or the optimiser's? MI at the true camera
@@ -233,14 +268,15 @@ int RunBenchAlign(const std::vector<std::string>& argv, std::ostream& out, std::
           af.refine.refine_focal = false;
           const AlignRun rf = RunAlignCase(mesh, fixed, *rs.renderer, af);
           const double mi_fixed = MutualInformationAt(*rs.renderer, rf.result.camera, in, ao.refine);
-          study << "| " << AlignSceneName(scene) << " | " << seed << " | " << Fixed(run.start.focal_pct, 2) << " | "
+          study << "| " << AlignSceneName(scene) << " | " << seed << " | " << FocalSearchName(fs) << " | " << Fixed(run.start.focal_pct, 2) << " | "
                 << Fixed(run.clicks.focal_pct, 2) << " | " << Fixed(run.refined.focal_pct, 2) << " | "
                 << Fixed(run.refined.center_pct, 2) << " | " << Fixed(run.refined.held_out_px, 2) << " | "
                 << Fixed(mi_truth, 4) << " | " << Fixed(mi_refined, 4) << " | " << Fixed(rf.refined.rotation_deg, 2)
                 << " | " << Fixed(rf.refined.center_pct, 2) << " | " << Fixed(rf.refined.held_out_px, 2) << " | "
                 << Fixed(mi_fixed, 4) << " |\n";
         }
-        err << AlignSceneName(scene) << " seed " << seed << " refine " << static_cast<int>(m) << ": rot "
+        err << AlignSceneName(scene) << " seed " << seed << " refine " << static_cast<int>(m) << " focal search "
+            << FocalSearchName(fs) << ": rot "
             << Fixed(run.refined.rotation_deg, 3) << " deg, focal " << Fixed(run.refined.focal_pct, 2) << "%, held-out "
             << Fixed(run.refined.held_out_px, 2) << " px, " << Fixed(run.seconds, 1) << " s\n";
       }
@@ -261,9 +297,9 @@ int RunBenchAlign(const std::vector<std::string>& argv, std::ostream& out, std::
   if (focal_study)
     out << "\nfocal study (Mutual Correspondences; MI in nats at the finest level; last four columns: the same "
            "refinement with the focal length fixed at the truth)\n\n"
-        << "| scene | seed | focal err start (%) | clicks (%) | refined (%) | refined centre (% of distance) | refined "
+        << "| scene | seed | focal search | focal err start (%) | clicks (%) | refined (%) | refined centre (% of distance) | refined "
            "held-out (px) | MI at the truth | MI refined | fixed-focal rotation (deg) | fixed-focal centre (%) | "
-           "fixed-focal held-out (px) | MI fixed-focal |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+           "fixed-focal held-out (px) | MI fixed-focal |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
         << study.str();
   return 0;
 }

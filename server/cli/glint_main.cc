@@ -59,9 +59,11 @@ const char* kUsage = R"(usage: glint COMMAND [options]
   align --mesh M --photo P --pairs pairs.json [--camera initial.json] --out C.json [--overlay O.png]
       [--report R.json] [--refine none|mi|mc] [--feature normals|occlusion|combined] [--renderer auto|cpu|gl]
       [--fix-focal] [--weight W] [--click-sigma PX] [--levels N] [--evaluations N] [--max-width PX]
+      [--focal-search joint|dolly|line]
       the camera from clicked pairs (mesh vertex or 3-D point + pixel), refined by Mutual Correspondences
   bench-align [--scenes bunny,relief] [--seeds 5] [--clicks 8] [--click-noise 3] [--wrong-clicks 0]
       [--width 320] [--height 240] [--renderer cpu|gl|auto] [--feature normals] [--relief bear]
+      [--methods none,mi,mc] [--focal-search joint,dolly,line] [--levels N] [--evaluations N] [--max-width PX] [--focal-study]
       rotation, centre, focal and held-out reprojection errors: clicks only against MI refinement
   bench-sample [--vertices 250000,1000000] [--images 640,2048] [--photos 3] [--no-gl]
       per-photo sampling (shadow map, flags, bilinear reads) on the CPU and on GL, ms per photo

@@ -4,9 +4,12 @@
 
 #include <Eigen/Geometry>
 
+#include "core/align/align.h"
+#include "core/eval/align_eval.h"
 #include "core/render/renderer.h"
 #include "core/sim/builtin_meshes.h"
 #include "core/util/error.h"
+#include "tests/core/test_helpers.h"
 
 namespace glint {
 namespace {
@@ -98,6 +101,75 @@ TEST(RefineCamera, FixedFocalStaysFixed) {
   EXPECT_DOUBLE_EQ(r.camera.fx, f.start.fx);
 }
 
+TEST(RefineCamera, DollyLineSearchRecordsItsSamples) {
+  Fixture f;
+  auto renderer = MakeCpuAlignRenderer(f.mesh, f.ao);
+  RefineOptions o;
+  o.levels = 1;
+  o.evaluations_per_level = 30;
+  o.restarts = 0;
+  o.dolly_points = 5;
+  o.polish_evaluations = 10;
+  SampleShapePoints(f.mesh, 500, &f.input);
+  EXPECT_LE(f.input.shape_points_world.size(), 500u);
+  EXPECT_EQ(f.input.shape_points_world.size(), f.input.shape_normals_world.size());
+  const RefineResult r = RefineCamera(*renderer, f.start, f.input, o);
+  // The five samples (from -16% to +16% of log focal length) and the parabola's vertex.
+  ASSERT_GE(r.dolly_line.size(), 5u);
+  EXPECT_NEAR(r.dolly_line.front().log_focal_change, -o.dolly_range, 1e-12);
+  EXPECT_NEAR(r.dolly_line[4].log_focal_change, o.dolly_range, 1e-12);
+  EXPECT_LE(r.evaluations, MaxRefineEvaluations(o, 1));
+  EXPECT_GT(r.mi_final, r.mi_initial);
+  // Without the focal length, or without the shape points, there is no line.
+  o.refine_focal = false;
+  EXPECT_TRUE(RefineCamera(*renderer, f.start, f.input, o).dolly_line.empty());
+  o.refine_focal = true;
+  f.input.shape_points_world.clear();
+  f.input.shape_normals_world.clear();
+  EXPECT_TRUE(RefineCamera(*renderer, f.start, f.input, o).dolly_line.empty());
+}
+
+// Issue 9's focal length on the bunny (a deep object, so perspective pins it): from
+// noisy clicks (3 px) and a camera 5-10 deg and 5-10% focal off, the refinement with
+// the daemon's settings must take the focal error clearly below the clicks'. The
+// earlier search (log focal length as one more simplex coordinate, FocalSearch::kJoint)
+// fails this: on these seeds it ends where the clicks put it (5.5, 10.2, 6.2% against
+// the clicks' 5.5, 11.1, 5.3%); the dolly line search gives 2.8, 3.5, 4.1%.
+TEST(RefineCamera, DollyLineSearchRecoversTheBunnysFocalLength) {
+  GLINT_SHARED_FILE_OR_SKIP(bunny, "meshes/stanford-bunny.obj");
+  const Mesh mesh = AlignSceneMesh(AlignScene::kBunny, testing::SharedDataDir());
+  const std::vector<float> ao(mesh.NumVertices(), 1.0f);
+  auto renderer = MakeCpuAlignRenderer(mesh, ao);
+  double clicks_sum = 0, refined_sum = 0;
+  for (uint64_t seed : {1, 2, 3}) {
+    AlignCaseOptions co = AlignSceneOptions(AlignScene::kBunny, 320, 240);
+    co.seed = seed;
+    const AlignCase c = MakeAlignCase(mesh, co);
+    AlignOptions o;  // glintd's settings (AlignServiceOptions)
+    o.refine.levels = 2;
+    o.refine.evaluations_per_level = 80;
+    o.refine.max_working_width = 320;
+    o.refine.restarts = 1;
+    const AlignRun run = RunAlignCase(mesh, c, *renderer, o);
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    std::cout << "seed " << seed << ": focal " << run.clicks.focal_pct << " -> " << run.refined.focal_pct
+              << " %, rotation " << run.clicks.rotation_deg << " -> " << run.refined.rotation_deg << " deg, held-out "
+              << run.clicks.held_out_px << " -> " << run.refined.held_out_px << " px\n";
+    clicks_sum += run.clicks.focal_pct;
+    refined_sum += run.refined.focal_pct;
+    // Every seed's focal length better than the clicks', and the pose and the image
+    // fit as good as the earlier search gave (0.25-0.79 deg, 0.21-0.40 px).
+    EXPECT_LT(run.refined.focal_pct, run.clicks.focal_pct);
+    EXPECT_LT(run.refined.rotation_deg, 1.0);
+    EXPECT_LT(run.refined.rotation_deg, 0.5 * run.clicks.rotation_deg);
+    EXPECT_LT(run.refined.held_out_px, 0.4);
+    EXPECT_LT(run.refined.held_out_px, 0.3 * run.clicks.held_out_px);
+  }
+  // Mean over the seeds: clearly below the clicks' (3.5% against 7.3%; kJoint: 7.3%).
+  EXPECT_LT(refined_sum, 0.7 * clicks_sum) << "mean focal error " << refined_sum / 3 << "% against the clicks' "
+                                          << clicks_sum / 3 << "%";
+}
+
 TEST(RefineCamera, WrongSizedPhotoIsAnError) {
   Fixture f;
   auto renderer = MakeCpuAlignRenderer(f.mesh, f.ao);
@@ -112,6 +184,15 @@ TEST(RefineOptions, CheckRejectsBadValues) {
   EXPECT_ANY_THROW(o.Check());
   o = RefineOptions{};
   o.correspondence_weight = -1;
+  EXPECT_ANY_THROW(o.Check());
+  o = RefineOptions{};
+  o.dolly_points = 2;
+  EXPECT_ANY_THROW(o.Check());
+  o = RefineOptions{};
+  o.dolly_range = 0;
+  EXPECT_ANY_THROW(o.Check());
+  o = RefineOptions{};
+  o.dolly_step = 0;
   EXPECT_ANY_THROW(o.Check());
 }
 
