@@ -19,10 +19,11 @@ constexpr double kDegToRad = M_PI / 180.0;
 // along it, then the focal length:
 //  - kJoint: p(5) moves the camera along its axis by that fraction of the distance,
 //    p(6) is the log of the focal length's factor;
-//  - kDolly (and kDollyLine's line search and polish): p(5) is the log of the distance's factor (the image
-//    scale at the object's centre changes by exp(-p(5))), p(6) the dolly: focal length
-//    and distance both scale by exp(p(6)), which keeps the image scale at the centre
-//    and changes only the perspective, the direction in which the objective is flattest.
+//  - kDolly (and kDollyLine's line search and polish): p(5) is the log of the
+//    distance's factor (the image scale at the object's centre changes by exp(-p(5))),
+//    p(6) the dolly: focal length and distance both scale by exp(p(6)), which keeps the
+//    image scale at the centre and changes only the perspective, the direction in which
+//    the objective is flattest.
 struct PoseParam {
   Camera initial;
   Eigen::Vector3d center_cam;  // object centre in the initial camera frame
