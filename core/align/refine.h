@@ -48,10 +48,10 @@ struct RefineOptions {
   double depth_step = 0.03;            // ... of the translation along the view axis, fraction of the distance (default 3%)
   double focal_step = 0.03;            // ... of log focal length (default 0.03: 3%)
   bool refine_focal = true;            // include the focal length (default true; false: 6 pose parameters)
-  FocalSearch focal_search = FocalSearch::kDollyLine;  // default: dolly coordinates and a line search along the dolly
-  double dolly_step = 0.05;            // initial simplex step of the dolly's log focal length, coarsest level (default 5%)
+  FocalSearch focal_search = FocalSearch::kDollyLine;  // default: the pyramid, then a line search along the dolly
+  double dolly_step = 0.05;            // simplex step of the dolly's log focal length at the coarsest level (kDolly; the polish halves the finest level's) (default 5%)
   double dolly_range = 0.16;           // the line search covers log focal change in +-this (default 0.16: about +-17%)
-  int dolly_points = 17;               // renders on that line, evenly spaced (default 17: 2% apart)
+  int dolly_points = 17;               // renders on that line, evenly spaced (default 17: 2% apart; an even count adds 0)
   int polish_evaluations = 40;         // Nelder-Mead budget after the line search (default 40)
   void Check() const;
 };
