@@ -21,6 +21,17 @@ enum class Backend {
   kCpuSimd,  // the vectorised float CPU path (core/fit/simd_fitter.h), always available
 };
 
+// The linearised update after a photo (FitterOptions::incremental): a vertex whose
+// last verified fit left its linearisation takes one damped Gauss-Newton step from it
+// with the new photos' normal equations added (only the new photos' samples are read);
+// the others, and those the step would move too far, get the verified fit.
+struct LinearisedUpdateOptions {
+  int max_photos = 8;                  // photos absorbed per linearisation before a verified refit
+  double max_step = 0.02;              // albedo or ks moved further than this from the linearisation: verified
+  double max_log_shininess_step = 0.1; // ln shininess moved further than this: verified
+  void Check() const;
+};
+
 class FitBackend {
  public:
   virtual ~FitBackend() = default;
@@ -44,6 +55,20 @@ class FitBackend {
                          int max_steps, const std::vector<uint8_t>& refine, std::vector<VertexModel>* model) {
     (void)refine;
     *model = Fit(geom, store, options, warm, max_steps);
+  }
+  // From now on (and after SetGeometry) the backend's finished fits keep what
+  // UpdateLinearised starts from (memory: about 100 bytes per vertex).
+  virtual void KeepLinearisations() {}
+  // The linearised update of the vertices with refine[v] != 0 (LinearisedUpdateOptions):
+  // their entries of *model are replaced where (*verify)[v] stays 0; (*verify)[v] = 1
+  // marks those that need a verified FitSubset instead (the caller runs it). Models
+  // so updated are not converged (a background refit verifies them); every other
+  // vertex stays bit for bit. false: not provided (every vertex needs the verified fit).
+  virtual bool UpdateLinearised(const VertexGeometry& /*geom*/, const SampleStore& /*store*/,
+                                const FitOptions& /*options*/, const LinearisedUpdateOptions& /*lin*/,
+                                const std::vector<uint8_t>& /*refine*/, std::vector<uint8_t>* /*verify*/,
+                                std::vector<VertexModel>* /*model*/) {
+    return false;
   }
   // Samples one photo on the backend as glint::SamplePhoto does (the same InputErrors,
   // equal within tests/core/gpu/gl_sampler_test.cc's tolerance); `geom` is the one

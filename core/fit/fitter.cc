@@ -1,5 +1,6 @@
 #include "core/fit/fitter.h"
 
+#include <algorithm>
 #include <atomic>
 
 #include "core/fit/robust_fit.h"
@@ -13,7 +14,15 @@ void FitterOptions::Check() const {
   sampler.Check();
   fit.Check();
   store.Check();
+  linearised.Check();
   GLINT_CHECK_INPUT(incremental_steps >= 0 && incremental_steps <= 1000, "fitter: incremental_steps must be in 0..1000");
+}
+
+void LinearisedUpdateOptions::Check() const {
+  GLINT_CHECK_INPUT(max_photos >= 1 && max_photos <= 255, "fitter: linearised.max_photos must be in 1..255");
+  GLINT_CHECK_INPUT(max_step > 0 && max_step <= 1, "fitter: linearised.max_step must be in (0, 1]");
+  GLINT_CHECK_INPUT(max_log_shininess_step > 0 && max_log_shininess_step <= 5,
+                    "fitter: linearised.max_log_shininess_step must be in (0, 5]");
 }
 
 Fitter::Fitter(Mesh mesh, Camera camera, FitterOptions options)
@@ -72,7 +81,10 @@ void Fitter::SetBackend(FitBackend* backend) {
   backend_ = backend;
   backend_photos_ = 0;
   all_stale_ = true;  // the backend's state starts empty
-  if (backend_) backend_->SetGeometry(geometry_);
+  if (backend_) {
+    if (options_.incremental == IncrementalUpdate::kLinearised) backend_->KeepLinearisations();
+    backend_->SetGeometry(geometry_);
+  }
 }
 
 int Fitter::AddSamples(PhotoSamples samples) {
@@ -138,15 +150,27 @@ void Fitter::Update(bool warm, int max_steps, const char* stage, RefineScope sco
     try {
       if (backend_photos_ < np) backend_->AddPhotos(*store_, backend_photos_);
       backend_photos_ = np;
+      last_linearised_ = 0;
       if (scope == RefineScope::kAll) {
         model_ = backend_->Fit(geometry_, *store_, options_.fit, warm, max_steps);
-      } else if (store_->NumSpilled() == 0) {
-        backend_->FitSubset(geometry_, *store_, options_.fit, warm, max_steps, last_refined_, &model_);
       } else {
         // A spilled photo may fail to read back: into a copy, so the model stays as it was.
-        std::vector<VertexModel> copy = model_;
-        backend_->FitSubset(geometry_, *store_, options_.fit, warm, max_steps, last_refined_, &copy);
-        model_ = std::move(copy);
+        std::vector<VertexModel> copy;
+        if (store_->NumSpilled() > 0) copy = model_;
+        std::vector<VertexModel>& model = store_->NumSpilled() > 0 ? copy : model_;
+        std::vector<uint8_t> verify;
+        const bool linearised = scope == RefineScope::kTouched && warm &&
+                                options_.incremental == IncrementalUpdate::kLinearised &&
+                                backend_->UpdateLinearised(geometry_, *store_, options_.fit, options_.linearised,
+                                                           last_refined_, &verify, &model);
+        if (linearised) {
+          const int rest = static_cast<int>(std::count(verify.begin(), verify.end(), 1));
+          last_linearised_ = static_cast<int>(std::count(last_refined_.begin(), last_refined_.end(), 1)) - rest;
+          if (rest > 0) backend_->FitSubset(geometry_, *store_, options_.fit, warm, max_steps, verify, &model);
+        } else {
+          backend_->FitSubset(geometry_, *store_, options_.fit, warm, max_steps, last_refined_, &model);
+        }
+        if (store_->NumSpilled() > 0) model_ = std::move(copy);
       }
     } catch (...) {
       all_stale_ = true;  // the touched vertices are forgotten: the next update refits every vertex

@@ -23,10 +23,23 @@ enum class RefineScope {
   kUnconverged,  // those touched, and those whose model has not converged
 };
 
+// How the refinement after a photo (RefineScope::kTouched) updates the vertices it touches.
+enum class IncrementalUpdate {
+  kLinearised,  // one damped Gauss-Newton step on the linearisation the last verified fit
+                // left, plus the new photo's samples (only those are read; fit_backend.h's
+                // LinearisedUpdateOptions): not converged until a background refit
+                // verifies it. Backends without it (GL, the CPU reference), vertices with
+                // no linearisation and steps past its bounds get kVerified. Default.
+  kVerified,    // at most incremental_steps LM steps over all the vertex's samples, each
+                // step's cost checked (every sample read)
+};
+
 struct FitterOptions {
   SamplerOptions sampler;
   FitOptions fit;
-  int incremental_steps = 4;  // LM steps (seed: cycles) per vertex after each AddPhoto
+  int incremental_steps = 4;  // LM steps (seed: cycles) per vertex after each AddPhoto (the verified update)
+  IncrementalUpdate incremental = IncrementalUpdate::kLinearised;  // see IncrementalUpdate
+  LinearisedUpdateOptions linearised;  // the linearised update's bounds (defaults in fit_backend.h)
   SampleStoreOptions store;   // the float backends' compact store: RAM budget (default a quarter of RAM), spill folder (default the temp folder)
   void Check() const;
 };
@@ -60,6 +73,9 @@ class Fitter {
   void Refine(int max_steps, RefineScope scope = RefineScope::kAll);
   // Vertices refitted by the last update (1) and left as they were (0).
   const std::vector<uint8_t>& LastRefined() const { return last_refined_; }
+  // Of those, the vertices the last update moved by the linearised step (the rest got
+  // the verified fit).
+  int LastLinearised() const { return last_linearised_; }
   // Warm-started refinement until every vertex converged (or max_cycles).
   void Converge();
   // A full fit from scratch over every photo.
@@ -106,6 +122,7 @@ class Fitter {
   std::vector<uint8_t> touched_;     // [vertex] a usable sample in a photo since the last update
   bool all_stale_ = true;            // the next update refits every vertex
   std::vector<uint8_t> last_refined_;
+  int last_linearised_ = 0;
 };
 
 }  // namespace glint

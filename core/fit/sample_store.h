@@ -114,6 +114,9 @@ class SampleStore {
   // Copies photo p's blocks of batches [batch_begin, batch_end) to dst (reading the
   // spill file for a spilled photo; std::runtime_error when that fails).
   void ReadBlocks(int p, std::size_t batch_begin, std::size_t batch_end, simd::SampleBlock* dst) const;
+  // Photo p's blocks when it is kept in RAM (valid until the store changes); nullptr
+  // when it is spilled (read it with ReadBlocks).
+  const simd::SampleBlock* RamBlocks(int p) const { return file_offset_[p] < 0 ? ram_[p].data() : nullptr; }
   // Photo p's flags at `vertices` (reading the spill file for a spilled photo).
   void Flags(int p, const std::vector<int>& vertices, std::vector<uint8_t>* out) const;
   // Photo p decoded (half-rounded float RGB and flags).

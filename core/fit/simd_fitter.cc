@@ -57,6 +57,9 @@ SimdFitter::SimdFitter(SimdIsa isa, SimdCycle cycle, SampleStoreOptions store)
   kernel_ = isa == SimdIsa::kAvx512 ? &simd::avx512::FitBatches
             : isa == SimdIsa::kAvx2 ? &simd::avx2::FitBatches
                                     : &simd::sse2::FitBatches;
+  update_kernel_ = isa == SimdIsa::kAvx512 ? &simd::avx512::UpdateBatches
+                   : isa == SimdIsa::kAvx2 ? &simd::avx2::UpdateBatches
+                                           : &simd::sse2::UpdateBatches;
   lanes_ = isa == SimdIsa::kAvx512 ? simd::kAvx512Lanes : isa == SimdIsa::kAvx2 ? simd::kAvx2Lanes : simd::kSse2Lanes;
 }
 
@@ -90,6 +93,7 @@ void SimdFitter::SetGeometry(const VertexGeometry& geom) {
   store_ = &own_store_;
   light_dir_.clear();
   light_rgb_.clear();
+  if (keep_lin_) KeepLinearisations();
 }
 
 void SimdFitter::AddPhotos(const std::vector<PhotoSamples>& photos, std::size_t first) {
@@ -105,7 +109,10 @@ void SimdFitter::AddPhotos(const std::vector<PhotoSamples>& photos, std::size_t 
 
 void SimdFitter::AddPhotos(const SampleStore& store, std::size_t first) {
   assert(store.NumVertices() == num_vertices_);
-  if (&store != store_) first = 0;
+  if (&store != store_) {
+    first = 0;
+    for (auto& st : status_) st &= static_cast<uint8_t>(~4);  // linearisations over the other store's photos
+  }
   store_ = &store;
   light_dir_.resize(3 * first);
   light_rgb_.resize(3 * first);
@@ -169,6 +176,16 @@ double SimdFitter::Run(const FitOptions& o, bool warm, int max_iterations, int f
     c.state.iterations += v0;
     c.state.status += v0;
     c.refine = refine ? refine + v0 : nullptr;
+    simd::LinearisedArrays lin;
+    if (finish && !lin_ne_[0].empty()) {  // finished fits keep their linearisation
+      lin = lin_;
+      for (int k = 0; k < 17; ++k) lin.ne[k] += v0;
+      for (int k = 0; k < 5; ++k) lin.theta[k] += v0;
+      lin.cost += v0;
+      lin.covered += v0;
+      lin.absorbed += v0;
+      c.lin = &lin;
+    }
     simd::FinishArrays fin;
     if (finish) {
       fin = *finish;
@@ -259,52 +276,175 @@ void SimdFitter::FitInto(const VertexGeometry& geom, const FitOptions& o, bool w
       for (std::size_t v = v0 + b; v < v0 + e; ++v) {
         if (refine && !(*refine)[v]) continue;
         VertexModel& m = (*model)[v];
-        m = UndeterminedVertex();
-        m.fitted = true;
-        if (!geom.visible[v] || !fit_vertex_[v]) continue;
-        RobustTheta t;
-        for (int k = 0; k < 5; ++k) t[k] = theta_[k][v];
-        m.params = PhongFromRobustParams(t);
-        m.cost = cost_[v];
-        m.iterations = iterations_[v];
-        m.converged = (status_[v] & 1) != 0;
-        const bool zero_insignificant_ks = (status_[v] & 2) != 0;
-        const int nres = 3 * (sums ? fin_usable_[v] : 0);
-        if (sums && nres - 5 >= 3) {
-          // FinishVertexModel's steps on the kernel's sums (vertex_model.h).
-          m.num_usable = fin_usable_[v];
-          m.num_specular = fin_specular_[v];
-          Eigen::Matrix<double, 5, 5> h = Eigen::Matrix<double, 5, 5>::Zero();
-          for (int c = 0; c < 3; ++c) {
-            h(c, c) = fin_h_[c][v];
-            h(c, 3) = h(3, c) = fin_h_[3 + c][v];
-            h(c, 4) = h(4, c) = fin_h_[6 + c][v];
-          }
-          h(3, 3) = fin_h_[9][v];
-          h(3, 4) = h(4, 3) = fin_h_[10][v];
-          h(4, 4) = fin_h_[11][v];
-          const double sigma2 = RobustNoiseVariance(o, nres, fin_psi2_[v], fin_dpsi_[v], fin_median_[v]);
-          SetParameterSigmas(h, sigma2, true, &m);
-          const bool ks_present = m.params.ks > o.ks_significance * m.ks_sigma;
-          if (!(ks_present || !zero_insignificant_ks || m.params.ks == 0)) {
-            // The lobe goes: the albedo is re-solved from the samples.
-            store_->GatherVertex(geom, chunk, static_cast<int>(v), &vs);
-            FinishVertexModel(vs, o, zero_insignificant_ks, &m);
-            continue;
-          }
-          if (!ks_present && (m.params.ks == 0 || zero_insignificant_ks)) {
-            m.params.shininess = kMinShininess;
-            m.log_shininess_sigma = VertexModel{}.log_shininess_sigma;  // the cap
-          }
-          m.rms = std::sqrt(static_cast<double>(fin_sse_[v]) / nres);
-          ClassifyVertexModel(o, ks_present, &m);
-          continue;
-        }
+        if (FinishFromState(geom, o, static_cast<int>(v), sums, false, &m)) continue;
         store_->GatherVertex(geom, chunk, static_cast<int>(v), &vs);
-        FinishVertexModel(vs, o, zero_insignificant_ks, &m);
+        FinishVertexModel(vs, o, (status_[v] & 2) != 0, &m);
       }
     }, 64);
   });
+}
+
+bool SimdFitter::FinishFromState(const VertexGeometry& geom, const FitOptions& o, int v, bool sums, bool linearised,
+                                 VertexModel* out) const {
+  VertexModel& m = *out;
+  m = UndeterminedVertex();
+  m.fitted = true;
+  if (!geom.visible[v] || !fit_vertex_[v]) return true;
+  RobustTheta t;
+  for (int k = 0; k < 5; ++k) t[k] = theta_[k][v];
+  m.params = PhongFromRobustParams(t);
+  m.cost = cost_[v];
+  m.iterations = iterations_[v];
+  m.converged = (status_[v] & 1) != 0;
+  const bool zero_insignificant_ks = (status_[v] & 2) != 0;
+  const int nres = 3 * (sums ? fin_usable_[v] : 0);
+  // Too few residuals for the noise estimate: FinishVertexModel takes the prior noise
+  // and J^T W J at theta, which the held linearisation is (at theta_lin, where v was
+  // just moved by the linearised update).
+  const bool few = nres - 5 < 3;
+  const bool ne_at_theta = !lin_ne_[0].empty() && (status_[v] & 4) != 0;
+  if (!sums || (few && !ne_at_theta)) return false;
+  // FinishVertexModel's steps on the kernel's sums (vertex_model.h).
+  m.num_usable = fin_usable_[v];
+  m.num_specular = fin_specular_[v];
+  const std::vector<float>* packed = few ? lin_ne_ : fin_h_;
+  Eigen::Matrix<double, 5, 5> h = Eigen::Matrix<double, 5, 5>::Zero();
+  for (int c = 0; c < 3; ++c) {
+    h(c, c) = packed[c][v];
+    h(c, 3) = h(3, c) = packed[3 + c][v];
+    h(c, 4) = h(4, c) = packed[6 + c][v];
+  }
+  h(3, 3) = packed[9][v];
+  h(3, 4) = h(4, 3) = packed[10][v];
+  h(4, 4) = packed[11][v];
+  const double sigma2 = few ? o.noise_sigma_prior * o.noise_sigma_prior
+                            : RobustNoiseVariance(o, nres, fin_psi2_[v], fin_dpsi_[v], fin_median_[v]);
+  SetParameterSigmas(h, sigma2, true, &m);
+  const bool ks_present = m.params.ks > o.ks_significance * m.ks_sigma;
+  // The lobe goes: the albedo is re-solved from the samples; after a linearised update
+  // by one IRLS step on its linearisation instead (the model is linear in the albedo
+  // and ks: with ks = 0, a_c = sum w j_a r / sum w j_a^2 = a_lin + (g_c + ks_lin h_c3) / h_cc
+  // in the normal equations at theta_lin), as the verified refit will.
+  if (!(ks_present || !zero_insignificant_ks || m.params.ks == 0)) {
+    if (!linearised) return false;
+    Eigen::Vector3d albedo;
+    for (int c = 0; c < 3; ++c) {
+      const double hcc = lin_ne_[c][v], g = lin_ne_[12 + c][v] + lin_theta_[3][v] * lin_ne_[3 + c][v];
+      albedo[c] = hcc > 0 ? std::max(0.0, lin_theta_[c][v] + g / hcc) : 0.0;
+    }
+    m.params = PhongParams::FromAlbedo(albedo, 0.0, kMinShininess);
+  }
+  if (!ks_present && (m.params.ks == 0 || zero_insignificant_ks)) {
+    m.params.shininess = kMinShininess;
+    m.log_shininess_sigma = VertexModel{}.log_shininess_sigma;  // the cap
+  }
+  m.rms = nres > 0 ? std::sqrt(static_cast<double>(fin_sse_[v]) / nres) : 0.0;
+  ClassifyVertexModel(o, ks_present, &m);
+  return true;
+}
+
+void SimdFitter::KeepLinearisations() {
+  keep_lin_ = true;
+  const std::size_t padded_n = theta_[0].size();
+  for (int k = 0; k < 17; ++k) {
+    lin_ne_[k].assign(padded_n, 0.f);
+    lin_.ne[k] = lin_ne_[k].data();
+  }
+  for (int k = 0; k < 5; ++k) {
+    lin_theta_[k].assign(padded_n, 0.f);
+    lin_.theta[k] = lin_theta_[k].data();
+  }
+  lin_cost_.assign(padded_n, 0.f);
+  lin_covered_.assign(padded_n, 0);
+  lin_absorbed_.assign(padded_n, 0);
+  lin_.cost = lin_cost_.data();
+  lin_.covered = lin_covered_.data();
+  lin_.absorbed = lin_absorbed_.data();
+  for (auto& st : status_) st &= static_cast<uint8_t>(~4);
+}
+
+void SimdFitter::UpdateLinearised(const VertexGeometry& geom, const FitOptions& o, const LinearisedUpdateOptions& lin,
+                                  const std::vector<uint8_t>& refine, std::vector<uint8_t>* verify,
+                                  std::vector<VertexModel>* model) {
+  assert(static_cast<int>(refine.size()) == num_vertices_ && static_cast<int>(model->size()) == num_vertices_);
+  lin.Check();
+  verify->assign(num_vertices_, 0);
+  const bool supported = cycle_ == SimdCycle::kFused && finish_mode_ == SimdFinish::kFloatSums &&
+                         fin_psi2_.size() == theta_[0].size() && num_batches_ > 0;
+  const std::size_t padded_n = theta_[0].size();
+  if (lin_ne_[0].size() != padded_n) KeepLinearisations();  // first use: no vertex has one yet
+  if (!supported) {
+    *verify = refine;
+    return;
+  }
+  // The photos the update reads: from the oldest linearisation among the vertices it
+  // may update (at most lin.max_photos back); spilled ones are read once, whole.
+  const int np = NumPhotos();
+  int p_begin = np;
+  for (int v = 0; v < num_vertices_; ++v)
+    if (refine[v] && (status_[v] & 4) && np - lin_covered_[v] + lin_absorbed_[v] <= lin.max_photos)
+      p_begin = std::min(p_begin, lin_covered_[v]);
+  std::vector<const simd::SampleBlock*> photos(np, nullptr);
+  std::vector<std::vector<simd::SampleBlock>> read;
+  for (int p = p_begin; p < np; ++p) {
+    photos[p] = store_->RamBlocks(p);
+    if (photos[p]) continue;
+    read.emplace_back(num_batches_);
+    store_->ReadBlocks(p, 0, num_batches_, read.back().data());  // throws before any state changes
+    photos[p] = read.back().data();
+  }
+  std::vector<uint8_t> padded_refine(padded_n, 0), padded_verify(padded_n, 0);
+  std::copy(refine.begin(), refine.end(), padded_refine.begin());
+  simd::KernelArgs a;
+  a.num_photos = np;
+  a.light_dir = light_dir_.data();
+  a.light_rgb = light_rgb_.data();
+  a.photos = photos.data();
+  for (int k = 0; k < 3; ++k) {
+    a.normal[k] = normal_[k].data();
+    a.view[k] = view_[k].data();
+  }
+  a.fit_vertex = fit_vertex_.data();
+  for (int k = 0; k < 5; ++k) a.state.theta[k] = theta_[k].data();
+  a.state.cost = cost_.data();
+  a.state.iterations = iterations_.data();
+  a.state.status = status_.data();
+  a.loss = o.loss == RobustLoss::kNone ? 0 : o.loss == RobustLoss::kHuber ? 1 : 2;
+  a.loss_scale = static_cast<float>(o.loss_scale);
+  a.cos_specular_cone = static_cast<float>(std::cos(o.specular_cone_deg * M_PI / 180.0));
+  a.refine = padded_refine.data();
+  a.finish = &finish_;
+  a.lin = &lin_;
+  a.lin_max_photos = lin.max_photos;
+  a.lin_max_step = static_cast<float>(lin.max_step);
+  a.lin_max_log_shininess_step = static_cast<float>(lin.max_log_shininess_step);
+  a.verify = padded_verify.data();
+  const std::size_t scratch = simd::ScratchFloats(np);
+  const std::size_t blocks_per_batch = static_cast<std::size_t>(lanes_ / simd::kSimdLanes);
+  // Each thread finishes the vertices of the batches it just updated (their sums are
+  // still in cache): from the sums, or marked for their samples (too few residuals).
+  std::vector<uint8_t> needs(num_vertices_, 0);
+  ParallelFor(num_batches_ / blocks_per_batch, [&](std::size_t b, std::size_t e) {
+    std::vector<float> buf(scratch);
+    simd::KernelArgs local = a;
+    local.scratch = buf.data();
+    update_kernel_(local, b, e);
+    const std::size_t v1 = std::min<std::size_t>(e * lanes_, num_vertices_);
+    for (std::size_t v = b * lanes_; v < v1; ++v) {
+      if (!refine[v] || padded_verify[v]) continue;
+      if (!FinishFromState(geom, o, static_cast<int>(v), true, true, &(*model)[v])) needs[v] = 1;
+    }
+  }, 256 / lanes_);
+  std::copy(padded_verify.begin(), padded_verify.begin() + num_vertices_, verify->begin());
+  std::vector<int> from_samples;
+  for (int v = 0; v < num_vertices_; ++v)
+    if (needs[v]) from_samples.push_back(v);
+  if (!from_samples.empty()) {
+    SampleSet(*store_).ForEachVertex(geom, &from_samples, [&](std::size_t i, const std::vector<VertexSample>& vs) {
+      const int v = from_samples[i];
+      FinishVertexModel(vs, o, (status_[v] & 2) != 0, &(*model)[v]);
+    });
+  }
 }
 
 void SimdFitter::SetStates(const std::vector<VertexModel>& models) {
@@ -344,6 +484,14 @@ class CpuSimdBackend : public FitBackend {
                  int max_steps, const std::vector<uint8_t>& refine, std::vector<VertexModel>* model) override {
     if (&store != &f_.Store()) f_.AddPhotos(store, 0);
     f_.FitInto(geom, options, warm, max_steps, &refine, model);
+  }
+  void KeepLinearisations() override { f_.KeepLinearisations(); }
+  bool UpdateLinearised(const VertexGeometry& geom, const SampleStore& store, const FitOptions& options,
+                        const LinearisedUpdateOptions& lin, const std::vector<uint8_t>& refine,
+                        std::vector<uint8_t>* verify, std::vector<VertexModel>* model) override {
+    if (&store != &f_.Store()) f_.AddPhotos(store, 0);
+    f_.UpdateLinearised(geom, options, lin, refine, verify, model);
+    return true;
   }
 
  private:

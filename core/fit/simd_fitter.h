@@ -101,6 +101,20 @@ class SimdFitter {
   // As above, `samples` being the store's photos (kept for the callers that hold them).
   void FitInto(const VertexGeometry& geom, const std::vector<PhotoSamples>& samples, const FitOptions& options,
                bool warm, int max_iterations, const std::vector<uint8_t>* refine, std::vector<VertexModel>* model);
+  // The linearised update (FitBackend::UpdateLinearised) of the vertices with
+  // refine[v]: those with a linearisation from a verified FitInto take one damped
+  // Gauss-Newton step on it plus the photos added since (only those photos' samples are
+  // read) and are finished from the sums kept at the linearisation; their models in
+  // *model are replaced and marked not converged. (*verify)[v] = 1 for the vertices of
+  // refine that need a verified FitInto instead (no linearisation, too many photos
+  // absorbed, a step beyond `lin`'s bounds); every other vertex stays bit for bit.
+  // With the two-pass cycle or SimdFinish::kDouble every vertex of refine is marked.
+  // From now on (and after SetGeometry) finished fits keep each vertex's linearisation
+  // for UpdateLinearised: 97 bytes per vertex (the first UpdateLinearised calls it).
+  void KeepLinearisations();
+  void UpdateLinearised(const VertexGeometry& geom, const FitOptions& options, const LinearisedUpdateOptions& lin,
+                        const std::vector<uint8_t>& refine, std::vector<uint8_t>* verify,
+                        std::vector<VertexModel>* model);
   // The kernel alone (no finishing): wall seconds.
   double RunKernel(const FitOptions& options, bool warm, int max_iterations);
   // Projected LM alone (MinimizeRobust) from the state set by SetStates, for every
@@ -121,9 +135,17 @@ class SimdFitter {
              const uint8_t* refine = nullptr, const simd::FinishArrays* finish = nullptr,
              const std::function<void(const StoreChunk&)>& per_chunk = nullptr);
 
+  // Vertex v's model from the kernel state and (sums) the finishing sums: false when
+  // FinishVertexModel must finish it from its samples (*out then holds the state's
+  // params, as that call expects). `linearised`: v was just moved by the linearised
+  // update (a lobe removed as insignificant is then re-solved on its linearisation).
+  bool FinishFromState(const VertexGeometry& geom, const FitOptions& options, int v, bool sums, bool linearised,
+                       VertexModel* out) const;
+
   SimdIsa isa_;
   SimdCycle cycle_;
   simd::FitBatchesFn kernel_;
+  simd::UpdateBatchesFn update_kernel_;
   int lanes_ = simd::kSimdLanes;
   SimdFinish finish_mode_ = SimdFinish::kFloatSums;
   std::vector<float> fin_h_[12], fin_psi2_, fin_dpsi_, fin_sse_, fin_median_;
@@ -139,6 +161,13 @@ class SimdFitter {
   std::vector<float> theta_[5], cost_;
   std::vector<int32_t> iterations_;
   std::vector<uint8_t> status_;
+  // The linearisations (simd::LinearisedArrays; allocated by the first UpdateLinearised,
+  // then kept by every finished fit).
+  std::vector<float> lin_ne_[17], lin_theta_[5], lin_cost_;
+  std::vector<int32_t> lin_covered_;
+  std::vector<uint8_t> lin_absorbed_;
+  simd::LinearisedArrays lin_{};
+  bool keep_lin_ = false;
 };
 
 // The SimdFitter behind the FitBackend interface.

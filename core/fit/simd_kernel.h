@@ -51,6 +51,22 @@ struct FinishArrays {
   int32_t* num_specular;
 };
 
+// Per vertex, the linearisation the linearised update works from (FitBackend::
+// UpdateLinearised): a verified fit keeps, for every lane LM ran on (status bit 2),
+// the normal equations and robust cost at its final theta (theta_lin) over photos
+// [0, covered). A linearised update adds the new photos' normal equations at
+// theta_lin and takes one damped Gauss-Newton step from theta_lin on the sum: the
+// new photos' samples are read, the earlier ones are not. The finishing sums
+// (FinishArrays) are kept at theta_lin the same way (the median |r| stays the
+// verified fit's).
+struct LinearisedArrays {
+  float* ne[17];      // NormalPass layout: 0-11 J^T W J packed, 12-16 J^T W r
+  float* theta[5];    // theta_lin
+  float* cost;        // robust cost at theta_lin over photos [0, covered)
+  int32_t* covered;   // photos the sums cover
+  uint8_t* absorbed;  // photos added by linearised updates since theta_lin was verified
+};
+
 struct KernelArgs {
   int num_photos = 0;
   const float* light_dir = nullptr;  // [photo][3], world, unit
@@ -76,6 +92,12 @@ struct KernelArgs {
   const uint8_t* refine = nullptr;   // [vertex] 1: refit it; 0: its state is left bit for bit;
                                      // nullptr: every vertex
   const FinishArrays* finish = nullptr;  // set: also the finishing sums of every refitted vertex
+  const LinearisedArrays* lin = nullptr;  // set: fits keep each refitted lane's linearisation (fused
+                                          // cycle only); UpdateBatches reads and updates it
+  int lin_max_photos = 8;            // UpdateBatches: at most this many photos absorbed per linearisation
+  float lin_max_step = 0.02f;        // UpdateBatches: larger albedo or ks steps from theta_lin are verified
+  float lin_max_log_shininess_step = 0.1f;  // UpdateBatches: the same for ln alpha
+  uint8_t* verify = nullptr;         // UpdateBatches: [vertex] 1 where a lane of refine needs a verified fit
   float* scratch = nullptr;          // ScratchFloats(num_photos) floats, one batch's decoded samples
 };
 
@@ -91,14 +113,22 @@ constexpr int kSse2Lanes = 8, kAvx2Lanes = 8, kAvx512Lanes = 16;
 // writes the state.
 using FitBatchesFn = void (*)(const KernelArgs& args, std::size_t batch_begin, std::size_t batch_end);
 
+// The linearised update of batches [batch_begin, batch_end) (LinearisedArrays): needs
+// refine, finish, lin and verify; photos[p] for the new photos (p >= every eligible
+// lane's covered) only.
+using UpdateBatchesFn = FitBatchesFn;
+
 namespace sse2 {
 void FitBatches(const KernelArgs& args, std::size_t batch_begin, std::size_t batch_end);
+void UpdateBatches(const KernelArgs& args, std::size_t batch_begin, std::size_t batch_end);
 }
 namespace avx2 {
 void FitBatches(const KernelArgs& args, std::size_t batch_begin, std::size_t batch_end);
+void UpdateBatches(const KernelArgs& args, std::size_t batch_begin, std::size_t batch_end);
 }
 namespace avx512 {
 void FitBatches(const KernelArgs& args, std::size_t batch_begin, std::size_t batch_end);
+void UpdateBatches(const KernelArgs& args, std::size_t batch_begin, std::size_t batch_end);
 }
 
 }  // namespace glint::simd

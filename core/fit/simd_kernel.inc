@@ -563,30 +563,17 @@ inline void KeepWhere(const int32_t* mask, const float (*cand)[W], float (*held)
     for (int l = 0; l < W; ++l) held[k][l] = mask[l] ? cand[k][l] : held[k][l];
 }
 
-template <int kLoss>
-void FitBatch(const KernelArgs& a, std::size_t batch) {
+// Decodes photos [p_begin, p_end) of one batch into bt's arrays (bt->num_photos and
+// bt->light_rgb are set here): the angle terms from N, L and E. A photo in which no
+// lane has a usable sample contributes exactly 0 to every sum: it is left out. A
+// lane's samples count where vfit[l] (and p >= first_photo[l] when given); the
+// counts are added to usable (lit), specular and ok_total. Returns the photos kept.
+// (1-D lane arrays throughout: GCC does not vectorise the loop over a 2-D local.)
+inline int DecodePhotos(const KernelArgs& a, std::size_t batch, int p_begin, int p_end, const int32_t* vfit,
+                        const int32_t* first_photo, Batch* bt, float* light_rgb, int32_t* usable, int32_t* specular,
+                        int32_t* ok_total) {
   const std::size_t v0 = batch * W;
   constexpr int kBlocks = W / kBlockLanes;  // store blocks per batch
-  const bool fused = !a.two_pass;
-  // Lanes refitted: every fitted vertex, or those of a.refine. The others keep their
-  // state bit for bit; a batch with none is not even decoded.
-  int32_t vfit[W], run[W];
-  for (int l = 0; l < W; ++l) {
-    vfit[l] = a.fit_vertex[v0 + l] ? 1 : 0;
-    run[l] = a.refine ? (a.refine[v0 + l] ? 1 : 0) : 1;
-  }
-  if (!Any(run)) return;
-  const int np_all = a.num_photos;
-  const float s = a.loss_scale;
-  float* sp = a.scratch;
-  // Per kept photo: W lanes each of r, g, b, n_dot_l, ln(R.E), usable; then its S.
-  Batch bt{0, sp, sp + np_all * W, sp + 2 * np_all * W, sp + 3 * np_all * W, sp + 4 * np_all * W,
-           sp + 5 * np_all * W, sp + 6 * np_all * W};
-  float* light_rgb = sp + 6 * np_all * W;
-
-  // Decode the batch's samples; the angle terms from N, L and E. A photo in which no
-  // lane has a usable sample contributes exactly 0 to every sum: it is left out.
-  // (1-D lane arrays throughout: GCC does not vectorise the loop over a 2-D local.)
   float nx[W], ny[W], nz[W], ex[W], ey[W], ez[W], ne_dot[W];
   const float cos_cone = a.cos_specular_cone;
   for (int l = 0; l < W; ++l) {
@@ -598,9 +585,8 @@ void FitBatch(const KernelArgs& a, std::size_t batch) {
     ez[l] = a.view[2][v0 + l];
   }
   for (int l = 0; l < W; ++l) ne_dot[l] = nx[l] * ex[l] + ny[l] * ey[l] + nz[l] * ez[l];
-  int32_t usable[W] = {}, specular[W] = {}, ok_total[W] = {};
   int np = 0;
-  for (int p = 0; p < np_all; ++p) {
+  for (int p = p_begin; p < p_end; ++p) {
     const SampleBlock* blocks = a.photos[p] + batch * kBlocks;
     const float l0 = a.light_dir[3 * p], l1 = a.light_dir[3 * p + 1], l2 = a.light_dir[3 * p + 2];
     uint32_t hr[W], hg[W], hb[W], fl[W];
@@ -611,12 +597,12 @@ void FitBatch(const KernelArgs& a, std::size_t batch) {
         hb[j * kBlockLanes + i] = blocks[j].b[i];
         fl[j * kBlockLanes + i] = blocks[j].flags[i];
       }
-    float *r = bt.r + np * W, *g = bt.g + np * W, *b = bt.b + np * W;
-    float *nl = bt.nl + np * W, *lg = bt.log_re + np * W, *u = bt.usable + np * W;
+    float *r = bt->r + np * W, *g = bt->g + np * W, *b = bt->b + np * W;
+    float *nl = bt->nl + np * W, *lg = bt->log_re + np * W, *u = bt->usable + np * W;
     int32_t ok[W], lit[W];
     float d[W], re[W];
     for (int l = 0; l < W; ++l) {
-      ok[l] = ((fl[l] & kUnusableBits) == 0 ? 1 : 0) & vfit[l];
+      ok[l] = ((fl[l] & kUnusableBits) == 0 ? 1 : 0) & vfit[l] & (first_photo ? (p >= first_photo[l] ? 1 : 0) : 1);
       d[l] = nx[l] * l0 + ny[l] * l1 + nz[l] * l2;
       const float le = ex[l] * l0 + ey[l] * l1 + ez[l] * l2;
       re[l] = 2.0f * d[l] * ne_dot[l] - le;
@@ -644,8 +630,33 @@ void FitBatch(const KernelArgs& a, std::size_t batch) {
     for (int c = 0; c < 3; ++c) light_rgb[3 * np + c] = a.light_rgb[3 * p + c];
     np += Any(ok) ? 1 : 0;
   }
-  bt.num_photos = np;
-  bt.light_rgb = light_rgb;
+  bt->num_photos = np;
+  bt->light_rgb = light_rgb;
+  return np;
+}
+
+template <int kLoss>
+void FitBatch(const KernelArgs& a, std::size_t batch) {
+  const std::size_t v0 = batch * W;
+  const bool fused = !a.two_pass;
+  // Lanes refitted: every fitted vertex, or those of a.refine. The others keep their
+  // state bit for bit; a batch with none is not even decoded.
+  int32_t vfit[W], run[W];
+  for (int l = 0; l < W; ++l) {
+    vfit[l] = a.fit_vertex[v0 + l] ? 1 : 0;
+    run[l] = a.refine ? (a.refine[v0 + l] ? 1 : 0) : 1;
+  }
+  if (!Any(run)) return;
+  const int np_all = a.num_photos;
+  const float s = a.loss_scale;
+  float* sp = a.scratch;
+  // Per kept photo: W lanes each of r, g, b, n_dot_l, ln(R.E), usable; then its S.
+  Batch bt{0, sp, sp + np_all * W, sp + 2 * np_all * W, sp + 3 * np_all * W, sp + 4 * np_all * W,
+           sp + 5 * np_all * W, sp + 6 * np_all * W};
+  float* light_rgb = sp + 6 * np_all * W;
+
+  int32_t usable[W] = {}, specular[W] = {}, ok_total[W] = {};
+  DecodePhotos(a, batch, 0, np_all, vfit, nullptr, &bt, light_rgb, usable, specular, ok_total);
 
   Theta th;
   for (int k = 0; k < 5; ++k)
@@ -794,6 +805,29 @@ void FitBatch(const KernelArgs& a, std::size_t batch) {
       f.num_specular[v0 + l] = specular[l];
     }
   }
+  // The linearisation at the final theta (fused: `held` is always the normal equations
+  // at th), where LM ran: what the linearised update starts from.
+  // Diffuse lanes (no LM) get theirs from one more normal-equation pass.
+  const bool keep_lin = a.lin && fused && !a.minimize_only;
+  int32_t has_lin[W];
+  for (int l = 0; l < W; ++l) has_lin[l] = keep_lin && run[l] && ((cls_full[l] && iters[l] > 0) || cls_diffuse[l]) ? 4 : 0;
+  if (keep_lin) {
+    const LinearisedArrays& lin = *a.lin;
+    int32_t diffuse_lin[W];
+    for (int l = 0; l < W; ++l) diffuse_lin[l] = has_lin[l] && cls_diffuse[l] ? 1 : 0;
+    if (Any(diffuse_lin)) {
+      NormalPass<kLoss, false>(bt, th, s, ne, nullptr);
+      KeepWhere(diffuse_lin, ne, held);
+    }
+    for (int l = 0; l < W; ++l) {
+      if (!has_lin[l]) continue;
+      for (int k = 0; k < kNe; ++k) lin.ne[k][v0 + l] = held[k][l];
+      for (int k = 0; k < 5; ++k) lin.theta[k][v0 + l] = th.t[k][l];
+      lin.cost[v0 + l] = cost[l];
+      lin.covered[v0 + l] = np_all;
+      lin.absorbed[v0 + l] = 0;
+    }
+  }
   for (int k = 0; k < 5; ++k)
     for (int l = 0; l < W; ++l) a.state.theta[k][v0 + l] = run[l] ? th.t[k][l] : a.state.theta[k][v0 + l];
   for (int l = 0; l < W; ++l) {
@@ -801,8 +835,104 @@ void FitBatch(const KernelArgs& a, std::size_t batch) {
     const bool none = !cls_full[l] && !cls_diffuse[l];
     a.state.cost[v0 + l] = none ? 0.f : cost[l];  // as FitVertexRobust: no usable lit sample, no cost
     a.state.iterations[v0 + l] = iters[l];
-    a.state.status[v0 + l] = static_cast<uint8_t>(cls_full[l] ? ((converged[l] ? 1 : 0) | 2) : 1);
+    a.state.status[v0 + l] = static_cast<uint8_t>(cls_full[l] ? ((converged[l] ? 1 : 0) | 2 | has_lin[l]) : 1 | has_lin[l]);
   }
+}
+
+// The linearised update of one batch (simd_kernel.h, LinearisedArrays): the lanes of
+// a.refine whose linearisation is valid take one damped Gauss-Newton step on it plus
+// the new photos' normal equations at theta_lin (diffuse lanes: the albedo's IRLS
+// step, ks staying 0, unless a new photo brings their first specular sample); the
+// rest are marked in a.verify. Status bits: 1 converged, 2 full (warm) state, 4 a
+// linearisation is held.
+template <int kLoss>
+void UpdateBatch(const KernelArgs& a, std::size_t batch) {
+  const std::size_t v0 = batch * W;
+  const LinearisedArrays& lin = *a.lin;
+  const int np_all = a.num_photos;
+  int32_t run[W], elig[W], first[W], diffuse[W];
+  int p_begin = np_all;
+  for (int l = 0; l < W; ++l) {
+    const std::size_t v = v0 + l;
+    run[l] = a.refine[v] ? 1 : 0;
+    const uint8_t st = a.state.status[v];
+    const int32_t has = (st & 4) ? 1 : 0, full = (st & 2) ? 1 : 0;
+    const int32_t covered = has ? lin.covered[v] : 0;
+    const int absorbed = lin.absorbed[v] + (np_all - covered);
+    diffuse[l] = !full;
+    elig[l] = run[l] & (a.fit_vertex[v] ? 1 : 0) & has & (covered <= np_all ? 1 : 0) &
+              (absorbed <= a.lin_max_photos ? 1 : 0);
+    first[l] = covered;
+    if (elig[l] && covered < p_begin) p_begin = covered;
+  }
+  for (int l = 0; l < W; ++l) a.verify[v0 + l] = static_cast<uint8_t>(run[l] & !elig[l]);
+  if (!Any(elig)) return;
+  const float s = a.loss_scale;
+  float* sp = a.scratch;
+  Batch bt{0, sp, sp + np_all * W, sp + 2 * np_all * W, sp + 3 * np_all * W, sp + 4 * np_all * W,
+           sp + 5 * np_all * W, sp + 6 * np_all * W};
+  float* light_rgb = sp + 6 * np_all * W;
+  int32_t usable[W] = {}, specular[W] = {}, ok_new[W] = {};
+  DecodePhotos(a, batch, p_begin, np_all, elig, first, &bt, light_rgb, usable, specular, ok_new);
+  Theta th_lin;
+  for (int k = 0; k < 5; ++k)
+    for (int l = 0; l < W; ++l) th_lin.t[k][l] = lin.theta[k][v0 + l];
+  float ne[kNe][W], cost_new[W], h[12][W], psi2[W], dpsi[W], sse[W], median_unused[W];
+  NormalPass<kLoss, true>(bt, th_lin, s, ne, cost_new);
+  FinishPass<kLoss>(bt, th_lin, s, ok_new, light_rgb + 3 * np_all, h, psi2, dpsi, sse, median_unused);
+  for (int k = 0; k < kNe; ++k)
+    for (int l = 0; l < W; ++l) ne[k][l] += lin.ne[k][v0 + l];
+  float lambda[W], step[5][W];
+  int32_t solved[W];
+  for (int l = 0; l < W; ++l) lambda[l] = 1e-3f;  // the LM start's damping
+  DampedSolve(ne, lambda, step, solved);
+  Theta cand;
+  for (int k = 0; k < 5; ++k)
+    for (int l = 0; l < W; ++l) cand.t[k][l] = th_lin.t[k][l] + (solved[l] ? step[k][l] : 0.f);
+  // Diffuse lanes: per channel a += g_c / h_cc (SolveDiffuseAlbedo's IRLS step), ks 0.
+  for (int c = 0; c < 3; ++c)
+    for (int l = 0; l < W; ++l) {
+      const float hcc = ne[c][l];
+      const float q = th_lin.t[c][l] + ne[12 + c][l] / (hcc > 0.f ? hcc : 1.f);
+      cand.t[c][l] = diffuse[l] ? (hcc > 0.f ? q : th_lin.t[c][l]) : cand.t[c][l];
+    }
+  for (int k = 3; k < 5; ++k)
+    for (int l = 0; l < W; ++l) cand.t[k][l] = diffuse[l] ? th_lin.t[k][l] : cand.t[k][l];
+  Project(&cand);
+  int32_t upd[W];
+  for (int l = 0; l < W; ++l) {
+    float big = 0.f;
+    for (int k = 0; k < 4; ++k) big = Max(big, Abs(cand.t[k][l] - th_lin.t[k][l]) - a.lin_max_step);
+    big = Max(big, Abs(cand.t[4][l] - th_lin.t[4][l]) - a.lin_max_log_shininess_step);
+    const int32_t ok = diffuse[l] ? (specular[l] == 0 ? 1 : 0) : solved[l];
+    upd[l] = elig[l] & ok & (big <= 0.f ? 1 : 0);
+  }
+  // Written with selects (no per-lane branches): the updated lanes take the new values.
+  const FinishArrays& f = *a.finish;
+  for (int l = 0; l < W; ++l) a.verify[v0 + l] = static_cast<uint8_t>(a.verify[v0 + l] | (elig[l] & !upd[l]));
+  for (int k = 0; k < kNe; ++k)
+    for (int l = 0; l < W; ++l) lin.ne[k][v0 + l] = upd[l] ? ne[k][l] : lin.ne[k][v0 + l];
+  for (int l = 0; l < W; ++l) {
+    const std::size_t v = v0 + l;
+    const float cost_lin = lin.cost[v] + cost_new[l];
+    lin.cost[v] = upd[l] ? cost_lin : lin.cost[v];
+    a.state.cost[v] = upd[l] ? cost_lin : a.state.cost[v];  // the cost at theta_lin until a verified fit
+    const int absorbed = lin.absorbed[v] + (np_all - lin.covered[v]);
+    lin.absorbed[v] = static_cast<uint8_t>(upd[l] ? absorbed : lin.absorbed[v]);
+    lin.covered[v] = upd[l] ? np_all : lin.covered[v];
+    a.state.iterations[v] = upd[l] ? 1 : a.state.iterations[v];
+    // Not converged: a background refit verifies it.
+    a.state.status[v] = static_cast<uint8_t>(upd[l] ? ((diffuse[l] ? 0 : 2) | 4) : a.state.status[v]);
+    f.sum_psi2[v] += upd[l] ? psi2[l] : 0.f;
+    f.sum_dpsi[v] += upd[l] ? dpsi[l] : 0.f;
+    f.sse[v] += upd[l] ? sse[l] : 0.f;
+    f.num_usable[v] += upd[l] ? ok_new[l] : 0;
+    f.num_specular[v] += upd[l] ? specular[l] : 0;
+  }
+  for (int k = 0; k < 5; ++k)
+    for (int l = 0; l < W; ++l) a.state.theta[k][v0 + l] = upd[l] ? cand.t[k][l] : a.state.theta[k][v0 + l];
+  for (int k = 0; k < 12; ++k)
+    for (int l = 0; l < W; ++l) f.h[k][v0 + l] += upd[l] ? h[k][l] : 0.f;
 }
 
 template <int kLoss>
@@ -816,4 +946,12 @@ void FitBatches(const KernelArgs& a, std::size_t begin, std::size_t end) {
   if (a.loss == 2) FitRange<2>(a, begin, end);
   else if (a.loss == 1) FitRange<1>(a, begin, end);
   else FitRange<0>(a, begin, end);
+}
+
+void UpdateBatches(const KernelArgs& a, std::size_t begin, std::size_t end) {
+  for (std::size_t b = begin; b < end; ++b) {
+    if (a.loss == 2) UpdateBatch<2>(a, b);
+    else if (a.loss == 1) UpdateBatch<1>(a, b);
+    else UpdateBatch<0>(a, b);
+  }
 }

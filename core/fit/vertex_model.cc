@@ -215,7 +215,7 @@ void FinishVertexModel(const std::vector<VertexSample>& samples, const FitOption
     least_squares.loss = RobustLoss::kNone;
     NormalEquations(samples, theta, least_squares, &h, &g, &cost, &wsse, &nres);  // h = J^T J
   }
-  SetParameterSigmas(h, sigma2, false, m);
+  SetParameterSigmas(h, sigma2, true, m);
 
   bool ks_present = m->params.ks > options.ks_significance * m->ks_sigma;
   if (!ks_present) {

@@ -34,7 +34,7 @@ double Percentile(std::vector<double> v, double q) {
 
 int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   Args args(argv, {"resolution", "photos", "image", "planner", "backend", "candidates", "planner-evaluation", "steps",
-                   "refine"},
+                   "refine", "incremental", "background"},
             {});
   const int res = args.GetInt("resolution", 500);  // relief vertices per side: 500 -> 250k
   const int photos = args.GetInt("photos", 64);
@@ -73,6 +73,15 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
       &note);
   FitterOptions fo;
   fo.incremental_steps = args.GetInt("steps", fo.incremental_steps);
+  const std::string incremental = args.Get("incremental", "linearised");
+  GLINT_CHECK_INPUT(incremental == "linearised" || incremental == "verified",
+                    "--incremental must be linearised or verified (got '" << incremental << "')");
+  fo.incremental = incremental == "verified" ? IncrementalUpdate::kVerified : IncrementalUpdate::kLinearised;
+  // Between photos (while the lamp moves), as glintd's LiveFit: the background refit of
+  // every vertex not converged, untimed. "none": photos back to back.
+  const std::string background = args.Get("background", "converge");
+  GLINT_CHECK_INPUT(background == "converge" || background == "none",
+                    "--background must be converge or none (got '" << background << "')");
   const std::string refine = args.Get("refine", "touched");
   GLINT_CHECK_INPUT(refine == "touched" || refine == "all", "--refine must be touched or all (got '" << refine << "')");
   const RefineScope scope = refine == "all" ? RefineScope::kAll : RefineScope::kTouched;
@@ -80,6 +89,7 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
   if (backend) fitter.SetBackend(backend.get());
   PlannerOptions po;
   po.num_candidates = args.GetInt("candidates", po.num_candidates);
+  std::vector<double> linearised_share, t_background;
   std::vector<double> t_sample, t_fit, t_cov, t_bins, t_unc, t_total_bins, t_total_unc, t_own, refined_share;
   // Planner evaluations timed: the incremental one (the default everywhere), the
   // reference (the direct evaluation the planner had before), or both on the same photos.
@@ -113,6 +123,7 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
     const auto t2 = std::chrono::steady_clock::now();
     const std::vector<uint8_t>& refined = fitter.LastRefined();
     refined_share.push_back(std::count(refined.begin(), refined.end(), 1) / static_cast<double>(refined.size()));
+    linearised_share.push_back(fitter.LastLinearised() / static_cast<double>(refined.size()));
     SummarizeCoverage(fitter.GetMesh(), fitter.Geometry(), fitter.Model(), fo.fit);
     const auto t3 = std::chrono::steady_clock::now();
     double bins = 0, unc = 0;
@@ -150,21 +161,33 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
     t_bins.push_back(bins);
     t_total_bins.push_back(Seconds(t0, t3) + bins);
     if (unc > 0) t_total_unc.push_back(Seconds(t0, t3) + unc);
+    if (background == "converge" && i + 1 < photos) {
+      const auto b0 = std::chrono::steady_clock::now();
+      fitter.Refine(fo.fit.max_cycles, RefineScope::kUnconverged);
+      t_background.push_back(Seconds(b0, std::chrono::steady_clock::now()));
+    }
     err << "\rphoto " << (i + 1) << "/" << photos << std::flush;
   }
   err << "\n";
   char buf[256];
   out << "photo-to-suggestion latency, " << fitter.GetMesh().NumVertices() << " vertices, " << photos
-      << " photos, backend " << fitter.BackendName() << (note.empty() ? "" : " (" + note + ")") << "\n\n"
+      << " photos, backend " << fitter.BackendName() << (note.empty() ? "" : " (" + note + ")") << ", "
+      << incremental << " update after each photo, "
+      << (background == "converge" ? "background refit of the unconverged vertices between photos (untimed)"
+                                   : "photos back to back (no background refit)")
+      << "\n\n"
       << "| stage | median ms | p95 ms |\n|---|---|---|\n";
   auto row = [&](const char* name, const std::vector<double>& v) {
     std::snprintf(buf, sizeof buf, "| %s | %.0f | %.0f |\n", name, 1e3 * Percentile(v, 0.5), 1e3 * Percentile(v, 0.95));
     out << buf;
   };
   row("sample the photo (camera depth test, shadow map, bilinear reads)", t_sample);
-  const std::string fit_row = std::string("refine the model (") +
-                              (scope == RefineScope::kAll ? "every vertex" : "the vertices the photo touches") + ", <= " +
-                              std::to_string(fo.incremental_steps) + " LM steps each, warm; finishing included)";
+  const std::string fit_row =
+      std::string("refine the model (") + (scope == RefineScope::kAll ? "every vertex" : "the vertices the photo touches") +
+      (fo.incremental == IncrementalUpdate::kLinearised && scope != RefineScope::kAll
+           ? ": linearised step, else <= "
+           : ", <= ") +
+      std::to_string(fo.incremental_steps) + " LM steps each, warm; finishing included)";
   row(fit_row.c_str(), t_fit);
   row("coverage summary", t_cov);
   row("sample + refine + coverage (before the suggestion)", t_own);
@@ -178,6 +201,16 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
   std::snprintf(buf, sizeof buf, "\nvertices refitted per photo: median %.0f%%, min %.0f%% (a usable sample in the photo)\n",
                 100 * Percentile(refined_share, 0.5), 100 * Percentile(refined_share, 0));
   out << buf;
+  if (fo.incremental == IncrementalUpdate::kLinearised && scope != RefineScope::kAll) {
+    std::snprintf(buf, sizeof buf, "vertices moved by the linearised step per photo: median %.0f%%, min %.0f%% (the rest: verified LM)\n",
+                  100 * Percentile(linearised_share, 0.5), 100 * Percentile(linearised_share, 0));
+    out << buf;
+  }
+  if (!t_background.empty()) {
+    std::snprintf(buf, sizeof buf, "background refit between photos (untimed above): median %.0f ms, p95 %.0f ms\n",
+                  1e3 * Percentile(t_background, 0.5), 1e3 * Percentile(t_background, 0.95));
+    out << buf;
+  }
   if (planner != "bins") {
     std::snprintf(buf, sizeof buf,
                   "\nsession setup, once before the first photo: %.0f ms (the uncertainty planner's %d candidate shadow "

@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <memory>
 #include <set>
 #include <string>
 
@@ -337,6 +339,62 @@ TEST(Fitter, AFailedSpillRefusesThePhotoAndKeepsTheFit) {
   f->Converge();
   EXPECT_GT(f->Version(), version);
   for (int v = 0; v < 64; ++v) EXPECT_TRUE(f->Model()[v].fitted);
+}
+
+
+// IncrementalUpdate::kLinearised with the cpu-simd backend (the default): after the
+// first photos, AddPhoto moves most touched vertices by the linearised step (not
+// converged until the background refit), the others by the verified fit; the
+// background refit (kUnconverged) then converges every vertex, to the optimum the
+// verified updates reach. RemovePhoto forgets the linearisations.
+TEST(Fitter, LinearisedAddPhotoIsVerifiedByTheBackgroundRefit) {
+  const Capture& c = SphereCapture();
+  FitterOptions lo = Options(), vo = Options();
+  EXPECT_EQ(lo.incremental, IncrementalUpdate::kLinearised);
+  vo.incremental = IncrementalUpdate::kVerified;
+  const std::unique_ptr<FitBackend> lb = CreateCpuSimdBackend(), vb = CreateCpuSimdBackend();
+  Fitter lin(c.mesh, c.camera, lo), ver(c.mesh, c.camera, vo);
+  lin.SetBackend(lb.get());
+  ver.SetBackend(vb.get());
+  const int n = c.mesh.NumVertices();
+  int moved = 0;
+  for (std::size_t i = 0; i < c.photos.size(); ++i) {
+    lin.AddPhoto(c.photos[i], c.lights[i]);
+    ver.AddPhoto(c.photos[i], c.lights[i]);
+    EXPECT_EQ(ver.LastLinearised(), 0);
+    if (i == 0) EXPECT_EQ(lin.LastLinearised(), 0) << "the first update refits every vertex";
+    if (i >= 12) {
+      const int touched = static_cast<int>(std::count(lin.LastRefined().begin(), lin.LastRefined().end(), 1));
+      EXPECT_GE(lin.LastLinearised(), touched / 2) << "photo " << i;
+      moved += lin.LastLinearised();
+      int unconverged = 0;
+      for (int v = 0; v < n; ++v) unconverged += lin.LastRefined()[v] && !lin.Model()[v].converged ? 1 : 0;
+      EXPECT_GE(unconverged, lin.LastLinearised()) << "linearised models are not converged";
+    }
+    // The background, between photos (glintd's LiveFit).
+    lin.Refine(lo.fit.max_cycles, RefineScope::kUnconverged);
+    ver.Refine(vo.fit.max_cycles, RefineScope::kUnconverged);
+  }
+  EXPECT_GT(moved, 0);
+  int compared = 0;
+  for (int v = 0; v < n; ++v) {
+    const VertexModel &a = lin.Model()[v], &b = ver.Model()[v];
+    ASSERT_EQ(a.converged, b.converged) << v;
+    if (!a.fitted || a.num_usable == 0) continue;
+    ++compared;
+    EXPECT_EQ(a.coverage, b.coverage) << v;
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(a.params.Albedo()[k], b.params.Albedo()[k], 2e-3) << v;
+    EXPECT_NEAR(a.params.ks, b.params.ks, 5e-3) << v;
+  }
+  EXPECT_GT(compared, 100);
+  lin.RemovePhoto(0);
+  lin.AddPhoto(c.photos[0], c.lights[0]);
+  EXPECT_EQ(lin.LastLinearised(), 0) << "after RemovePhoto every vertex is refitted";
+  lin.AddPhoto(c.photos[1], c.lights[1]);
+  EXPECT_GT(lin.LastLinearised(), 0) << "the refit left new linearisations";
+  FitterOptions bad = Options();
+  bad.linearised.max_photos = 0;
+  EXPECT_THROW(Fitter(c.mesh, c.camera, bad), InputError);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/fit/fitter.h"
@@ -12,6 +13,7 @@
 #include "core/fit/sampler.h"
 #include "core/photo/photo.h"
 #include "core/sim/simulator.h"
+#include "core/util/error.h"
 #include "tests/core/fit/parity_scenes.h"
 #include "core/sim/synthetic_samples.h"
 
@@ -468,6 +470,213 @@ TEST(SimdFitter, SpilledStoreFitsBitIdenticallyToTheStoreInRam) {
   EXPECT_EQ(b.Store().NumSpilled(), 48);
   EXPECT_EQ(b.Store().ChunkBatches(), 4u);  // 4 * 48 blocks fit the chunk
   ExpectIdentical(a.Fit(s.geometry, fo, true, 4), b.Fit(s.geometry, fo, true, 4));
+}
+
+
+// The linearised update (SimdFitter::UpdateLinearised) on synthetic samples: 2000
+// vertices, 40 photos with a spiral of lights. `fit` photos are fitted to convergence
+// (which leaves each vertex's linearisation), then photo `fit` is added.
+struct LinearisedCase {
+  SyntheticSamples s = MakeSyntheticSamples(2000, 40, 5);
+  FitOptions fo;
+  LinearisedUpdateOptions lo;
+  std::vector<uint8_t> Touched(int p) const {
+    std::vector<uint8_t> t(s.photos[p].flags.size());
+    for (std::size_t v = 0; v < t.size(); ++v) t[v] = (s.photos[p].flags[v] & kSampleUnusable) == 0 ? 1 : 0;
+    return t;
+  }
+  std::vector<PhotoSamples> First(int n) const { return {s.photos.begin(), s.photos.begin() + n}; }
+  std::vector<VertexModel> Start(SimdFitter* f, int photos) const {
+    f->SetGeometry(s.geometry);
+    f->KeepLinearisations();
+    f->AddPhotos(First(photos), 0);
+    return f->Fit(s.geometry, fo, false, fo.max_cycles);
+  }
+};
+
+double LogShininess(const VertexModel& m) { return std::log(m.params.shininess); }
+
+// After one more photo, the linearised step lands next to the new optimum (the
+// converged verified fit over every photo): closer to it than the model before the
+// photo on 90% of the vertices it moves, 80% within an eighth of a sigma (albedo and
+// ks), its median distance under 0.3x the distance before, ks sigma within 10% on 90%.
+// Vertices the photo does not touch keep model and state bit for bit.
+TEST(SimdFitter, LinearisedUpdateLandsNextToTheNewOptimum) {
+  const LinearisedCase c;
+  const int fit = 24, n = c.s.geometry.NumVertices();
+  SimdFitter lin, ref;
+  std::vector<VertexModel> model = c.Start(&lin, fit);
+  c.Start(&ref, fit);
+  const std::vector<VertexModel> before = model;
+  std::vector<float> theta_before(5 * n), cost_before(n);
+  for (int v = 0; v < n; ++v) lin.State(v, &theta_before[5 * v], &cost_before[v]);
+  for (SimdFitter* f : {&lin, &ref}) f->AddPhotos(c.First(fit + 1), fit);
+  const std::vector<VertexModel> optimum = ref.Fit(c.s.geometry, c.fo, true, c.fo.max_cycles);
+  const std::vector<uint8_t> touched = c.Touched(fit);
+  std::vector<uint8_t> verify;
+  lin.UpdateLinearised(c.s.geometry, c.fo, c.lo, touched, &verify, &model);
+  int updated = 0, closer = 0, within = 0, sigma_ok = 0, untouched = 0;
+  std::vector<double> d_lin[2], d_before[2];
+  for (int v = 0; v < n; ++v) {
+    if (!touched[v]) {
+      ++untouched;
+      ASSERT_EQ(verify[v], 0);
+      float t[5], cost;
+      lin.State(v, t, &cost);
+      for (int k = 0; k < 5; ++k) ASSERT_EQ(t[k], theta_before[5 * v + k]) << v;
+      ASSERT_EQ(cost, cost_before[v]) << v;
+      ASSERT_EQ(model[v].params.kd, before[v].params.kd) << v;
+      ASSERT_EQ(model[v].ks_sigma, before[v].ks_sigma) << v;
+      continue;
+    }
+    if (verify[v]) continue;
+    ++updated;
+    const VertexModel &m = model[v], &o = optimum[v], &b = before[v];
+    EXPECT_FALSE(m.converged) << "a linearised model waits for its verified refit: vertex " << v;
+    auto dist = [&](const VertexModel& x) {
+      double d = std::abs(x.params.ks - o.params.ks) / std::max(o.ks_sigma, 1e-6);
+      for (int k = 0; k < 3; ++k)
+        d = std::max(d, std::abs(x.params.Albedo()[k] - o.params.Albedo()[k]) / std::max(o.albedo_sigma[k], 1e-6));
+      return d;
+    };
+    closer += dist(m) < dist(b) ? 1 : 0;
+    within += dist(m) < 0.12 ? 1 : 0;  // an eighth of a sigma from the optimum
+    const int group = m.params.ks > 0 ? 1 : 0;  // the Phong step / the diffuse step or a removed lobe
+    d_lin[group].push_back(dist(m));
+    d_before[group].push_back(dist(b));
+    sigma_ok += std::abs(m.ks_sigma / o.ks_sigma - 1) < 0.1 ? 1 : 0;
+    EXPECT_EQ(m.num_usable, o.num_usable) << v;
+  }
+  // Measured (this scene): 95% closer; distance to the optimum median 0.025 sigma on
+  // the 300 vertices with a lobe (0.18 before the photo), 0.039 on the 950 without
+  // (0.22); 90% within 0.10 sigma; ks sigma within 5% on 90%.
+  EXPECT_GT(untouched, 50);
+  EXPECT_GE(updated, static_cast<int>(std::count(touched.begin(), touched.end(), 1)) * 9 / 10)
+      << "the linearised step takes nearly every touched vertex of a converged fit";
+  EXPECT_GE(closer, updated * 9 / 10);
+  EXPECT_GE(within, updated * 8 / 10);
+  EXPECT_GE(sigma_ok, updated * 9 / 10);
+  auto median = [](std::vector<double> x) {
+    std::nth_element(x.begin(), x.begin() + x.size() / 2, x.end());
+    return x[x.size() / 2];
+  };
+  for (int group : {0, 1}) {
+    ASSERT_GT(d_lin[group].size(), 100u) << (group ? "ks > 0" : "ks = 0");
+    // Measured 0.14x (ks > 0) and 0.18x (ks = 0); a half step gives 0.57x.
+    EXPECT_LT(median(d_lin[group]), 0.3 * median(d_before[group]))
+        << (group ? "ks > 0" : "ks = 0") << ": the step must take most of the way";
+  }
+}
+
+// Linearised updates photo after photo (the vertices they send to the verified fit
+// refitted as the Fitter does), then a verified refit: the same optimum as verified
+// refits all along. A linearisation absorbs at most max_photos photos.
+TEST(SimdFitter, LinearisedUpdatesThenARefitReachTheVerifiedOptimum) {
+  LinearisedCase c;
+  c.lo.max_photos = 3;
+  const int fit = 24, n = c.s.geometry.NumVertices();
+  SimdFitter lin, ref;
+  std::vector<VertexModel> model = c.Start(&lin, fit), ref_model = c.Start(&ref, fit);
+  std::vector<int> since_verified(n, 0);
+  int over = 0;
+  for (int p = fit; p < fit + 5; ++p) {
+    for (SimdFitter* f : {&lin, &ref}) f->AddPhotos(c.First(p + 1), p);
+    const std::vector<uint8_t> touched = c.Touched(p);
+    std::vector<uint8_t> verify;
+    lin.UpdateLinearised(c.s.geometry, c.fo, c.lo, touched, &verify, &model);
+    const int sent = static_cast<int>(std::count(verify.begin(), verify.end(), 1));
+    // Photos added since each vertex's last verified fit (its linearisation).
+    for (int v = 0; v < n; ++v) {
+      ++since_verified[v];
+      if (!touched[v]) continue;
+      if (since_verified[v] > c.lo.max_photos) {
+        ++over;
+        ASSERT_EQ(verify[v], 1) << "vertex " << v << " would absorb " << since_verified[v] << " photos";
+      }
+      if (verify[v]) since_verified[v] = 0;
+    }
+    if (sent > 0) lin.FitInto(c.s.geometry, c.fo, true, 4, &verify, &model);
+    ref.FitInto(c.s.geometry, c.fo, true, 4, &touched, &ref_model);
+  }
+  EXPECT_GT(over, 100) << "the scene must reach the max_photos bound";
+  model = lin.Fit(c.s.geometry, c.fo, true, c.fo.max_cycles);
+  ref_model = ref.Fit(c.s.geometry, c.fo, true, c.fo.max_cycles);
+  int compared = 0;
+  for (int v = 0; v < n; ++v) {
+    const VertexModel &a = model[v], &b = ref_model[v];
+    if (!a.fitted || a.num_usable == 0) continue;
+    ++compared;
+    EXPECT_EQ(a.coverage, b.coverage) << v;
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(a.params.Albedo()[k], b.params.Albedo()[k], 2e-3) << v;
+    EXPECT_NEAR(a.params.ks, b.params.ks, 5e-3) << v;
+    if (a.params.ks > 0.05) EXPECT_NEAR(LogShininess(a), LogShininess(b), 0.05) << v;
+  }
+  EXPECT_GT(compared, n / 2);
+}
+
+// Nothing to linearise from (no finished fit yet, or the two-pass cycle): every
+// touched vertex goes to the verified fit and nothing changes. A spilled store gives
+// the very same update as the store in RAM.
+TEST(SimdFitter, LinearisedUpdateNeedsALinearisationAndIgnoresWhereTheStoreIs) {
+  const LinearisedCase c;
+  const int fit = 24, n = c.s.geometry.NumVertices();
+  const std::vector<uint8_t> touched = c.Touched(fit);
+  const int num_touched = static_cast<int>(std::count(touched.begin(), touched.end(), 1));
+  {
+    SimdFitter fresh;
+    fresh.SetGeometry(c.s.geometry);
+    fresh.AddPhotos(c.First(fit + 1), 0);
+    std::vector<VertexModel> model(n, UndeterminedVertex()), verify_model = model;
+    std::vector<uint8_t> verify;
+    fresh.UpdateLinearised(c.s.geometry, c.fo, c.lo, touched, &verify, &model);
+    EXPECT_EQ(std::count(verify.begin(), verify.end(), 1), num_touched);
+    for (int v = 0; v < n; ++v) ASSERT_EQ(model[v].fitted, false) << v;
+  }
+  {
+    SimdFitter two_pass(SimdIsa::kAuto, SimdCycle::kTwoPass);
+    std::vector<VertexModel> model = c.Start(&two_pass, fit);
+    two_pass.AddPhotos(c.First(fit + 1), fit);
+    std::vector<uint8_t> verify;
+    two_pass.UpdateLinearised(c.s.geometry, c.fo, c.lo, touched, &verify, &model);
+    EXPECT_EQ(std::count(verify.begin(), verify.end(), 1), num_touched);
+  }
+  SampleStoreOptions ram, spilled;
+  ram.spill = SpillPolicy::kNever;
+  spilled.spill = SpillPolicy::kAlways;
+  spilled.chunk_bytes = 4 * 48 * 64;
+  SimdFitter a(SimdIsa::kAuto, SimdCycle::kFused, ram), b(SimdIsa::kAuto, SimdCycle::kFused, spilled);
+  std::vector<VertexModel> ma = c.Start(&a, fit), mb = c.Start(&b, fit);
+  std::vector<uint8_t> va, vb;
+  for (SimdFitter* f : {&a, &b}) f->AddPhotos(c.First(fit + 1), fit);
+  EXPECT_EQ(b.Store().NumSpilled(), fit + 1);
+  a.UpdateLinearised(c.s.geometry, c.fo, c.lo, touched, &va, &ma);
+  b.UpdateLinearised(c.s.geometry, c.fo, c.lo, touched, &vb, &mb);
+  EXPECT_EQ(va, vb);
+  ExpectIdentical(ma, mb);
+}
+
+// Bounds: a step past max_step goes to the verified fit; bad options are refused.
+TEST(SimdFitter, LinearisedStepsPastTheBoundsAreVerified) {
+  LinearisedCase c;
+  const int fit = 6;  // few photos: the new one moves the model a lot
+  SimdFitter f;
+  std::vector<VertexModel> model = c.Start(&f, fit);
+  f.AddPhotos(c.First(fit + 1), fit);
+  const std::vector<uint8_t> touched = c.Touched(fit);
+  c.lo.max_step = 1e-6;
+  c.lo.max_log_shininess_step = 1e-6;
+  std::vector<uint8_t> verify;
+  f.UpdateLinearised(c.s.geometry, c.fo, c.lo, touched, &verify, &model);
+  EXPECT_GE(std::count(verify.begin(), verify.end(), 1), std::count(touched.begin(), touched.end(), 1) * 95 / 100);
+  LinearisedUpdateOptions bad;
+  bad.max_photos = 0;
+  EXPECT_THROW(bad.Check(), InputError);
+  bad = {};
+  bad.max_step = 0;
+  EXPECT_THROW(bad.Check(), InputError);
+  bad = {};
+  bad.max_log_shininess_step = -1;
+  EXPECT_THROW(bad.Check(), InputError);
 }
 
 }  // namespace
