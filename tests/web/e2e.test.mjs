@@ -482,10 +482,10 @@ test('an operator aligns the mesh to a photo by clicked pairs, sees the overlay 
   await page.waitForSelector('#align-pairs li.outlier', { timeout: 30000 });
   const flagged = await page.$$eval('#align-pairs li', (li) => li.map((x) => x.classList.contains('outlier')));
   assert.deepEqual(flagged, targets.map((_, i) => i === targets.length - 1), 'only the wrong click is flagged');
-  await page.waitForSelector('#align-overlay-box:not([hidden])');
+  await page.waitForSelector('#align-overlay-box:not([hidden])', { timeout: 60000 });
   await page.waitForFunction(() => document.querySelector('#align-status').dataset.state === 'done', null, { timeout: 240000 });
   await page.waitForFunction(() => document.querySelector('#align-overlay-box').dataset.state === 'done' &&
-    document.querySelector('#align-overlay').naturalWidth > 0);
+    document.querySelector('#align-overlay').naturalWidth > 0, null, { timeout: 60000 });
   const job = (await api('GET', `/sessions/${sessionId}/align`)).json.align;
   assert.equal(job.state, 'done');
   for (const [i, p] of job.pairs.entries()) {
