@@ -206,6 +206,20 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
                   100 * Percentile(linearised_share, 0.5), 100 * Percentile(linearised_share, 0));
     out << buf;
   }
+  {
+    // Without the first photos, where most vertices change class or move far (and take
+    // the verified fit): the session's steady state.
+    const std::size_t skip = 8;
+    const std::vector<double>& total = t_total_unc.empty() ? t_total_bins : t_total_unc;
+    if (total.size() > skip + 4) {
+      const std::vector<double> rest(total.begin() + skip, total.end()), fit_rest(t_fit.begin() + skip, t_fit.end());
+      std::snprintf(buf, sizeof buf,
+                    "from photo %zu on: total (with the %s) median %.0f ms, p95 %.0f ms; refine median %.0f ms, p95 %.0f ms\n",
+                    skip + 1, t_total_unc.empty() ? "seed bins" : "uncertainty planner", 1e3 * Percentile(rest, 0.5),
+                    1e3 * Percentile(rest, 0.95), 1e3 * Percentile(fit_rest, 0.5), 1e3 * Percentile(fit_rest, 0.95));
+      out << buf;
+    }
+  }
   if (!t_background.empty()) {
     std::snprintf(buf, sizeof buf, "background refit between photos (untimed above): median %.0f ms, p95 %.0f ms\n",
                   1e3 * Percentile(t_background, 0.5), 1e3 * Percentile(t_background, 0.95));
