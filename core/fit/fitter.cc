@@ -81,10 +81,8 @@ void Fitter::SetBackend(FitBackend* backend) {
   backend_ = backend;
   backend_photos_ = 0;
   all_stale_ = true;  // the backend's state starts empty
-  if (backend_) {
-    if (options_.incremental == IncrementalUpdate::kLinearised) backend_->KeepLinearisations();
-    backend_->SetGeometry(geometry_);
-  }
+  keeps_linearisations_ = false;
+  if (backend_) backend_->SetGeometry(geometry_);
 }
 
 int Fitter::AddSamples(PhotoSamples samples) {
@@ -136,6 +134,13 @@ void Fitter::Update(bool warm, int max_steps, const char* stage, RefineScope sco
   const int n = mesh_.NumVertices();
   // Which vertices to refit. Invalid or unseen vertices are never touched (no usable
   // sample): they keep the undetermined model the first update gave them.
+  // Incremental use (AddPhoto's refinement): from now on the backend's fits keep what
+  // the linearised update starts from (not for batch fits: it costs memory per vertex).
+  if (backend_ && scope == RefineScope::kTouched && options_.incremental == IncrementalUpdate::kLinearised &&
+      !keeps_linearisations_) {
+    backend_->KeepLinearisations();
+    keeps_linearisations_ = true;
+  }
   if (all_stale_ || options_.fit.method == FitMethod::kSeed) scope = RefineScope::kAll;
   last_refined_.assign(n, 1);
   if (scope != RefineScope::kAll) {

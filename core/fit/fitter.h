@@ -123,6 +123,7 @@ class Fitter {
   bool all_stale_ = true;            // the next update refits every vertex
   std::vector<uint8_t> last_refined_;
   int last_linearised_ = 0;
+  bool keeps_linearisations_ = false;  // the backend was asked to keep them (first incremental update)
 };
 
 }  // namespace glint
