@@ -127,12 +127,7 @@ void SimdFitter::AddPhotos(const SampleStore& store, std::size_t first) {
 
 std::size_t SimdFitter::StoreBytes() const { return store_->NumPhotos() * store_->PhotoBytes(); }
 
-double SimdFitter::Run(const FitOptions& o, bool warm, int max_iterations, int fixed_cycles, bool minimize_only,
-                       const uint8_t* refine, const simd::FinishArrays* finish,
-                       const std::function<void(const StoreChunk&)>& per_chunk) {
-  const double t0 = Now();
-  if (num_batches_ == 0) return 0;
-  assert(store_->NumPhotos() == NumPhotos() && store_->NumBatches() == num_batches_);
+simd::KernelArgs SimdFitter::BaseArgs(const FitOptions& o) {
   simd::KernelArgs a;
   a.num_photos = NumPhotos();
   a.light_dir = light_dir_.data();
@@ -148,8 +143,18 @@ double SimdFitter::Run(const FitOptions& o, bool warm, int max_iterations, int f
   a.state.status = status_.data();
   a.loss = o.loss == RobustLoss::kNone ? 0 : o.loss == RobustLoss::kHuber ? 1 : 2;
   a.loss_scale = static_cast<float>(o.loss_scale);
-  a.tolerance = static_cast<float>(std::max(o.tolerance, 1e-6));  // float cannot resolve less
   a.cos_specular_cone = static_cast<float>(std::cos(o.specular_cone_deg * M_PI / 180.0));
+  return a;
+}
+
+double SimdFitter::Run(const FitOptions& o, bool warm, int max_iterations, int fixed_cycles, bool minimize_only,
+                       const uint8_t* refine, const simd::FinishArrays* finish,
+                       const std::function<void(const StoreChunk&)>& per_chunk) {
+  const double t0 = Now();
+  if (num_batches_ == 0) return 0;
+  assert(store_->NumPhotos() == NumPhotos() && store_->NumBatches() == num_batches_);
+  simd::KernelArgs a = BaseArgs(o);
+  a.tolerance = static_cast<float>(std::max(o.tolerance, 1e-6));  // float cannot resolve less
   a.init_shininess = static_cast<float>(o.seed_initial_shininess);
   a.max_iterations = max_iterations;
   a.warm = warm;
@@ -395,23 +400,8 @@ void SimdFitter::UpdateLinearised(const VertexGeometry& geom, const FitOptions& 
   }
   std::vector<uint8_t> padded_refine(padded_n, 0), padded_verify(padded_n, 0);
   std::copy(refine.begin(), refine.end(), padded_refine.begin());
-  simd::KernelArgs a;
-  a.num_photos = np;
-  a.light_dir = light_dir_.data();
-  a.light_rgb = light_rgb_.data();
+  simd::KernelArgs a = BaseArgs(o);
   a.photos = photos.data();
-  for (int k = 0; k < 3; ++k) {
-    a.normal[k] = normal_[k].data();
-    a.view[k] = view_[k].data();
-  }
-  a.fit_vertex = fit_vertex_.data();
-  for (int k = 0; k < 5; ++k) a.state.theta[k] = theta_[k].data();
-  a.state.cost = cost_.data();
-  a.state.iterations = iterations_.data();
-  a.state.status = status_.data();
-  a.loss = o.loss == RobustLoss::kNone ? 0 : o.loss == RobustLoss::kHuber ? 1 : 2;
-  a.loss_scale = static_cast<float>(o.loss_scale);
-  a.cos_specular_cone = static_cast<float>(std::cos(o.specular_cone_deg * M_PI / 180.0));
   a.refine = padded_refine.data();
   a.finish = &finish_;
   a.lin = &lin_;

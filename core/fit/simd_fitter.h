@@ -135,6 +135,9 @@ class SimdFitter {
              const uint8_t* refine = nullptr, const simd::FinishArrays* finish = nullptr,
              const std::function<void(const StoreChunk&)>& per_chunk = nullptr);
 
+  // The kernel arguments every call shares: the photos' lights, the vertex arrays, the
+  // state and the loss (photos, refine and the rest are the caller's).
+  simd::KernelArgs BaseArgs(const FitOptions& options);
   // Vertex v's model from the kernel state and (sums) the finishing sums: false when
   // FinishVertexModel must finish it from its samples (*out then holds the state's
   // params, as that call expects). `linearised`: v was just moved by the linearised
