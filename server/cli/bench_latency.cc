@@ -35,7 +35,7 @@ double Percentile(std::vector<double> v, double q) {
 int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   Args args(argv, {"resolution", "photos", "image", "planner", "backend", "candidates", "planner-evaluation", "steps",
                    "refine", "incremental", "background"},
-            {});
+            {"per-photo"});
   const int res = args.GetInt("resolution", 500);  // relief vertices per side: 500 -> 250k
   const int photos = args.GetInt("photos", 64);
   const int image = args.GetInt("image", 640);
@@ -217,6 +217,17 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
                     "from photo %zu on: total (with the %s) median %.0f ms, p95 %.0f ms; refine median %.0f ms, p95 %.0f ms\n",
                     skip + 1, t_total_unc.empty() ? "seed bins" : "uncertainty planner", 1e3 * Percentile(rest, 0.5),
                     1e3 * Percentile(rest, 0.95), 1e3 * Percentile(fit_rest, 0.5), 1e3 * Percentile(fit_rest, 0.95));
+      out << buf;
+    }
+  }
+  if (args.Has("per-photo")) {
+    out << "\n| photo | sample ms | refine ms | coverage ms | planner ms | total ms | refitted | linearised |\n"
+           "|---|---|---|---|---|---|---|---|\n";
+    for (std::size_t i = 0; i < t_fit.size(); ++i) {
+      std::snprintf(buf, sizeof buf, "| %zu | %.0f | %.0f | %.0f | %.0f | %.0f | %.0f%% | %.0f%% |\n", i + 1,
+                    1e3 * t_sample[i], 1e3 * t_fit[i], 1e3 * t_cov[i], 1e3 * (t_unc.empty() ? t_bins[i] : t_unc[i]),
+                    1e3 * (t_total_unc.empty() ? t_total_bins[i] : t_total_unc[i]), 100 * refined_share[i],
+                    100 * linearised_share[i]);
       out << buf;
     }
   }
