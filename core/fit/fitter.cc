@@ -132,6 +132,7 @@ void Fitter::FitAll() { Update(false, options_.fit.max_cycles, "fit"); }
 
 void Fitter::Update(bool warm, int max_steps, const char* stage, RefineScope scope) {
   const int n = mesh_.NumVertices();
+  last_linearised_ = 0;
   // Which vertices to refit. Invalid or unseen vertices are never touched (no usable
   // sample): they keep the undetermined model the first update gave them.
   // Incremental use (AddPhoto's refinement): from now on the backend's fits keep what
@@ -155,7 +156,6 @@ void Fitter::Update(bool warm, int max_steps, const char* stage, RefineScope sco
     try {
       if (backend_photos_ < np) backend_->AddPhotos(*store_, backend_photos_);
       backend_photos_ = np;
-      last_linearised_ = 0;
       if (scope == RefineScope::kAll) {
         model_ = backend_->Fit(geometry_, *store_, options_.fit, warm, max_steps);
       } else {

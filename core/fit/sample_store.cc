@@ -151,6 +151,16 @@ void SampleStore::WriteSpill(const std::vector<simd::SampleBlock>& blocks, const
   file_bytes_ = static_cast<std::size_t>(offset);
 }
 
+std::size_t SampleStore::AppendFrom(const std::vector<PhotoSamples>& photos, std::size_t first, bool restart) {
+  if (restart) {
+    Reset(num_vertices_);
+    first = 0;
+  }
+  assert(first == static_cast<std::size_t>(NumPhotos()));
+  for (std::size_t p = first; p < photos.size(); ++p) Append(photos[p]);
+  return first;
+}
+
 int SampleStore::Append(const PhotoSamples& ps) {
   GLINT_CHECK_INPUT(static_cast<int>(ps.rgb.size()) == num_vertices_ && ps.flags.size() == ps.rgb.size(),
                     "sample store: photo '" << ps.name << "' has " << ps.rgb.size() << " colours and " << ps.flags.size()

@@ -96,6 +96,10 @@ class SampleStore {
   // returns its index. InputError when its size is wrong or the spill write fails:
   // nothing is added then.
   int Append(const PhotoSamples& photo);
+  // A fitter's own store: appends photos[first..]; with `restart` (the fitter read
+  // another store since) it is emptied first and every photo appended. Returns the
+  // index of the first photo appended.
+  std::size_t AppendFrom(const std::vector<PhotoSamples>& photos, std::size_t first, bool restart);
   // Drops photo p (later photos move down by one). A spilled photo's bytes stay in
   // the file until Reset.
   void Remove(int p);

@@ -97,13 +97,8 @@ void SimdFitter::SetGeometry(const VertexGeometry& geom) {
 }
 
 void SimdFitter::AddPhotos(const std::vector<PhotoSamples>& photos, std::size_t first) {
-  assert(first == static_cast<std::size_t>(own_store_.NumPhotos()) || store_ != &own_store_);
-  if (store_ != &own_store_) {  // back to the own store: it starts empty
-    own_store_.Reset(num_vertices_);
-    store_ = &own_store_;
-    first = 0;
-  }
-  for (std::size_t p = first; p < photos.size(); ++p) own_store_.Append(photos[p]);
+  first = own_store_.AppendFrom(photos, first, store_ != &own_store_);  // back to the own store: it starts empty
+  store_ = &own_store_;
   AddPhotos(own_store_, first);
 }
 

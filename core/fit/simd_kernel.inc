@@ -434,6 +434,7 @@ void LinearInit(const Batch& bt, float s, float init_shininess, const float (*di
 
 // The finishing sums (FinishArrays) of every lane at its theta; abs_r: scratch for
 // 3 * num_photos lanes of |r| (+inf bits where unusable, so they sort last).
+// median == nullptr: the sums only (the linearised update keeps the verified median).
 template <int kLoss>
 void FinishPass(const Batch& bt, const Theta& th, float s, const int32_t* num_usable, float* abs_r,
                 float (*h)[W], float* psi2, float* dpsi, float* sse, float* median) {
@@ -491,6 +492,7 @@ void FinishPass(const Batch& bt, const Theta& th, float s, const int32_t* num_us
     dpsi[l] = adpsi[l];
     sse[l] = asse[l];
   }
+  if (!median) return;
   // The median |r| (rank k = 3 num_usable / 2, as FinishVertexModel's nth_element)
   // only matters where the MAD floor binds: 1.4826 median > sigma_M, the M-estimator's
   // sigma from the sums above (RobustNoiseVariance). One counting sweep settles that
@@ -877,9 +879,9 @@ void UpdateBatch(const KernelArgs& a, std::size_t batch) {
   Theta th_lin;
   for (int k = 0; k < 5; ++k)
     for (int l = 0; l < W; ++l) th_lin.t[k][l] = lin.theta[k][v0 + l];
-  float ne[kNe][W], cost_new[W], h[12][W], psi2[W], dpsi[W], sse[W], median_unused[W];
+  float ne[kNe][W], cost_new[W], h[12][W], psi2[W], dpsi[W], sse[W];
   NormalPass<kLoss, true>(bt, th_lin, s, ne, cost_new);
-  FinishPass<kLoss>(bt, th_lin, s, ok_new, light_rgb + 3 * np_all, h, psi2, dpsi, sse, median_unused);
+  FinishPass<kLoss>(bt, th_lin, s, ok_new, light_rgb + 3 * np_all, h, psi2, dpsi, sse, nullptr);
   for (int k = 0; k < kNe; ++k)
     for (int l = 0; l < W; ++l) ne[k][l] += lin.ne[k][v0 + l];
   float lambda[W], step[5][W];

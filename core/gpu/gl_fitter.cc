@@ -112,12 +112,8 @@ void GlFitter::SetGeometry(const VertexGeometry& geom) {
 }
 
 void GlFitter::AddPhotos(const std::vector<PhotoSamples>& photos, std::size_t first) {
-  if (store_ != &own_store_) {  // back to the own store: it starts empty
-    own_store_.Reset(num_vertices_);
-    store_ = &own_store_;
-    first = 0;
-  }
-  for (std::size_t p = first; p < photos.size(); ++p) own_store_.Append(photos[p]);
+  first = own_store_.AppendFrom(photos, first, store_ != &own_store_);  // back to the own store: it starts empty
+  store_ = &own_store_;
   AddPhotos(own_store_, first);
 }
 

@@ -63,4 +63,14 @@ PhotoSamples MakeSyntheticPhoto(const SyntheticSamples& s, int p, int num_photos
   return ps;
 }
 
+std::vector<VertexModel> NearbyWarmStart(const SyntheticSamples& scene) {
+  std::vector<VertexModel> warm(scene.truth.size());
+  for (std::size_t v = 0; v < warm.size(); ++v) {
+    warm[v].params = scene.truth[v];
+    warm[v].params.ks *= 0.8;
+    warm[v].params.shininess *= 1.2;
+  }
+  return warm;
+}
+
 }  // namespace glint

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "core/fit/samples.h"
+#include "core/fit/vertex_model.h"
 #include "core/model/phong.h"
 
 namespace glint {
@@ -19,6 +20,9 @@ SyntheticSamples MakeSyntheticSamples(int num_vertices, int num_photos, uint64_t
 // Its geometry and truth alone (no photos), and its photo p of num_photos: one at a
 // time, for benchmarks that must not hold every photo's float samples at once.
 SyntheticSamples MakeSyntheticScene(int num_vertices, uint64_t seed);
+// A warm start near the truth, as after an earlier photo: ks 0.8x and shininess 1.2x
+// the truth's, the albedo the truth's.
+std::vector<VertexModel> NearbyWarmStart(const SyntheticSamples& scene);
 PhotoSamples MakeSyntheticPhoto(const SyntheticSamples& scene, int p, int num_photos, uint64_t seed);
 
 }  // namespace glint

@@ -177,12 +177,7 @@ int RunBench(const std::vector<std::string>& argv, std::ostream& out, std::ostre
     for (int p : photos) {
       err << "bench: " << n << " vertices x " << p << " photos: generating\n";
       const SyntheticSamples s = MakeSyntheticSamples(n, p, 1);
-      std::vector<VertexModel> warm(n);
-      for (int v = 0; v < n; ++v) {
-        warm[v].params = s.truth[v];
-        warm[v].params.ks *= 0.8;  // a nearby start, as after an earlier photo
-        warm[v].params.shininess *= 1.2;
-      }
+      const std::vector<VertexModel> warm = NearbyWarmStart(s);
       const double samples = static_cast<double>(n) * p;
       double cpu_per_cycle = 0;  // set by each measurement before its row
       auto row = [&](const char* name, double per_cycle, int bytes, int passes) {

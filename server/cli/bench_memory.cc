@@ -107,12 +107,7 @@ int RunBenchMemory(const std::vector<std::string>& argv, std::ostream& out, std:
 
   err << "bench-memory: generating the scene\n";
   const SyntheticSamples scene = MakeSyntheticScene(n, 1);
-  std::vector<VertexModel> warm(n);
-  for (int v = 0; v < n; ++v) {
-    warm[v].params = scene.truth[v];
-    warm[v].params.ks *= 0.8;  // a nearby start, as after an earlier photo
-    warm[v].params.shininess *= 1.2;
-  }
+  const std::vector<VertexModel> warm = NearbyWarmStart(scene);
   const double samples = static_cast<double>(n) * np;
   FitOptions fo;
 

@@ -337,6 +337,9 @@ test('a bad photo is marked and removed, and the fit goes on without it', async 
   const photos = (await api('GET', `/sessions/${sessionId}/photos`)).json.photos.map((p) => p.number);
   assert.ok(!photos.includes(1) && photos.length === opts.photos - 1, `photo 1 removed: ${photos}`);
   await page.waitForFunction((k) => document.querySelector('#fit-photos').dataset.fitted === String(k), opts.photos - 1, { timeout: 60000 });
+  // The dome redraws from its own lights request, which may land after the fit counter.
+  await page.waitForFunction((k) => document.querySelectorAll('#dome .dome-used circle').length === k, opts.photos - 1,
+    { timeout: 30000 }).catch(() => {});
   assert.equal(await page.$$eval('#dome .dome-used circle', (c) => c.length), opts.photos - 1);
   await ctx.close();
 });

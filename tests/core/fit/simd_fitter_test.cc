@@ -130,12 +130,7 @@ TEST_P(SimdParity, FixedCyclesReachTheReferenceCost) {
   const SyntheticSamples syn = MakeSyntheticSamples(2000, 48, 5);
   std::vector<PhotoSamples> photos = syn.photos;
   for (auto& p : photos) QuantizeSamplesToHalf(&p);
-  std::vector<VertexModel> warm(2000);
-  for (int v = 0; v < 2000; ++v) {
-    warm[v].params = syn.truth[v];
-    warm[v].params.ks *= 0.8;
-    warm[v].params.shininess *= 1.2;
-  }
+  const std::vector<VertexModel> warm = NearbyWarmStart(syn);
   SimdFitter f(GetParam());
   f.SetGeometry(syn.geometry);
   f.AddPhotos(photos, 0);
