@@ -98,8 +98,14 @@ TEST(AravisSession, FullSessionWithTheFakeGigeCamera) {
         std::lock_guard<std::mutex> lock(g_light_mu);
         g_light = l;  // the rig moves the lamp, then asks for a photo
       }
-      auto cap = c.Post("/api/v1/sessions/gige/capture?wait=fit", Bearer(kOperatorToken),
-                        Json{{"light_dir_rti", {l.x(), l.y(), l.z()}}}.dump(), "application/json");
+      const std::string body = Json{{"light_dir_rti", {l.x(), l.y(), l.z()}}}.dump();
+      auto cap = c.Post("/api/v1/sessions/gige/capture?wait=fit", Bearer(kOperatorToken), body, "application/json");
+      // An incomplete frame (UDP packets lost on a loaded machine, even on loopback) is the
+      // daemon's 503 camera_error, which a rig retries: so does this one, twice at most.
+      for (int retry = 0; retry < 2 && cap && cap->status == 503 &&
+                          cap->body.find("incomplete frame") != std::string::npos;
+           ++retry)
+        cap = c.Post("/api/v1/sessions/gige/capture?wait=fit", Bearer(kOperatorToken), body, "application/json");
       ASSERT_EQ(cap->status, 201) << cap->body;
       const Json photo = JsonOf(cap)["photo"];
       EXPECT_EQ(photo["source"], "camera");
