@@ -28,7 +28,11 @@ struct ScreenVertex {
   bool ok = false;
 };
 
+// What Rasterize writes: the whole GBuffer, or the depth alone (a shadow map: face
+// and bary are left empty, the depths are the same bit for bit).
+enum class RasterOutput { kGBuffer, kDepth };
+
 GBuffer Rasterize(const std::vector<ScreenVertex>& verts, const std::vector<Eigen::Vector3i>& faces, int width,
-                  int height, bool perspective);
+                  int height, bool perspective, RasterOutput output = RasterOutput::kGBuffer);
 
 }  // namespace glint

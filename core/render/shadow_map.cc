@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/util/error.h"
+#include "core/util/parallel.h"
 
 namespace glint {
 
@@ -51,13 +52,15 @@ ShadowMap::ShadowMap(const Mesh& mesh, const Eigen::Vector3d& light_dir_world, c
     : options_(options), frame_(MakeShadowMapFrame(mesh, light_dir_world, options)) {
   const int n = mesh.NumVertices();
   std::vector<ScreenVertex> sv(n);
-  for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3d p = mesh.positions[i].cast<double>();
-    if (!p.allFinite()) continue;
-    const Eigen::Vector3d q = frame_.LightSpace(p);
-    sv[i] = {q.x(), q.y(), q.z() - frame_.zmin + 1.0, true};
-  }
-  map_ = Rasterize(sv, mesh.faces, frame_.width, frame_.height, /*perspective=*/false);
+  ParallelFor(n, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const Eigen::Vector3d p = mesh.positions[i].cast<double>();
+      if (!p.allFinite()) continue;
+      const Eigen::Vector3d q = frame_.LightSpace(p);
+      sv[i] = {q.x(), q.y(), q.z() - frame_.zmin + 1.0, true};
+    }
+  }, 4096);
+  map_ = Rasterize(sv, mesh.faces, frame_.width, frame_.height, /*perspective=*/false, RasterOutput::kDepth);
   zmin_offset_ = frame_.zmin - 1.0;
 }
 

@@ -53,7 +53,8 @@ class ShadowMap {
 
   double TexelSize() const { return 1.0 / frame_.scale; }
   const ShadowMapFrame& Frame() const { return frame_; }
-  // The rasterised depth, w.p - (zmin - 1), +inf where empty (tests compare GL against it).
+  // The rasterised depth, w.p - (zmin - 1), +inf where empty (tests compare GL against
+  // it); depth only: face and bary are empty.
   const GBuffer& Map() const { return map_; }
 
  private:

@@ -5,7 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <random>
+#include <vector>
 
 #include "core/camera/camera.h"
 
@@ -167,6 +170,36 @@ TEST(Rasterize, TallImagesHaveNoGapsBetweenBands) {
   const GBuffer g = Rasterize(v, {{0, 1, 2}, {0, 2, 3}}, w, h, true);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) ASSERT_TRUE(g.Covered(x, y)) << x << "," << y;
+}
+
+
+TEST(Rasterize, DepthOnlyIsTheGBuffersDepthBitForBit) {
+  // Overlapping triangles at random (more than one thread's share, so the per-thread
+  // buffers and their merge run), with and without perspective.
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> xy(-5, 70), z(1, 4);
+  std::vector<ScreenVertex> v;
+  std::vector<Eigen::Vector3i> faces;
+  for (int f = 0; f < 20000; ++f) {
+    const double cx = xy(rng), cy = xy(rng);
+    for (int k = 0; k < 3; ++k) v.push_back(Sv(cx + 4 * (xy(rng) / 75), cy + 4 * (xy(rng) / 75), z(rng)));
+    faces.push_back({3 * f, 3 * f + 1, 3 * f + 2});
+  }
+  v[7].ok = false;  // a vertex behind the camera
+  for (const bool perspective : {true, false}) {
+    const GBuffer whole = Rasterize(v, faces, 64, 48, perspective);
+    const GBuffer depth = Rasterize(v, faces, 64, 48, perspective, RasterOutput::kDepth);
+    ASSERT_EQ(depth.width, 64);
+    ASSERT_EQ(depth.height, 48);
+    EXPECT_TRUE(depth.face.empty() && depth.bary.empty());
+    ASSERT_EQ(depth.depth.size(), whole.depth.size());
+    int covered = 0;
+    for (std::size_t i = 0; i < whole.depth.size(); ++i) {
+      EXPECT_EQ(std::memcmp(&depth.depth[i], &whole.depth[i], sizeof(float)), 0) << "pixel " << i;
+      covered += whole.face[i] >= 0;
+    }
+    EXPECT_GT(covered, 64 * 48 * 9 / 10);
+  }
 }
 
 }  // namespace
