@@ -272,54 +272,60 @@ void SimdFitter::FitInto(const VertexGeometry& geom, const FitOptions& o, bool w
     const std::size_t v1 = std::min<std::size_t>(chunk.batch_end * simd::kSimdLanes, num_vertices_);
     if (v1 <= v0) return;
     ParallelFor(v1 - v0, [&](std::size_t b, std::size_t e) {
+      std::vector<int> from_samples;
+      FinishRange(geom, o, sums, false, v0 + b, v0 + e, refine ? refine->data() : nullptr, nullptr, model,
+                  &from_samples);
       std::vector<VertexSample> vs;
-      for (std::size_t v = v0 + b; v < v0 + e; ++v) {
-        if (refine && !(*refine)[v]) continue;
-        VertexModel& m = (*model)[v];
-        if (FinishFromState(geom, o, static_cast<int>(v), sums, false, &m)) continue;
-        store_->GatherVertex(geom, chunk, static_cast<int>(v), &vs);
-        FinishVertexModel(vs, o, (status_[v] & 2) != 0, &m);
+      for (const int v : from_samples) {
+        store_->GatherVertex(geom, chunk, v, &vs);
+        FinishVertexModel(vs, o, (status_[v] & 2) != 0, &(*model)[v]);
       }
     }, 64);
   });
 }
 
-bool SimdFitter::FinishFromState(const VertexGeometry& geom, const FitOptions& o, int v, bool sums, bool linearised,
-                                 VertexModel* out) const {
+SimdFitter::FinishStep SimdFitter::FinishStart(const VertexGeometry& geom, const FitOptions& o, int v, bool sums,
+                                               VertexModel* out, Eigen::Matrix<double, 5, 5>* h, double* sigma2) const {
   VertexModel& m = *out;
   m = UndeterminedVertex();
   m.fitted = true;
-  if (!geom.visible[v] || !fit_vertex_[v]) return true;
+  if (!geom.visible[v] || !fit_vertex_[v]) return FinishStep::kDone;
   RobustTheta t;
   for (int k = 0; k < 5; ++k) t[k] = theta_[k][v];
   m.params = PhongFromRobustParams(t);
   m.cost = cost_[v];
   m.iterations = iterations_[v];
   m.converged = (status_[v] & 1) != 0;
-  const bool zero_insignificant_ks = (status_[v] & 2) != 0;
   const int nres = 3 * (sums ? fin_usable_[v] : 0);
   // Too few residuals for the noise estimate: FinishVertexModel takes the prior noise
   // and J^T W J at theta, which the held linearisation is (at theta_lin, where v was
   // just moved by the linearised update).
   const bool few = nres - 5 < 3;
   const bool ne_at_theta = !lin_ne_[0].empty() && (status_[v] & 4) != 0;
-  if (!sums || (few && !ne_at_theta)) return false;
+  if (!sums || (few && !ne_at_theta)) return FinishStep::kSamples;
   // FinishVertexModel's steps on the kernel's sums (vertex_model.h).
   m.num_usable = fin_usable_[v];
   m.num_specular = fin_specular_[v];
   const std::vector<float>* packed = few ? lin_ne_ : fin_h_;
-  Eigen::Matrix<double, 5, 5> h = Eigen::Matrix<double, 5, 5>::Zero();
+  h->setZero();
   for (int c = 0; c < 3; ++c) {
-    h(c, c) = packed[c][v];
-    h(c, 3) = h(3, c) = packed[3 + c][v];
-    h(c, 4) = h(4, c) = packed[6 + c][v];
+    (*h)(c, c) = packed[c][v];
+    (*h)(c, 3) = (*h)(3, c) = packed[3 + c][v];
+    (*h)(c, 4) = (*h)(4, c) = packed[6 + c][v];
   }
-  h(3, 3) = packed[9][v];
-  h(3, 4) = h(4, 3) = packed[10][v];
-  h(4, 4) = packed[11][v];
-  const double sigma2 = few ? o.noise_sigma_prior * o.noise_sigma_prior
-                            : RobustNoiseVariance(o, nres, fin_psi2_[v], fin_dpsi_[v], fin_median_[v]);
-  SetParameterSigmas(h, sigma2, true, &m);
+  (*h)(3, 3) = packed[9][v];
+  (*h)(3, 4) = (*h)(4, 3) = packed[10][v];
+  (*h)(4, 4) = packed[11][v];
+  *sigma2 = few ? o.noise_sigma_prior * o.noise_sigma_prior
+                : RobustNoiseVariance(o, nres, fin_psi2_[v], fin_dpsi_[v], fin_median_[v]);
+  return FinishStep::kSigmas;
+}
+
+bool SimdFitter::FinishEnd(const FitOptions& o, int v, bool linearised, const Eigen::Matrix<double, 5, 1>& var,
+                           double sigma2, VertexModel* out) const {
+  VertexModel& m = *out;
+  SetParameterSigmasFromVariances(var, sigma2, &m);
+  const bool zero_insignificant_ks = (status_[v] & 2) != 0;
   const bool ks_present = m.params.ks > o.ks_significance * m.ks_sigma;
   // The lobe goes: the albedo is re-solved from the samples; after a linearised update
   // by one IRLS step on its linearisation instead (the model is linear in the albedo
@@ -338,9 +344,37 @@ bool SimdFitter::FinishFromState(const VertexGeometry& geom, const FitOptions& o
     m.params.shininess = kMinShininess;
     m.log_shininess_sigma = VertexModel{}.log_shininess_sigma;  // the cap
   }
+  const int nres = 3 * m.num_usable;
   m.rms = nres > 0 ? std::sqrt(static_cast<double>(fin_sse_[v]) / nres) : 0.0;
   ClassifyVertexModel(o, ks_present, &m);
   return true;
+}
+
+void SimdFitter::FinishRange(const VertexGeometry& geom, const FitOptions& o, bool sums, bool linearised,
+                             std::size_t begin, std::size_t end, const uint8_t* refine, const uint8_t* skip,
+                             std::vector<VertexModel>* model, std::vector<int>* from_samples) const {
+  // In groups, so that the variances of a group are computed together.
+  constexpr int kGroup = 32;
+  int group[kGroup], n = 0;
+  Eigen::Matrix<double, 5, 5> h[kGroup];
+  Eigen::Matrix<double, 5, 1> var[kGroup];
+  double sigma2[kGroup];
+  auto flush = [&] {
+    ParameterVariancesBatch(h, n, var);
+    for (int i = 0; i < n; ++i)
+      if (!FinishEnd(o, group[i], linearised, var[i], sigma2[i], &(*model)[group[i]]))
+        from_samples->push_back(group[i]);
+    n = 0;
+  };
+  for (std::size_t v = begin; v < end; ++v) {
+    if ((refine && !refine[v]) || (skip && skip[v])) continue;
+    const FinishStep step = FinishStart(geom, o, static_cast<int>(v), sums, &(*model)[v], &h[n], &sigma2[n]);
+    if (step == FinishStep::kSamples) from_samples->push_back(static_cast<int>(v));
+    if (step != FinishStep::kSigmas) continue;
+    group[n++] = static_cast<int>(v);
+    if (n == kGroup) flush();
+  }
+  if (n > 0) flush();
 }
 
 void SimdFitter::KeepLinearisations() {
@@ -414,11 +448,10 @@ void SimdFitter::UpdateLinearised(const VertexGeometry& geom, const FitOptions& 
     simd::KernelArgs local = a;
     local.scratch = buf.data();
     update_kernel_(local, b, e);
-    const std::size_t v1 = std::min<std::size_t>(e * lanes_, num_vertices_);
-    for (std::size_t v = b * lanes_; v < v1; ++v) {
-      if (!refine[v] || padded_verify[v]) continue;
-      if (!FinishFromState(geom, o, static_cast<int>(v), true, true, &(*model)[v])) needs[v] = 1;
-    }
+    std::vector<int> mine;
+    FinishRange(geom, o, true, true, b * lanes_, std::min<std::size_t>(e * lanes_, num_vertices_), refine.data(),
+                padded_verify.data(), model, &mine);
+    for (const int v : mine) needs[v] = 1;
   }, 256 / lanes_);
   std::copy(padded_verify.begin(), padded_verify.begin() + num_vertices_, verify->begin());
   std::vector<int> from_samples;

@@ -138,12 +138,24 @@ class SimdFitter {
   // The kernel arguments every call shares: the photos' lights, the vertex arrays, the
   // state and the loss (photos, refine and the rest are the caller's).
   simd::KernelArgs BaseArgs(const FitOptions& options);
-  // Vertex v's model from the kernel state and (sums) the finishing sums: false when
-  // FinishVertexModel must finish it from its samples (*out then holds the state's
-  // params, as that call expects). `linearised`: v was just moved by the linearised
-  // update (a lobe removed as insignificant is then re-solved on its linearisation).
-  bool FinishFromState(const VertexGeometry& geom, const FitOptions& options, int v, bool sums, bool linearised,
-                       VertexModel* out) const;
+  // Vertex v's model from the kernel state and (sums) the finishing sums, in two steps
+  // around its parameter variances (computed for a group of vertices at once):
+  // FinishStart fills *out with the state's params and counts, and h and sigma2 where
+  // the sums finish it (kSigmas); kSamples: FinishVertexModel must finish it from its
+  // samples (*out then holds the state's params, as that call expects). FinishEnd:
+  // false where it must still (a lobe removed as insignificant); `linearised`: v was
+  // just moved by the linearised update (the lobe is then re-solved on its
+  // linearisation).
+  enum class FinishStep { kDone, kSigmas, kSamples };
+  FinishStep FinishStart(const VertexGeometry& geom, const FitOptions& options, int v, bool sums, VertexModel* out,
+                         Eigen::Matrix<double, 5, 5>* h, double* sigma2) const;
+  bool FinishEnd(const FitOptions& options, int v, bool linearised, const Eigen::Matrix<double, 5, 1>& var,
+                 double sigma2, VertexModel* out) const;
+  // Both steps for the vertices in [begin, end) where refine (if given) and not skip
+  // (if given); those to finish from their samples are appended to *from_samples.
+  void FinishRange(const VertexGeometry& geom, const FitOptions& options, bool sums, bool linearised,
+                   std::size_t begin, std::size_t end, const uint8_t* refine, const uint8_t* skip,
+                   std::vector<VertexModel>* model, std::vector<int>* from_samples) const;
 
   SimdIsa isa_;
   SimdCycle cycle_;

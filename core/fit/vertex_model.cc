@@ -3,6 +3,10 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <optional>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "core/fit/robust_fit.h"
 #include "core/util/error.h"
@@ -63,75 +67,301 @@ double Rms(const std::vector<VertexSample>& samples, const PhongParams& p) {
 }
 }  // namespace
 
-void SetParameterSigmas(const Eigen::Matrix<double, 5, 5>& h, double sigma2, bool cholesky_when_conditioned,
-                        VertexModel* m) {
-  Eigen::Matrix<double, 5, 1> var = Eigen::Matrix<double, 5, 1>::Zero();
-  bool done = false;
+namespace {
+
+using Variances = Eigen::Matrix<double, 5, 1>;
+
+// The eigen path: sum_j v_kj^2 / lambda_j over the eigenvalues above 1e-10 * the
+// largest; infinite where an eigenvector below that cut has weight in parameter k.
+Variances EigenVariances(const Eigen::Matrix<double, 5, 5>& h) {
+  Variances var = Variances::Zero();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 5, 5>> es(h);
+  const auto& ev = es.eigenvalues();
+  const auto& vec = es.eigenvectors();
+  const double emax = std::max(ev.maxCoeff(), 1e-300);
+  for (int j = 0; j < 5; ++j) {
+    for (int k = 0; k < 5; ++k) {
+      const double c2 = vec(k, j) * vec(k, j);
+      if (ev[j] > 1e-10 * emax && ev[j] > 1e-300) var[k] += c2 / ev[j];
+      else if (c2 > 1e-8) var[k] = std::numeric_limits<double>::infinity();
+    }
+  }
+  return var;
+}
+
+// The Cholesky path's cut: every eigenvalue provably above 1e-10 * the largest, as
+// lambda_min >= 1 / trace(h^-1) and lambda_max <= trace(h) (a factor 10 of margin).
+bool CholeskyConditioned(double tr, double tr_inv, double min_diag) {
+  return std::isfinite(tr_inv) && min_diag > 0 && 1.0 / tr_inv > 1e-9 * tr;
+}
+
+// (r^-1)_ii of the leading N x N block of r by a Cholesky r = L L^T written out, then
+// (r^-1)_ii = sum_j (L^-1)_ji^2; with the traces of r and r^-1 and the smallest
+// (r^-1)_ii. False where r is not positive definite. ParameterVariancesBatch below
+// runs the same operations in the same order, lane by lane.
+template <int N>
+bool CholeskyInverseDiagonal(const double (&r)[5][5], double (&inv)[5], double* tr, double* tr_inv, double* min_diag) {
+  double l[N][N] = {}, rl[N];  // rl: 1 / L_jj
+  *tr = 0;
+  for (int j = 0; j < N; ++j) {
+    *tr += r[j][j];
+    double d = r[j][j];
+    for (int k = 0; k < j; ++k) d -= l[j][k] * l[j][k];
+    if (!(d > 0)) return false;
+    l[j][j] = std::sqrt(d);
+    rl[j] = 1.0 / l[j][j];
+    for (int i = j + 1; i < N; ++i) {
+      double x = r[i][j];
+      for (int k = 0; k < j; ++k) x -= l[i][k] * l[j][k];
+      l[i][j] = x * rl[j];
+    }
+  }
+  double li[N][N] = {};  // L^-1, lower triangular
+  for (int i = 0; i < N; ++i) {
+    li[i][i] = rl[i];
+    for (int j = 0; j < i; ++j) {
+      double x = 0;
+      for (int k = j; k < i; ++k) x -= l[i][k] * li[k][j];
+      li[i][j] = x * rl[i];
+    }
+  }
+  *tr_inv = 0;
+  *min_diag = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < N; ++i) {
+    inv[i] = 0;
+    for (int j = i; j < N; ++j) inv[i] += li[j][i] * li[j][i];
+    *tr_inv += inv[i];
+    *min_diag = std::min(*min_diag, inv[i]);
+  }
+  return true;
+}
+
+// The eigen path's values without the eigen-decomposition where the n x n matrix r
+// (no zero diagonal) is singular with a clean gap, as a vertex with too few photos for
+// its lobe is: a pivoted Cholesky finds the rank and the null space Z (orthonormal),
+// which must be provably null at the eigen path's cut (Z^T r Z, with the interlacing
+// bound, below 1e-11 * the largest diagonal) while r + s Z Z^T is conditioned
+// (its smallest eigenvalue bounds r's next one from below). Then the pseudo-inverse
+// diagonal is (r + s Z Z^T)^-1 - diag(Z Z^T) / s, and infinite where Z has weight.
+// Nothing where that cannot be shown: the eigen path decides.
+std::optional<Variances> NullSpaceVariances(const double (&r)[5][5], int n) {
+  double a[5][5], maxd = 0;
+  int perm[5];
+  for (int i = 0; i < n; ++i) {
+    perm[i] = i;
+    maxd = std::max(maxd, r[i][i]);
+    for (int j = 0; j < n; ++j) a[i][j] = r[i][j];
+  }
+  if (!(maxd > 0) || !std::isfinite(maxd)) return std::nullopt;
+  int rank = 0;
+  for (int k = 0; k < n; ++k) {  // outer-product Cholesky, largest remaining diagonal first
+    int p = k;
+    for (int i = k + 1; i < n; ++i)
+      if (a[i][i] > a[p][p]) p = i;
+    if (!(a[p][p] > 1e-10 * maxd)) break;
+    if (p != k) {
+      std::swap(perm[k], perm[p]);
+      for (int j = 0; j < n; ++j) std::swap(a[k][j], a[p][j]);
+      for (int i = 0; i < n; ++i) std::swap(a[i][k], a[i][p]);
+    }
+    a[k][k] = std::sqrt(a[k][k]);
+    for (int i = k + 1; i < n; ++i) a[i][k] /= a[k][k];
+    for (int j = k + 1; j < n; ++j)  // the whole trailing block: the next swaps read both halves
+      for (int i = k + 1; i < n; ++i) a[i][j] -= a[i][k] * a[j][k];
+    ++rank;
+  }
+  const int m = n - rank;
+  if (m == 0 || rank == 0) return std::nullopt;
+  // Null basis [-L11^-T L21^T; I] (pivoted order), back in r's order, orthonormalised.
+  double z[5][5] = {};  // z[t]: the t-th null vector
+  for (int t = 0; t < m; ++t) {
+    double y[5] = {};
+    y[rank + t] = 1;
+    for (int i = rank - 1; i >= 0; --i) {
+      double x = -a[rank + t][i];
+      for (int k = i + 1; k < rank; ++k) x -= a[k][i] * y[k];
+      y[i] = x / a[i][i];
+    }
+    for (int i = 0; i < n; ++i) z[t][perm[i]] = y[i];
+    for (int u = 0; u < t; ++u) {
+      double d = 0;
+      for (int i = 0; i < n; ++i) d += z[u][i] * z[t][i];
+      for (int i = 0; i < n; ++i) z[t][i] -= d * z[u][i];
+    }
+    double norm = 0;
+    for (int i = 0; i < n; ++i) norm += z[t][i] * z[t][i];
+    norm = std::sqrt(norm);
+    if (!(norm > 0) || !std::isfinite(norm)) return std::nullopt;
+    for (int i = 0; i < n; ++i) z[t][i] /= norm;
+  }
+  // Null at the cut: every eigenvalue of Z^T r Z (Gershgorin rows) below 1e-11 * maxd
+  // (<= 1e-11 * r's largest eigenvalue), so r has m eigenvalues at least that small.
+  double rz[5][5];
+  for (int t = 0; t < m; ++t)
+    for (int i = 0; i < n; ++i) {
+      rz[t][i] = 0;
+      for (int j = 0; j < n; ++j) rz[t][i] += r[i][j] * z[t][j];
+    }
+  for (int t = 0; t < m; ++t) {
+    double row = 0;
+    for (int u = 0; u < m; ++u) {
+      double g = 0;
+      for (int i = 0; i < n; ++i) g += z[u][i] * rz[t][i];
+      row += std::abs(g);
+    }
+    if (!(row <= 1e-11 * maxd)) return std::nullopt;
+  }
+  double mr[5][5], proj[5] = {};
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      double zz = 0;
+      for (int t = 0; t < m; ++t) zz += z[t][i] * z[t][j];
+      mr[i][j] = r[i][j] + maxd * zz;
+      if (i == j) proj[i] = zz;
+    }
+  double inv[5] = {}, tr = 0, tr_inv = 0, min_diag = 0;
+  bool pd = false;
+  switch (n) {
+    case 5: pd = CholeskyInverseDiagonal<5>(mr, inv, &tr, &tr_inv, &min_diag); break;
+    case 4: pd = CholeskyInverseDiagonal<4>(mr, inv, &tr, &tr_inv, &min_diag); break;
+    case 3: pd = CholeskyInverseDiagonal<3>(mr, inv, &tr, &tr_inv, &min_diag); break;
+    case 2: pd = CholeskyInverseDiagonal<2>(mr, inv, &tr, &tr_inv, &min_diag); break;
+    default: break;
+  }
+  // The rest clear of the cut: lambda_{m+1}(r) >= lambda_min(r + s Z Z^T) > 1e-9 tr.
+  if (!pd || !CholeskyConditioned(tr, tr_inv, min_diag)) return std::nullopt;
+  Variances var = Variances::Zero();
+  for (int i = 0; i < n; ++i)
+    var[i] = proj[i] > 1e-8 ? std::numeric_limits<double>::infinity() : std::max(0.0, inv[i] - proj[i] / maxd);
+  return var;
+}
+
+}  // namespace
+
+Eigen::Matrix<double, 5, 1> ParameterVariances(const Eigen::Matrix<double, 5, 5>& h, bool cholesky_when_conditioned) {
   if (cholesky_when_conditioned) {
     // Parameters whose row of h is exactly 0 (no sample moves them) span an exact null
     // eigenspace: infinite variance. The rest: (h^-1)_kk by Cholesky where that is
-    // provably what the eigen-decomposition below gives, i.e. where every eigenvalue is
-    // above 1e-10 * the largest: lambda_min >= 1 / trace(h^-1), lambda_max <= trace(h)
-    // (with a factor 10 of margin).
+    // provably what the eigen-decomposition gives.
     int idx[5], n = 0;
     for (int k = 0; k < 5; ++k)
       if (h(k, k) != 0) idx[n++] = k;
-    // Cholesky r = L L^T of the reduced matrix by hand (5x5 at most), then
-    // (r^-1)_ii = sum_j (L^-1)_ji^2.
-    double l[5][5] = {}, tr = 0;
-    bool pd = n > 0;
-    for (int j = 0; j < n && pd; ++j) {
-      tr += h(idx[j], idx[j]);
-      double d = h(idx[j], idx[j]);
-      for (int k = 0; k < j; ++k) d -= l[j][k] * l[j][k];
-      if (!(d > 0)) {
-        pd = false;
-        break;
-      }
-      l[j][j] = std::sqrt(d);
-      for (int i = j + 1; i < n; ++i) {
-        double x = h(idx[i], idx[j]);
-        for (int k = 0; k < j; ++k) x -= l[i][k] * l[j][k];
-        l[i][j] = x / l[j][j];
-      }
+    double r[5][5];
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) r[i][j] = h(idx[i], idx[j]);
+    double inv[5] = {}, tr = 0, tr_inv = 0, min_diag = 0;
+    bool pd = false;
+    switch (n) {
+      case 5: pd = CholeskyInverseDiagonal<5>(r, inv, &tr, &tr_inv, &min_diag); break;
+      case 4: pd = CholeskyInverseDiagonal<4>(r, inv, &tr, &tr_inv, &min_diag); break;
+      case 3: pd = CholeskyInverseDiagonal<3>(r, inv, &tr, &tr_inv, &min_diag); break;
+      case 2: pd = CholeskyInverseDiagonal<2>(r, inv, &tr, &tr_inv, &min_diag); break;
+      case 1: pd = CholeskyInverseDiagonal<1>(r, inv, &tr, &tr_inv, &min_diag); break;
+      default: break;
     }
-    if (pd) {
-      double li[5][5] = {};  // L^-1, lower triangular
-      for (int i = 0; i < n; ++i) {
-        li[i][i] = 1.0 / l[i][i];
-        for (int j = 0; j < i; ++j) {
-          double x = 0;
-          for (int k = j; k < i; ++k) x -= l[i][k] * li[k][j];
-          li[i][j] = x / l[i][i];
-        }
-      }
-      double inv[5] = {}, tr_inv = 0, min_diag = std::numeric_limits<double>::infinity();
-      for (int i = 0; i < n; ++i) {
-        for (int j = i; j < n; ++j) inv[i] += li[j][i] * li[j][i];
-        tr_inv += inv[i];
-        min_diag = std::min(min_diag, inv[i]);
-      }
-      if (std::isfinite(tr_inv) && min_diag > 0 && 1.0 / tr_inv > 1e-9 * tr) {
-        for (int k = 0; k < 5; ++k) var[k] = std::numeric_limits<double>::infinity();
-        for (int i = 0; i < n; ++i) var[idx[i]] = inv[i];
-        done = true;
-      }
+    std::optional<Variances> reduced;
+    if (pd && CholeskyConditioned(tr, tr_inv, min_diag)) {
+      reduced = Variances::Zero();
+      for (int i = 0; i < n; ++i) (*reduced)[i] = inv[i];
+    } else if (n > 1) {
+      reduced = NullSpaceVariances(r, n);
+    }
+    if (reduced) {
+      Variances var = Variances::Constant(std::numeric_limits<double>::infinity());
+      for (int i = 0; i < n; ++i) var[idx[i]] = (*reduced)[i];
+      return var;
     }
   }
-  if (!done) {
-    var.setZero();
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 5, 5>> es(h);
-    const auto& ev = es.eigenvalues();
-    const auto& vec = es.eigenvectors();
-    const double emax = std::max(ev.maxCoeff(), 1e-300);
+  return EigenVariances(h);
+}
+
+void ParameterVariancesBatch(const Eigen::Matrix<double, 5, 5>* h, int count, Eigen::Matrix<double, 5, 1>* var) {
+  constexpr int kB = 8;  // lanes: the innermost loops below run over them
+  for (int b0 = 0; b0 < count; b0 += kB) {
+    const int nb = std::min(kB, count - b0);
+    // Lanes with no zero diagonal take the interleaved 5 x 5 Cholesky (the others, and
+    // unused lanes, run on the identity and are finished one by one).
+    double r[5][5][kB], l[5][5][kB] = {}, rl[5][kB], li[5][5][kB] = {};
+    double tr[kB] = {}, tr_inv[kB] = {}, min_diag[kB], inv[5][kB];
+    bool full[kB], pd[kB];
+    for (int b = 0; b < kB; ++b) {
+      full[b] = b < nb && (h[b0 + b].diagonal().array() != 0).all();
+      pd[b] = full[b];
+      for (int i = 0; i < 5; ++i)
+        for (int j = 0; j < 5; ++j) r[i][j][b] = full[b] ? h[b0 + b](i, j) : (i == j ? 1.0 : 0.0);
+    }
     for (int j = 0; j < 5; ++j) {
-      for (int k = 0; k < 5; ++k) {
-        const double c2 = vec(k, j) * vec(k, j);
-        if (ev[j] > 1e-10 * emax && ev[j] > 1e-300) var[k] += c2 / ev[j];
-        else if (c2 > 1e-8) var[k] = std::numeric_limits<double>::infinity();
+      double d[kB];
+      for (int b = 0; b < kB; ++b) {
+        tr[b] += r[j][j][b];
+        d[b] = r[j][j][b];
+      }
+      for (int k = 0; k < j; ++k)
+        for (int b = 0; b < kB; ++b) d[b] -= l[j][k][b] * l[j][k][b];
+      for (int b = 0; b < kB; ++b) {
+        pd[b] = pd[b] && d[b] > 0;
+        d[b] = d[b] > 0 ? d[b] : 1.0;  // the lane is dropped where d <= 0
+      }
+#if defined(__SSE2__)
+      // Two lanes per instruction (std::sqrt's errno check keeps the compiler scalar).
+      for (int b = 0; b < kB; b += 2) {
+        const __m128d root = _mm_sqrt_pd(_mm_loadu_pd(d + b));
+        _mm_storeu_pd(&l[j][j][b], root);
+        _mm_storeu_pd(&rl[j][b], _mm_div_pd(_mm_set1_pd(1.0), root));
+      }
+#else
+      for (int b = 0; b < kB; ++b) {
+        l[j][j][b] = std::sqrt(d[b]);
+        rl[j][b] = 1.0 / l[j][j][b];
+      }
+#endif
+      for (int i = j + 1; i < 5; ++i) {
+        double x[kB];
+        for (int b = 0; b < kB; ++b) x[b] = r[i][j][b];
+        for (int k = 0; k < j; ++k)
+          for (int b = 0; b < kB; ++b) x[b] -= l[i][k][b] * l[j][k][b];
+        for (int b = 0; b < kB; ++b) l[i][j][b] = x[b] * rl[j][b];
+      }
+    }
+    for (int i = 0; i < 5; ++i) {
+      for (int b = 0; b < kB; ++b) li[i][i][b] = rl[i][b];
+      for (int j = 0; j < i; ++j) {
+        double x[kB] = {};
+        for (int k = j; k < i; ++k)
+          for (int b = 0; b < kB; ++b) x[b] -= l[i][k][b] * li[k][j][b];
+        for (int b = 0; b < kB; ++b) li[i][j][b] = x[b] * rl[i][b];
+      }
+    }
+    for (int b = 0; b < kB; ++b) min_diag[b] = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < 5; ++i) {
+      for (int b = 0; b < kB; ++b) inv[i][b] = 0;
+      for (int j = i; j < 5; ++j)
+        for (int b = 0; b < kB; ++b) inv[i][b] += li[j][i][b] * li[j][i][b];
+      for (int b = 0; b < kB; ++b) {
+        tr_inv[b] += inv[i][b];
+        min_diag[b] = std::min(min_diag[b], inv[i][b]);
+      }
+    }
+    for (int b = 0; b < nb; ++b) {
+      if (pd[b] && CholeskyConditioned(tr[b], tr_inv[b], min_diag[b])) {
+        for (int i = 0; i < 5; ++i) var[b0 + b][i] = inv[i][b];
+      } else {
+        // A full lane failed the same Cholesky ParameterVariances would run: its next
+        // steps.
+        std::optional<Variances> null_space;
+        if (full[b]) {
+          double rb[5][5];
+          for (int i = 0; i < 5; ++i)
+            for (int j = 0; j < 5; ++j) rb[i][j] = r[i][j][b];
+          null_space = NullSpaceVariances(rb, 5);
+        }
+        var[b0 + b] = null_space ? *null_space : full[b] ? EigenVariances(h[b0 + b]) : ParameterVariances(h[b0 + b], true);
       }
     }
   }
+}
+
+void SetParameterSigmasFromVariances(Eigen::Matrix<double, 5, 1> var, double sigma2, VertexModel* m) {
   var *= sigma2;
   for (int c = 0; c < 3; ++c) m->albedo_sigma[c] = Cap(std::sqrt(var[c]));
   int cmax = 0;
@@ -139,6 +369,11 @@ void SetParameterSigmas(const Eigen::Matrix<double, 5, 5>& h, double sigma2, boo
   m->kd_sigma = m->albedo_sigma[cmax];
   m->ks_sigma = Cap(std::sqrt(var[3]));
   m->log_shininess_sigma = Cap(std::sqrt(var[4]));
+}
+
+void SetParameterSigmas(const Eigen::Matrix<double, 5, 5>& h, double sigma2, bool cholesky_when_conditioned,
+                        VertexModel* m) {
+  SetParameterSigmasFromVariances(ParameterVariances(h, cholesky_when_conditioned), sigma2, m);
 }
 
 void ClassifyVertexModel(const FitOptions& options, bool ks_present, VertexModel* m) {

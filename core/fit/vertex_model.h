@@ -94,6 +94,14 @@ double RobustNoiseVariance(const FitOptions& options, int num_residuals, double 
 // passes the eigen path's cut (the same values up to rounding, 10x cheaper);
 void SetParameterSigmas(const Eigen::Matrix<double, 5, 5>& h, double sigma2, bool cholesky_when_conditioned,
                         VertexModel* m);
+// Its two steps: the variances (h^-1)_kk before the noise (infinite along a null
+// direction), then the capped sigmas from them and sigma2.
+Eigen::Matrix<double, 5, 1> ParameterVariances(const Eigen::Matrix<double, 5, 5>& h, bool cholesky_when_conditioned);
+void SetParameterSigmasFromVariances(Eigen::Matrix<double, 5, 1> var, double sigma2, VertexModel* m);
+// ParameterVariances(h[i], true) for count vertices at once, the same values: the
+// Cholesky steps of eight interleaved, so that their square roots and divisions
+// overlap (one vertex alone waits on each in turn).
+void ParameterVariancesBatch(const Eigen::Matrix<double, 5, 5>* h, int count, Eigen::Matrix<double, 5, 1>* var);
 // the determined bits and the coverage class from the sigmas, the counts and whether
 // the lobe is significant.
 void ClassifyVertexModel(const FitOptions& options, bool ks_present, VertexModel* m);

@@ -6,6 +6,8 @@
 
 #include <cmath>
 #include <limits>
+#include <random>
+#include <vector>
 
 #include "core/util/error.h"
 #include "tests/core/fit/synthetic_samples.h"
@@ -243,6 +245,71 @@ TEST(FinishVertexModel, UnusableSamplesAreNotCounted) {
   ExpectSane(m);
   EXPECT_EQ(m.num_usable, usable);
   EXPECT_LT(m.rms, 1e-12);
+}
+
+
+// J^T J of 15 residuals whose Jacobian has the given rank (null directions mixing the
+// parameters at random), optionally with parameter `zero_row` unmoved by any sample,
+// or with its null direction in (ks, ln shininess) alone (one specular sample).
+Eigen::Matrix<double, 5, 5> TestNormalMatrix(std::mt19937* rng, int rank, int zero_row, bool lobe_null) {
+  std::normal_distribution<double> nd;
+  Eigen::Matrix<double, 15, 5> j;
+  for (int r = 0; r < 15; ++r)
+    for (int c = 0; c < 5; ++c) j(r, c) = nd(*rng);
+  if (lobe_null) {
+    j.col(4) = 0.37 * j.col(3);  // d/d ln(alpha) proportional to d/dks
+  } else if (rank < 5) {
+    Eigen::Matrix<double, 5, 5> mix = Eigen::Matrix<double, 5, 5>::Zero();
+    for (int r = 0; r < rank; ++r)
+      for (int c = 0; c < 5; ++c) mix(r, c) = nd(*rng);
+    j = (j * mix).eval();
+  }
+  if (zero_row >= 0) j.col(zero_row).setZero();
+  return j.transpose() * j;
+}
+
+TEST(ParameterVariances, FastPathsGiveTheEigenPathsValues) {
+  // The Cholesky path (conditioned), the null-space path (singular with a clean gap)
+  // against the eigen-decomposition (cholesky_when_conditioned = false): the same
+  // infinite entries and the same finite ones up to rounding.
+  std::mt19937 rng(7);
+  int singular = 0;
+  for (int t = 0; t < 400; ++t) {
+    const int rank = 1 + t % 5;
+    const int zero_row = t % 3 == 0 ? (t / 3) % 5 : -1;
+    const bool lobe_null = t % 10 == 9;
+    Eigen::Matrix<double, 5, 5> h = TestNormalMatrix(&rng, rank, zero_row, lobe_null);
+    if (t % 13 == 0) h *= 1e-6;  // the cut is relative
+    const Eigen::Matrix<double, 5, 1> fast = ParameterVariances(h, true), eigen = ParameterVariances(h, false);
+    singular += rank < 5 || zero_row >= 0 || lobe_null;
+    for (int k = 0; k < 5; ++k) {
+      SCOPED_TRACE(::testing::Message() << "case " << t << " rank " << rank << " zero row " << zero_row << " k " << k);
+      ASSERT_EQ(std::isinf(fast[k]), std::isinf(eigen[k])) << fast[k] << " vs " << eigen[k];
+      if (!std::isinf(eigen[k])) EXPECT_NEAR(fast[k], eigen[k], 1e-7 * std::abs(eigen[k]));
+    }
+    if (lobe_null && zero_row < 0) {
+      // One specular sample: ks and the shininess are not identifiable, the albedo is.
+      EXPECT_TRUE(std::isinf(fast[3]) && std::isinf(fast[4]));
+      EXPECT_TRUE(std::isfinite(fast[0]) && std::isfinite(fast[1]) && std::isfinite(fast[2]));
+    }
+  }
+  EXPECT_GT(singular, 300);
+}
+
+TEST(ParameterVariances, BatchIsTheOneByOneValueBitForBit) {
+  // Conditioned, singular, zero-row and scaled matrices mixed in one batch whose size
+  // is not a multiple of the interleaved lanes.
+  std::mt19937 rng(11);
+  std::vector<Eigen::Matrix<double, 5, 5>> h;
+  for (int t = 0; t < 37; ++t)
+    h.push_back(TestNormalMatrix(&rng, t % 4 == 0 ? 3 : 5, t % 5 == 0 ? 4 : -1, t % 7 == 0) * (t % 3 ? 1.0 : 1e4));
+  h[5].setZero();
+  std::vector<Eigen::Matrix<double, 5, 1>> batch(h.size());
+  ParameterVariancesBatch(h.data(), static_cast<int>(h.size()), batch.data());
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    const Eigen::Matrix<double, 5, 1> one = ParameterVariances(h[i], true);
+    for (int k = 0; k < 5; ++k) EXPECT_EQ(batch[i][k], one[k]) << "matrix " << i << " k " << k;
+  }
 }
 
 }  // namespace
