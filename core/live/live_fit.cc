@@ -45,7 +45,8 @@ struct LiveFit::Impl {
     auto first = std::make_shared<FitSnapshot>();
     first->version = 1;
     first->model = fitter->Model();
-    first->coverage = SummarizeCoverage(fitter->GetMesh(), fitter->Geometry(), first->model, this->options.fitter.fit);
+    first->coverage =
+        SummarizeCoverage(fitter->GetMesh(), fitter->Geometry(), first->model, this->options.fitter.fit, &areas);
     snapshot = std::move(first);
     worker = std::thread([this] { Run(); });
   }
@@ -99,7 +100,7 @@ struct LiveFit::Impl {
     s->model = fitter->Model();
     const Mesh& mesh = fitter->GetMesh();
     const VertexGeometry& geom = fitter->Geometry();
-    s->coverage = SummarizeCoverage(mesh, geom, s->model, options.fitter.fit);
+    s->coverage = SummarizeCoverage(mesh, geom, s->model, options.fitter.fit, &areas);
     double area = 0, weighted = 0;
     for (std::size_t v = 0; v < s->model.size(); ++v) {
       if (!mesh.valid[v] || !geom.visible[v] || s->model[v].num_usable == 0) continue;

@@ -1,9 +1,12 @@
 #include "core/plan/coverage.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cassert>
 #include <cmath>
 
 #include "core/render/renderer.h"
+#include "core/util/parallel.h"
 
 namespace glint {
 
@@ -38,17 +41,38 @@ double UncertaintyScore(const VertexModel& m, const FitOptions& o) {
 }
 
 CoverageSummary SummarizeCoverage(const Mesh& mesh, const VertexGeometry& geom, const std::vector<VertexModel>& model,
-                                  const FitOptions& options) {
+                                  const FitOptions& options, const std::vector<double>* vertex_areas) {
+  std::vector<double> own;
+  if (!vertex_areas) own = VertexAreas(mesh);
+  const std::vector<double>& area = vertex_areas ? *vertex_areas : own;
+  assert(static_cast<int>(area.size()) == mesh.NumVertices());
+  // In fixed blocks summed in order, so the result does not depend on the thread count.
+  constexpr std::size_t kBlock = 8192;
+  const std::size_t n = static_cast<std::size_t>(mesh.NumVertices()), blocks = (n + kBlock - 1) / kBlock;
+  std::vector<CoverageSummary> part(blocks);
+  std::vector<double> part_unc(blocks, 0.0);
+  ParallelFor(blocks, [&](std::size_t b0, std::size_t b1) {
+    for (std::size_t b = b0; b < b1; ++b) {
+      CoverageSummary& s = part[b];
+      for (std::size_t v = b * kBlock; v < std::min(n, (b + 1) * kBlock); ++v) {
+        if (!geom.visible[v] || (!mesh.valid.empty() && !mesh.valid[v])) continue;
+        const int c = static_cast<int>(model[v].coverage);
+        s.visible_area += area[v];
+        s.area_fraction[c] += area[v];
+        ++s.vertices[c];
+        part_unc[b] += area[v] * UncertaintyScore(model[v], options);
+      }
+    }
+  }, 1);
   CoverageSummary s;
-  const std::vector<double> area = VertexAreas(mesh);
   double unc = 0;
-  for (int v = 0; v < mesh.NumVertices(); ++v) {
-    if (!geom.visible[v] || (!mesh.valid.empty() && !mesh.valid[v])) continue;
-    const int c = static_cast<int>(model[v].coverage);
-    s.visible_area += area[v];
-    s.area_fraction[c] += area[v];
-    ++s.vertices[c];
-    unc += area[v] * UncertaintyScore(model[v], options);
+  for (std::size_t b = 0; b < blocks; ++b) {
+    s.visible_area += part[b].visible_area;
+    for (int c = 0; c < 4; ++c) {
+      s.area_fraction[c] += part[b].area_fraction[c];
+      s.vertices[c] += part[b].vertices[c];
+    }
+    unc += part_unc[b];
   }
   if (s.visible_area > 0) {
     for (double& f : s.area_fraction) f /= s.visible_area;

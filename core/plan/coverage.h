@@ -23,8 +23,10 @@ struct CoverageSummary {
 };
 
 // Area-weighted summary over the vertices the camera sees (geom.visible).
+// `vertex_areas`: the mesh's VertexAreas where the caller keeps them (computed here
+// otherwise).
 CoverageSummary SummarizeCoverage(const Mesh& mesh, const VertexGeometry& geom, const std::vector<VertexModel>& model,
-                                  const FitOptions& options);
+                                  const FitOptions& options, const std::vector<double>* vertex_areas = nullptr);
 
 // How far a vertex is from being determined, in [0, 1]: the mean over the albedo
 // (its worst channel), ks and shininess (when ks is significant) of

@@ -102,6 +102,7 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
   // uncertainty planner's per-candidate shadow tests, kept in its cache (one cache per
   // evaluation, shared by both methods).
   PlannerCache plan_cache, plan_cache_ref;
+  const std::vector<double> areas = VertexAreas(fitter.GetMesh());  // once per session, as LiveFit
   double setup_s = 0, setup_ref_s = 0;
   if (planner != "bins") {
     po.method = PlannerMethod::kUncertainty;
@@ -124,7 +125,7 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
     const std::vector<uint8_t>& refined = fitter.LastRefined();
     refined_share.push_back(std::count(refined.begin(), refined.end(), 1) / static_cast<double>(refined.size()));
     linearised_share.push_back(fitter.LastLinearised() / static_cast<double>(refined.size()));
-    SummarizeCoverage(fitter.GetMesh(), fitter.Geometry(), fitter.Model(), fo.fit);
+    SummarizeCoverage(fitter.GetMesh(), fitter.Geometry(), fitter.Model(), fo.fit, &areas);
     const auto t3 = std::chrono::steady_clock::now();
     double bins = 0, unc = 0;
     for (const bool ref : {false, true}) {

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 
 #include "core/plan/next_light.h"
@@ -45,6 +46,58 @@ TEST(SummarizeCoverage, IsAreaWeightedNotVertexCounted) {
   g.visible[3] = 0;  // invisible vertices are left out
   const CoverageSummary s2 = SummarizeCoverage(m, g, model, FitOptions{});
   EXPECT_NEAR(s2.visible_area, 3.0, 1e-12);
+  // The caller's areas (as LiveFit keeps them) give the same summary.
+  const std::vector<double> areas = VertexAreas(m);
+  const CoverageSummary s3 = SummarizeCoverage(m, g, model, FitOptions{}, &areas);
+  EXPECT_EQ(s3.visible_area, s2.visible_area);
+  EXPECT_EQ(s3.area_fraction, s2.area_fraction);
+  EXPECT_EQ(s3.vertices, s2.vertices);
+  EXPECT_EQ(s3.mean_uncertainty, s2.mean_uncertainty);
+}
+
+TEST(SummarizeCoverage, ManyBlocksSumAsOneLoop) {
+  // A 120 x 120 grid (several of the summary's blocks) with classes and sigmas varied:
+  // the same as one plain loop over the vertices.
+  Mesh m;
+  const int n = 120;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) m.positions.push_back({x * 0.1f, y * 0.1f, 0.01f * ((x * 7 + y * 3) % 5)});
+  for (int y = 0; y + 1 < n; ++y)
+    for (int x = 0; x + 1 < n; ++x) {
+      const int i = y * n + x;
+      m.faces.push_back({i, i + 1, i + n});
+      m.faces.push_back({i + 1, i + n + 1, i + n});
+    }
+  m.valid.assign(n * n, 1);
+  m.valid[17] = 0;
+  VertexGeometry g;
+  g.visible.assign(n * n, 1);
+  std::vector<VertexModel> model(n * n);
+  for (int v = 0; v < n * n; ++v) {
+    model[v].coverage = static_cast<Coverage>(v % 4);
+    model[v].num_usable = model[v].num_specular = v % 6;
+    model[v].albedo_sigma.setConstant(0.001 * (v % 50));
+    model[v].ks_sigma = 0.002 * (v % 30);
+    g.visible[v] = v % 9 != 0;
+  }
+  const CoverageSummary s = SummarizeCoverage(m, g, model, FitOptions{});
+  const std::vector<double> area = VertexAreas(m);
+  double visible = 0, unc = 0;
+  std::array<double, 4> fraction{};
+  std::array<int, 4> count{};
+  for (int v = 0; v < n * n; ++v) {
+    if (!g.visible[v] || !m.valid[v]) continue;
+    visible += area[v];
+    fraction[static_cast<int>(model[v].coverage)] += area[v];
+    ++count[static_cast<int>(model[v].coverage)];
+    unc += area[v] * UncertaintyScore(model[v], FitOptions{});
+  }
+  EXPECT_NEAR(s.visible_area, visible, 1e-9 * visible);
+  EXPECT_NEAR(s.mean_uncertainty, unc / visible, 1e-12);
+  for (int c = 0; c < 4; ++c) {
+    EXPECT_NEAR(s.area_fraction[c], fraction[c] / visible, 1e-12);
+    EXPECT_EQ(s.vertices[c], count[c]);
+  }
 }
 
 TEST(UncertaintyScore, RangesFromDeterminedToUnknown) {
