@@ -4,8 +4,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <deque>
+#include <mutex>
+#include <utility>
 
 #include "core/fit/robust_fit.h"
+#include "core/fit/samples.h"
 #include "core/util/error.h"
 #include "core/util/parallel.h"
 
@@ -265,6 +269,26 @@ void SimdFitter::FitInto(const VertexGeometry& geom, const FitOptions& o, bool w
     finish_.num_usable = fin_usable_.data();
     finish_.num_specular = fin_specular_.data();
   }
+  last_compacted_ = 0;
+  if (refine && sums && RunCompacted(o, warm, max_iterations, *refine)) {
+    // The finishing as below, the samples (where needed) read from the store in RAM.
+    std::mutex mu;
+    std::vector<int> from_samples;
+    ParallelFor(num_vertices_, [&](std::size_t b, std::size_t e) {
+      std::vector<int> mine;
+      FinishRange(geom, o, sums, false, b, e, refine->data(), nullptr, model, &mine);
+      std::lock_guard<std::mutex> lock(mu);
+      from_samples.insert(from_samples.end(), mine.begin(), mine.end());
+    }, 4096);
+    if (!from_samples.empty()) {
+      std::sort(from_samples.begin(), from_samples.end());
+      SampleSet(*store_).ForEachVertex(geom, &from_samples, [&](std::size_t i, const std::vector<VertexSample>& vs) {
+        const int v = from_samples[i];
+        FinishVertexModel(vs, o, (status_[v] & 2) != 0, &(*model)[v]);
+      });
+    }
+    return;
+  }
   // The finishing runs per store chunk, while the chunk's samples are read.
   Run(o, warm, max_iterations, 0, false, refine ? padded.data() : nullptr, sums ? &finish_ : nullptr,
       [&](const StoreChunk& chunk) {
@@ -282,6 +306,114 @@ void SimdFitter::FitInto(const VertexGeometry& geom, const FitOptions& o, bool w
       }
     }, 64);
   });
+}
+
+bool SimdFitter::RunCompacted(const FitOptions& o, bool warm, int max_iterations, const std::vector<uint8_t>& refine) {
+  constexpr int W = simd::kSimdLanes;
+  if (num_batches_ == 0) return false;
+  std::vector<int> idx;
+  std::size_t batches_touched = 0;
+  for (std::size_t b = 0; b * lanes_ < static_cast<std::size_t>(num_vertices_); ++b) {
+    bool any = false;
+    for (std::size_t v = b * lanes_; v < std::min<std::size_t>((b + 1) * lanes_, num_vertices_); ++v)
+      if (refine[v]) {
+        idx.push_back(static_cast<int>(v));
+        any = true;
+      }
+    batches_touched += any;
+  }
+  constexpr std::size_t kPad = simd::kMaxLanes;
+  const std::size_t nc = idx.size(), padded = (nc + kPad - 1) / kPad * kPad;
+  if (nc == 0 || 3 * padded > 2 * batches_touched * lanes_) return false;
+  const int np = NumPhotos();
+  std::vector<const simd::SampleBlock*> ram(np);
+  for (int p = 0; p < np; ++p)
+    if (!(ram[p] = store_->RamBlocks(p))) return false;
+  // The compact copies: every array the kernel reads or writes, lane i = vertex idx[i]
+  // (the padding lanes are not fitted and not refined).
+  std::deque<std::vector<float>> fl;  // (a deque: the pointers below stay valid)
+  std::deque<std::vector<int32_t>> in;
+  std::deque<std::vector<uint8_t>> by;
+  std::vector<std::pair<float*, std::vector<float>*>> fl_back;
+  std::vector<std::pair<int32_t*, std::vector<int32_t>*>> in_back;
+  std::vector<std::pair<uint8_t*, std::vector<uint8_t>*>> by_back;
+  auto gather = [&](auto& pool, auto& back, auto* src, bool written) {
+    auto& dst = pool.emplace_back(padded, 0);
+    for (std::size_t i = 0; i < nc; ++i) dst[i] = src[idx[i]];
+    if (written) back.emplace_back(src, &dst);
+    return dst.data();
+  };
+  simd::KernelArgs a = BaseArgs(o);
+  a.tolerance = static_cast<float>(std::max(o.tolerance, 1e-6));  // as Run
+  a.init_shininess = static_cast<float>(o.seed_initial_shininess);
+  a.max_iterations = max_iterations;
+  a.warm = warm;
+  a.two_pass = cycle_ == SimdCycle::kTwoPass;
+  for (int k = 0; k < 3; ++k) {
+    a.normal[k] = gather(fl, fl_back, normal_[k].data(), false);
+    a.view[k] = gather(fl, fl_back, view_[k].data(), false);
+  }
+  a.fit_vertex = gather(by, by_back, fit_vertex_.data(), false);
+  for (int k = 0; k < 5; ++k) a.state.theta[k] = gather(fl, fl_back, theta_[k].data(), true);
+  a.state.cost = gather(fl, fl_back, cost_.data(), true);
+  a.state.iterations = gather(in, in_back, iterations_.data(), true);
+  a.state.status = gather(by, by_back, status_.data(), true);
+  std::vector<uint8_t>& run = by.emplace_back(padded, 0);
+  std::fill(run.begin(), run.begin() + nc, 1);
+  a.refine = run.data();
+  simd::FinishArrays fin;
+  for (int k = 0; k < 12; ++k) fin.h[k] = gather(fl, fl_back, finish_.h[k], true);
+  fin.sum_psi2 = gather(fl, fl_back, finish_.sum_psi2, true);
+  fin.sum_dpsi = gather(fl, fl_back, finish_.sum_dpsi, true);
+  fin.sse = gather(fl, fl_back, finish_.sse, true);
+  fin.median_abs_r = gather(fl, fl_back, finish_.median_abs_r, true);
+  fin.num_usable = gather(in, in_back, finish_.num_usable, true);
+  fin.num_specular = gather(in, in_back, finish_.num_specular, true);
+  a.finish = &fin;
+  simd::LinearisedArrays lin;
+  if (!lin_ne_[0].empty()) {  // finished fits keep their linearisation (as Run)
+    for (int k = 0; k < 17; ++k) lin.ne[k] = gather(fl, fl_back, lin_.ne[k], true);
+    for (int k = 0; k < 5; ++k) lin.theta[k] = gather(fl, fl_back, lin_.theta[k], true);
+    lin.cost = gather(fl, fl_back, lin_.cost, true);
+    lin.covered = gather(in, in_back, lin_.covered, true);
+    lin.absorbed = gather(by, by_back, lin_.absorbed, true);
+    a.lin = &lin;
+  }
+  // The photos' samples of those vertices, lane by lane.
+  std::vector<std::vector<simd::SampleBlock>> blocks(np);
+  std::vector<const simd::SampleBlock*> photos(np);
+  ParallelFor(np, [&](std::size_t p0, std::size_t p1) {
+    for (std::size_t p = p0; p < p1; ++p) {
+      blocks[p].assign(padded / W, simd::SampleBlock{});
+      for (std::size_t i = 0; i < nc; ++i) {
+        const simd::SampleBlock& from = ram[p][idx[i] / W];
+        simd::SampleBlock& to = blocks[p][i / W];
+        const int l = idx[i] % W, m = static_cast<int>(i % W);
+        to.r[m] = from.r[l];
+        to.g[m] = from.g[l];
+        to.b[m] = from.b[l];
+        to.flags[m] = from.flags[l];
+      }
+      photos[p] = blocks[p].data();
+    }
+  }, 1);
+  a.photos = photos.data();
+  const std::size_t scratch = simd::ScratchFloats(np);
+  ParallelFor(padded / lanes_, [&](std::size_t b, std::size_t e) {
+    std::vector<float> buf(scratch);
+    simd::KernelArgs local = a;
+    local.scratch = buf.data();
+    kernel_(local, b, e);
+  }, 128 / lanes_);
+  auto scatter = [&](auto& back) {
+    for (auto& [dst, src] : back)
+      for (std::size_t i = 0; i < nc; ++i) dst[idx[i]] = (*src)[i];
+  };
+  scatter(fl_back);
+  scatter(in_back);
+  scatter(by_back);
+  last_compacted_ = nc;
+  return true;
 }
 
 SimdFitter::FinishStep SimdFitter::FinishStart(const VertexGeometry& geom, const FitOptions& o, int v, bool sums,

@@ -98,6 +98,10 @@ class SimdFitter {
   // stay bit for bit as they were.
   void FitInto(const VertexGeometry& geom, const FitOptions& options, bool warm, int max_iterations,
                const std::vector<uint8_t>* refine, std::vector<VertexModel>* model);
+  // A sparse refine (a few vertices in many batches, as the verified fits after a
+  // photo) runs gathered into dense batches, bit for bit the same: the vertices touched
+  // by the last FitInto that ran so (0: it ran in place; tests).
+  std::size_t LastCompactedVertices() const { return last_compacted_; }
   // As above, `samples` being the store's photos (kept for the callers that hold them).
   void FitInto(const VertexGeometry& geom, const std::vector<PhotoSamples>& samples, const FitOptions& options,
                bool warm, int max_iterations, const std::vector<uint8_t>* refine, std::vector<VertexModel>* model);
@@ -135,6 +139,10 @@ class SimdFitter {
              const uint8_t* refine = nullptr, const simd::FinishArrays* finish = nullptr,
              const std::function<void(const StoreChunk&)>& per_chunk = nullptr);
 
+  // FitInto's kernel run for the vertices of refine gathered into dense batches (their
+  // arrays and samples copied, the state written back): false, with nothing done, where
+  // that would not save a third of the batches or a photo is spilled.
+  bool RunCompacted(const FitOptions& options, bool warm, int max_iterations, const std::vector<uint8_t>& refine);
   // The kernel arguments every call shares: the photos' lights, the vertex arrays, the
   // state and the loss (photos, refine and the rest are the caller's).
   simd::KernelArgs BaseArgs(const FitOptions& options);
@@ -183,6 +191,7 @@ class SimdFitter {
   std::vector<uint8_t> lin_absorbed_;
   simd::LinearisedArrays lin_{};
   bool keep_lin_ = false;
+  std::size_t last_compacted_ = 0;
 };
 
 // The SimdFitter behind the FitBackend interface.

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include <algorithm>
 #include <cmath>
 
@@ -253,7 +255,12 @@ TEST_P(SimdParity, FusedCycleTakesTheTwoPassDecisions) {
 // Refitting only some vertices (the ones a new photo touches) gives those vertices
 // exactly what a refit of every vertex gives them, and leaves every other vertex's
 // model and kernel state bit for bit.
-TEST_P(SimdParity, SubsetRefitEqualsTheFullRefitAndLeavesTheRest) {
+// A warm refit of the vertices `pick` chooses (touched: a usable sample in the last
+// photo) against a refit of every vertex: the same state and model bit for bit where
+// refitted, nothing changed elsewhere. `compacted`: the subset must have run gathered
+// into dense batches (SimdFitter::LastCompactedVertices), else in place.
+void ExpectSubsetRefitIsTheFullRefit(SimdIsa isa, const std::function<bool(int v, bool touched)>& pick,
+                                     bool compacted) {
   const SimulatedCapture cap = Simulate(glint::testing::ParityBaseScene());
   const SamplerOptions so;
   const VertexGeometry geom = ComputeVertexGeometry(cap.mesh, cap.camera, so);
@@ -265,7 +272,7 @@ TEST_P(SimdParity, SubsetRefitEqualsTheFullRefitAndLeavesTheRest) {
   }
   const int n = cap.mesh.NumVertices(), last = static_cast<int>(photos.size()) - 1;
   const FitOptions fo;
-  SimdFitter full(GetParam()), part(GetParam());
+  SimdFitter full(isa), part(isa);
   std::vector<PhotoSamples> first(photos.begin(), photos.end() - 1);
   std::vector<VertexModel> full_model, part_model;
   for (SimdFitter* f : {&full, &part}) {
@@ -276,17 +283,18 @@ TEST_P(SimdParity, SubsetRefitEqualsTheFullRefitAndLeavesTheRest) {
   part_model = part.Fit(geom, first, fo, false, fo.max_cycles);
   const std::vector<VertexModel> before = part_model;
   for (SimdFitter* f : {&full, &part}) f->AddPhotos(photos, last);
-  // Touched by the last photo: a usable sample in it; and every 7th vertex besides.
   std::vector<uint8_t> refine(n, 0);
   int touched = 0, untouched = 0;
   for (int v = 0; v < n; ++v) {
-    refine[v] = (photos[last].flags[v] & kSampleUnusable) == 0 || v % 7 == 0;
+    refine[v] = pick(v, (photos[last].flags[v] & kSampleUnusable) == 0) ? 1 : 0;
     touched += refine[v];
   }
   std::vector<float> theta_before(5 * n), cost_before(n);
   for (int v = 0; v < n; ++v) part.State(v, &theta_before[5 * v], &cost_before[v]);
   full.FitInto(geom, photos, fo, true, 4, nullptr, &full_model);
   part.FitInto(geom, photos, fo, true, 4, &refine, &part_model);
+  EXPECT_EQ(full.LastCompactedVertices(), 0u);
+  EXPECT_EQ(part.LastCompactedVertices(), compacted ? static_cast<std::size_t>(touched) : 0u);
   auto same = [](const VertexModel& a, const VertexModel& b) {
     return a.params.kd == b.params.kd && a.params.color == b.params.color && a.params.ks == b.params.ks &&
            a.params.shininess == b.params.shininess && a.albedo_sigma == b.albedo_sigma && a.ks_sigma == b.ks_sigma &&
@@ -310,8 +318,20 @@ TEST_P(SimdParity, SubsetRefitEqualsTheFullRefitAndLeavesTheRest) {
       ASSERT_TRUE(same(part_model[v], before[v])) << "untouched vertex " << v;
     }
   }
-  EXPECT_GT(touched, 100);
-  EXPECT_GT(untouched, 50) << "the scene must leave some vertices out of the last photo";
+  EXPECT_GT(touched, 20);
+  EXPECT_GT(untouched, 50) << "the scene must leave some vertices out of the refit";
+}
+
+TEST_P(SimdParity, SubsetRefitEqualsTheFullRefitAndLeavesTheRest) {
+  // Touched by the last photo, and four vertices of five besides: dense (most batches
+  // full), fitted in place.
+  ExpectSubsetRefitIsTheFullRefit(GetParam(), [](int v, bool touched) { return touched || v % 5 != 0; }, false);
+}
+
+TEST_P(SimdParity, SparseSubsetRefitRunsCompactedAndEqualsTheFullRefit) {
+  // A few touched vertices spread over the mesh (as the verified fits after a photo):
+  // gathered into dense batches, with the same results.
+  ExpectSubsetRefitIsTheFullRefit(GetParam(), [](int v, bool touched) { return touched && v % 23 == 0; }, true);
 }
 
 // The finishing from the kernel's float sums against FinishVertexModel on the same
