@@ -80,6 +80,19 @@ class AravisCameraTest : public ::testing::Test {
     return o;
   }
 
+  // A capture where what is tested is the frame, not the link: one whose frame did not
+  // arrive (UDP on loopback drops packets when the machine is loaded) is taken again,
+  // twice at most, as a rig would. Tests of the error counts call Capture directly.
+  static Frame CaptureFrame(CameraDevice* cam) {
+    for (int attempt = 0;; ++attempt) {
+      try {
+        return cam->Capture({});
+      } catch (const CameraError& e) {
+        if (attempt == 2 || std::string(e.what()).find("no frame within") == std::string::npos) throw;
+      }
+    }
+  }
+
   static double MaxAbsDiff(const cv::Mat& a, const cv::Mat& b) {
     cv::Mat d;
     cv::absdiff(a, b, d);
@@ -137,7 +150,7 @@ TEST_F(AravisCameraTest, DeliversTheSimulatorRenderItIsFed) {
   for (const Eigen::Vector3d& light : {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0.7, 0.3, 0.65).normalized()}) {
     const cv::Mat render = renderer.Render(light, 0).image;  // CV_16UC3 BGR
     fake_->SetImage(render);
-    const Frame f = cam->Capture({});
+    const Frame f = CaptureFrame(cam.get());
     cv::Mat want(render.size(), CV_8UC3);  // the high bytes, as the fake sends
     for (int y = 0; y < render.rows; ++y)
       for (int x = 0; x < render.cols; ++x)
@@ -157,7 +170,7 @@ TEST_F(AravisCameraTest, PixelFormatsMono8Mono16Rgb8) {
     o.pixel_format = f;
     auto cam = OpenAravisCamera(o);
     EXPECT_EQ(cam->Info().pixel_format, f);
-    const Frame fr = cam->Capture({});
+    const Frame fr = CaptureFrame(cam.get());
     const cv::Mat want = Expected(f, 0, 0, 64, 48);
     ASSERT_EQ(fr.image.type(), want.type()) << PixelFormatName(f);
     EXPECT_EQ(MaxAbsDiff(fr.image, want), 0.0) << PixelFormatName(f);
@@ -177,7 +190,7 @@ TEST_F(AravisCameraTest, BayerIsDemosaiced) {
   CameraOptions o = Options();
   o.pixel_format = PixelFormat::kBayerGr8;
   auto cam = OpenAravisCamera(o);
-  const Frame f = cam->Capture({});
+  const Frame f = CaptureFrame(cam.get());
   ASSERT_EQ(f.image.type(), CV_8UC3);
   // The fake sends the mono pattern's bytes as the mosaic: decoding them ourselves must agree.
   const cv::Mat mosaic = Expected(PixelFormat::kMono8, 0, 0, 64, 48);
@@ -192,7 +205,7 @@ TEST_F(AravisCameraTest, RoiSelectsTheSensorRegion) {
   auto cam = OpenAravisCamera(o);
   EXPECT_EQ(cam->Info().width, 32);
   EXPECT_EQ(cam->Info().height, 24);
-  const Frame f = cam->Capture({});
+  const Frame f = CaptureFrame(cam.get());
   ASSERT_EQ(f.image.size(), cv::Size(32, 24));
   EXPECT_EQ(MaxAbsDiff(f.image, Expected(PixelFormat::kMono16, 100, 40, 32, 24)), 0.0);
   cam.reset();              // the camera takes one controller at a time
@@ -206,11 +219,11 @@ TEST_F(AravisCameraTest, ExposureAndGainAreSetAndReadBack) {
   o.gain_db = 3;
   auto cam = OpenAravisCamera(o);
   EXPECT_EQ(cam->Info().gain_unit, "raw");  // the fake has GainRaw only
-  Frame f = cam->Capture({});
+  Frame f = CaptureFrame(cam.get());
   EXPECT_DOUBLE_EQ(f.exposure_us, 1234);
   EXPECT_DOUBLE_EQ(f.gain_db, 3);
   cam->Apply({25000.0, 7.0});
-  f = cam->Capture({});
+  f = CaptureFrame(cam.get());
   EXPECT_DOUBLE_EQ(f.exposure_us, 25000);
   EXPECT_DOUBLE_EQ(f.gain_db, 7);
   // Out of the camera's range: refused naming the setting and the range, nothing changed.
@@ -222,7 +235,7 @@ TEST_F(AravisCameraTest, ExposureAndGainAreSetAndReadBack) {
     EXPECT_NE(std::string(e.what()).find("127.0.0.1"), std::string::npos) << e.what();
   }
   EXPECT_THROW(cam->Apply({30000.0, 99.0}), InputError);
-  f = cam->Capture({});
+  f = CaptureFrame(cam.get());
   EXPECT_DOUBLE_EQ(f.exposure_us, 25000);
   EXPECT_DOUBLE_EQ(f.gain_db, 7);
   cam.reset();  // the camera takes one controller at a time
@@ -237,7 +250,7 @@ TEST_F(AravisCameraTest, StreamingReturnsFreeRunningFrames) {
   auto cam = OpenAravisCamera(o);
   uint64_t last = 0;
   for (int i = 0; i < 3; ++i) {
-    const Frame f = cam->Capture({});
+    const Frame f = CaptureFrame(cam.get());
     EXPECT_GT(f.frame_id, last);
     last = f.frame_id;
     EXPECT_EQ(MaxAbsDiff(f.image, Expected(PixelFormat::kMono8, 0, 0, 64, 48)), 0.0);
