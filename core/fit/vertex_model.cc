@@ -136,6 +136,22 @@ bool CholeskyInverseDiagonal(const double (&r)[5][5], double (&inv)[5], double* 
   return true;
 }
 
+// CholeskyInverseDiagonal<n> (the size unrolled) and the Cholesky path's cut: false
+// where r is not positive definite or not provably conditioned.
+bool ConditionedInverseDiagonal(const double (&r)[5][5], int n, double (&inv)[5]) {
+  double tr = 0, tr_inv = 0, min_diag = 0;
+  bool pd = false;
+  switch (n) {
+    case 5: pd = CholeskyInverseDiagonal<5>(r, inv, &tr, &tr_inv, &min_diag); break;
+    case 4: pd = CholeskyInverseDiagonal<4>(r, inv, &tr, &tr_inv, &min_diag); break;
+    case 3: pd = CholeskyInverseDiagonal<3>(r, inv, &tr, &tr_inv, &min_diag); break;
+    case 2: pd = CholeskyInverseDiagonal<2>(r, inv, &tr, &tr_inv, &min_diag); break;
+    case 1: pd = CholeskyInverseDiagonal<1>(r, inv, &tr, &tr_inv, &min_diag); break;
+    default: break;
+  }
+  return pd && CholeskyConditioned(tr, tr_inv, min_diag);
+}
+
 // The eigen path's values without the eigen-decomposition where the n x n matrix r
 // (no zero diagonal) is singular with a clean gap, as a vertex with too few photos for
 // its lobe is: a pivoted Cholesky finds the rank and the null space Z (orthonormal),
@@ -219,17 +235,9 @@ std::optional<Variances> NullSpaceVariances(const double (&r)[5][5], int n) {
       mr[i][j] = r[i][j] + maxd * zz;
       if (i == j) proj[i] = zz;
     }
-  double inv[5] = {}, tr = 0, tr_inv = 0, min_diag = 0;
-  bool pd = false;
-  switch (n) {
-    case 5: pd = CholeskyInverseDiagonal<5>(mr, inv, &tr, &tr_inv, &min_diag); break;
-    case 4: pd = CholeskyInverseDiagonal<4>(mr, inv, &tr, &tr_inv, &min_diag); break;
-    case 3: pd = CholeskyInverseDiagonal<3>(mr, inv, &tr, &tr_inv, &min_diag); break;
-    case 2: pd = CholeskyInverseDiagonal<2>(mr, inv, &tr, &tr_inv, &min_diag); break;
-    default: break;
-  }
+  double inv[5] = {};
   // The rest clear of the cut: lambda_{m+1}(r) >= lambda_min(r + s Z Z^T) > 1e-9 tr.
-  if (!pd || !CholeskyConditioned(tr, tr_inv, min_diag)) return std::nullopt;
+  if (!ConditionedInverseDiagonal(mr, n, inv)) return std::nullopt;
   Variances var = Variances::Zero();
   for (int i = 0; i < n; ++i)
     var[i] = proj[i] > 1e-8 ? std::numeric_limits<double>::infinity() : std::max(0.0, inv[i] - proj[i] / maxd);
@@ -249,18 +257,9 @@ Eigen::Matrix<double, 5, 1> ParameterVariances(const Eigen::Matrix<double, 5, 5>
     double r[5][5];
     for (int i = 0; i < n; ++i)
       for (int j = 0; j < n; ++j) r[i][j] = h(idx[i], idx[j]);
-    double inv[5] = {}, tr = 0, tr_inv = 0, min_diag = 0;
-    bool pd = false;
-    switch (n) {
-      case 5: pd = CholeskyInverseDiagonal<5>(r, inv, &tr, &tr_inv, &min_diag); break;
-      case 4: pd = CholeskyInverseDiagonal<4>(r, inv, &tr, &tr_inv, &min_diag); break;
-      case 3: pd = CholeskyInverseDiagonal<3>(r, inv, &tr, &tr_inv, &min_diag); break;
-      case 2: pd = CholeskyInverseDiagonal<2>(r, inv, &tr, &tr_inv, &min_diag); break;
-      case 1: pd = CholeskyInverseDiagonal<1>(r, inv, &tr, &tr_inv, &min_diag); break;
-      default: break;
-    }
+    double inv[5] = {};
     std::optional<Variances> reduced;
-    if (pd && CholeskyConditioned(tr, tr_inv, min_diag)) {
+    if (ConditionedInverseDiagonal(r, n, inv)) {
       reduced = Variances::Zero();
       for (int i = 0; i < n; ++i) (*reduced)[i] = inv[i];
     } else if (n > 1) {
