@@ -91,7 +91,9 @@ double RobustNoiseVariance(const FitOptions& options, int num_residuals, double 
 // the 1-sigma of every parameter from h (J^T J, or J^T W J with too few residuals)
 // and sigma2 (kd_sigma picks m->params' largest albedo channel). With
 // `cholesky_when_conditioned`, (h^-1)_kk by Cholesky where every eigenvalue provably
-// passes the eigen path's cut (the same values up to rounding, 10x cheaper);
+// passes the eigen path's cut, and the pseudo-inverse's diagonal from the null space
+// of a pivoted Cholesky where a clean gap provably splits them at the cut (the same
+// values up to rounding, 10x and 2.5x cheaper);
 void SetParameterSigmas(const Eigen::Matrix<double, 5, 5>& h, double sigma2, bool cholesky_when_conditioned,
                         VertexModel* m);
 // Its two steps: the variances (h^-1)_kk before the noise (infinite along a null
