@@ -280,13 +280,8 @@ void SimdFitter::FitInto(const VertexGeometry& geom, const FitOptions& o, bool w
       std::lock_guard<std::mutex> lock(mu);
       from_samples.insert(from_samples.end(), mine.begin(), mine.end());
     }, 4096);
-    if (!from_samples.empty()) {
-      std::sort(from_samples.begin(), from_samples.end());
-      SampleSet(*store_).ForEachVertex(geom, &from_samples, [&](std::size_t i, const std::vector<VertexSample>& vs) {
-        const int v = from_samples[i];
-        FinishVertexModel(vs, o, (status_[v] & 2) != 0, &(*model)[v]);
-      });
-    }
+    std::sort(from_samples.begin(), from_samples.end());
+    FinishFromSamples(geom, o, from_samples, model);
     return;
   }
   // The finishing runs per store chunk, while the chunk's samples are read.
@@ -509,6 +504,15 @@ void SimdFitter::FinishRange(const VertexGeometry& geom, const FitOptions& o, bo
   if (n > 0) flush();
 }
 
+void SimdFitter::FinishFromSamples(const VertexGeometry& geom, const FitOptions& o, const std::vector<int>& vertices,
+                                   std::vector<VertexModel>* model) const {
+  if (vertices.empty()) return;
+  SampleSet(*store_).ForEachVertex(geom, &vertices, [&](std::size_t i, const std::vector<VertexSample>& vs) {
+    const int v = vertices[i];
+    FinishVertexModel(vs, o, (status_[v] & 2) != 0, &(*model)[v]);
+  });
+}
+
 void SimdFitter::KeepLinearisations() {
   keep_lin_ = true;
   const std::size_t padded_n = theta_[0].size();
@@ -589,12 +593,7 @@ void SimdFitter::UpdateLinearised(const VertexGeometry& geom, const FitOptions& 
   std::vector<int> from_samples;
   for (int v = 0; v < num_vertices_; ++v)
     if (needs[v]) from_samples.push_back(v);
-  if (!from_samples.empty()) {
-    SampleSet(*store_).ForEachVertex(geom, &from_samples, [&](std::size_t i, const std::vector<VertexSample>& vs) {
-      const int v = from_samples[i];
-      FinishVertexModel(vs, o, (status_[v] & 2) != 0, &(*model)[v]);
-    });
-  }
+  FinishFromSamples(geom, o, from_samples, model);
 }
 
 void SimdFitter::SetStates(const std::vector<VertexModel>& models) {

@@ -164,6 +164,9 @@ class SimdFitter {
   void FinishRange(const VertexGeometry& geom, const FitOptions& options, bool sums, bool linearised,
                    std::size_t begin, std::size_t end, const uint8_t* refine, const uint8_t* skip,
                    std::vector<VertexModel>* model, std::vector<int>* from_samples) const;
+  // FinishVertexModel on the samples of `vertices` (ascending), read from the store.
+  void FinishFromSamples(const VertexGeometry& geom, const FitOptions& options, const std::vector<int>& vertices,
+                         std::vector<VertexModel>* model) const;
 
   SimdIsa isa_;
   SimdCycle cycle_;

@@ -83,15 +83,7 @@ double ShadowMap::Occlusion(const Eigen::Vector3d& p_world, double n_dot_l) cons
 }
 
 bool ShadowMap::Occluded(const Eigen::Vector3d& p_world, double n_dot_l) const {
-  // Occlusion() > 0 without counting every tap: the first occluding one decides.
-  const Eigen::Vector3d q = frame_.LightSpace(p_world);
-  const double depth = q.z() - zmin_offset_;
-  const double bias = frame_.Bias(n_dot_l, options_);
-  const long cx = std::lround(q.x()), cy = std::lround(q.y());
-  for (long y = std::max(0L, cy - 1); y <= std::min<long>(map_.height - 1, cy + 1); ++y)
-    for (long x = std::max(0L, cx - 1); x <= std::min<long>(map_.width - 1, cx + 1); ++x)
-      if (depth > map_.DepthAt(static_cast<int>(x), static_cast<int>(y)) + bias) return true;
-  return false;
+  return Occlusion(p_world, n_dot_l) > 0.0;
 }
 
 }  // namespace glint
