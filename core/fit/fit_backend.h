@@ -21,14 +21,26 @@ enum class Backend {
   kCpuSimd,  // the vectorised float CPU path (core/fit/simd_fitter.h), always available
 };
 
+// What the linearised update does with a full (specular) vertex whose step would move
+// it past LinearisedUpdateOptions' bounds.
+enum class PastBoundsStep {
+  kVerify,                       // the verified fit, before the update returns
+  kProvisionalUnlessSignificant  // where the lobe is insignificant (the state's ks against the new
+                                 // sigma), the albedo re-solved on the linearisation, which the step
+                                 // does not enter; the state stays for the background refit; else
+                                 // the verified fit
+};
+
 // The linearised update after a photo (FitterOptions::incremental): a vertex whose
 // last verified fit left its linearisation takes one damped Gauss-Newton step from it
 // with the new photos' normal equations added (only the new photos' samples are read);
-// the others, and those the step would move too far, get the verified fit.
+// the others, and those the step would move too far (as past_bounds says), get the
+// verified fit.
 struct LinearisedUpdateOptions {
   int max_photos = 8;                  // photos absorbed per linearisation before a verified refit
-  double max_step = 0.02;              // albedo or ks moved further than this from the linearisation: verified
-  double max_log_shininess_step = 0.1; // ln shininess moved further than this: verified
+  double max_step = 0.02;              // albedo or ks moved further than this from the linearisation: past the bounds
+  double max_log_shininess_step = 0.1; // ln shininess moved further than this: past the bounds
+  PastBoundsStep past_bounds = PastBoundsStep::kProvisionalUnlessSignificant;
   void Check() const;
 };
 

@@ -276,7 +276,7 @@ void SimdFitter::FitInto(const VertexGeometry& geom, const FitOptions& o, bool w
     std::vector<int> from_samples;
     ParallelFor(num_vertices_, [&](std::size_t b, std::size_t e) {
       std::vector<int> mine;
-      FinishRange(geom, o, sums, false, b, e, refine->data(), nullptr, model, &mine);
+      FinishRange(geom, o, sums, false, nullptr, b, e, refine->data(), nullptr, model, &mine);
       std::lock_guard<std::mutex> lock(mu);
       from_samples.insert(from_samples.end(), mine.begin(), mine.end());
     }, 4096);
@@ -292,7 +292,7 @@ void SimdFitter::FitInto(const VertexGeometry& geom, const FitOptions& o, bool w
     if (v1 <= v0) return;
     ParallelFor(v1 - v0, [&](std::size_t b, std::size_t e) {
       std::vector<int> from_samples;
-      FinishRange(geom, o, sums, false, v0 + b, v0 + e, refine ? refine->data() : nullptr, nullptr, model,
+      FinishRange(geom, o, sums, false, nullptr, v0 + b, v0 + e, refine ? refine->data() : nullptr, nullptr, model,
                   &from_samples);
       std::vector<VertexSample> vs;
       for (const int v : from_samples) {
@@ -448,18 +448,22 @@ SimdFitter::FinishStep SimdFitter::FinishStart(const VertexGeometry& geom, const
   return FinishStep::kSigmas;
 }
 
-bool SimdFitter::FinishEnd(const FitOptions& o, int v, bool linearised, const Eigen::Matrix<double, 5, 1>& var,
-                           double sigma2, VertexModel* out) const {
+SimdFitter::FinishStep SimdFitter::FinishEnd(const FitOptions& o, int v, bool linearised, bool provisional,
+                                             const Eigen::Matrix<double, 5, 1>& var, double sigma2,
+                                             VertexModel* out) const {
   VertexModel& m = *out;
   SetParameterSigmasFromVariances(var, sigma2, &m);
   const bool zero_insignificant_ks = (status_[v] & 2) != 0;
   const bool ks_present = m.params.ks > o.ks_significance * m.ks_sigma;
+  assert(!provisional || (linearised && zero_insignificant_ks));
+  if (provisional && ks_present) return FinishStep::kVerify;
   // The lobe goes: the albedo is re-solved from the samples; after a linearised update
   // by one IRLS step on its linearisation instead (the model is linear in the albedo
   // and ks: with ks = 0, a_c = sum w j_a r / sum w j_a^2 = a_lin + (g_c + ks_lin h_c3) / h_cc
-  // in the normal equations at theta_lin), as the verified refit will.
-  if (!(ks_present || !zero_insignificant_ks || m.params.ks == 0)) {
-    if (!linearised) return false;
+  // in the normal equations at theta_lin), as the verified refit will. (A provisional
+  // step's albedo is re-solved even where its ks was projected to 0.)
+  if (!ks_present && zero_insignificant_ks && (m.params.ks != 0 || provisional)) {
+    if (!linearised) return FinishStep::kSamples;
     Eigen::Vector3d albedo;
     for (int c = 0; c < 3; ++c) {
       const double hcc = lin_ne_[c][v], g = lin_ne_[12 + c][v] + lin_theta_[3][v] * lin_ne_[3 + c][v];
@@ -474,12 +478,14 @@ bool SimdFitter::FinishEnd(const FitOptions& o, int v, bool linearised, const Ei
   const int nres = 3 * m.num_usable;
   m.rms = nres > 0 ? std::sqrt(static_cast<double>(fin_sse_[v]) / nres) : 0.0;
   ClassifyVertexModel(o, ks_present, &m);
-  return true;
+  return FinishStep::kDone;
 }
 
 void SimdFitter::FinishRange(const VertexGeometry& geom, const FitOptions& o, bool sums, bool linearised,
-                             std::size_t begin, std::size_t end, const uint8_t* refine, const uint8_t* skip,
-                             std::vector<VertexModel>* model, std::vector<int>* from_samples) const {
+                             const uint8_t* provisional, std::size_t begin, std::size_t end, const uint8_t* refine,
+                             const uint8_t* skip, std::vector<VertexModel>* model, std::vector<int>* from_samples,
+                             std::vector<int>* to_verify) const {
+  assert(!provisional || to_verify);
   // In groups, so that the variances of a group are computed together.
   constexpr int kGroup = 32;
   int group[kGroup], n = 0;
@@ -488,9 +494,12 @@ void SimdFitter::FinishRange(const VertexGeometry& geom, const FitOptions& o, bo
   double sigma2[kGroup];
   auto flush = [&] {
     ParameterVariancesBatch(h, n, var);
-    for (int i = 0; i < n; ++i)
-      if (!FinishEnd(o, group[i], linearised, var[i], sigma2[i], &(*model)[group[i]]))
-        from_samples->push_back(group[i]);
+    for (int i = 0; i < n; ++i) {
+      const int v = group[i];
+      const FinishStep step = FinishEnd(o, v, linearised, provisional && provisional[v], var[i], sigma2[i], &(*model)[v]);
+      if (step == FinishStep::kSamples) from_samples->push_back(v);
+      if (step == FinishStep::kVerify) to_verify->push_back(v);
+    }
     n = 0;
   };
   for (std::size_t v = begin; v < end; ++v) {
@@ -574,20 +583,27 @@ void SimdFitter::UpdateLinearised(const VertexGeometry& geom, const FitOptions& 
   a.lin_max_step = static_cast<float>(lin.max_step);
   a.lin_max_log_shininess_step = static_cast<float>(lin.max_log_shininess_step);
   a.verify = padded_verify.data();
+  std::vector<uint8_t> provisional;
+  if (lin.past_bounds == PastBoundsStep::kProvisionalUnlessSignificant) {
+    provisional.assign(padded_n, 0);
+    a.provisional = provisional.data();
+  }
   const std::size_t scratch = simd::ScratchFloats(np);
   const std::size_t blocks_per_batch = static_cast<std::size_t>(lanes_ / simd::kSimdLanes);
   // Each thread finishes the vertices of the batches it just updated (their sums are
-  // still in cache): from the sums, or marked for their samples (too few residuals).
+  // still in cache): from the sums, or marked for their samples (too few residuals);
+  // a provisional step with a significant lobe is marked for the verified fit.
   std::vector<uint8_t> needs(num_vertices_, 0);
   ParallelFor(num_batches_ / blocks_per_batch, [&](std::size_t b, std::size_t e) {
     std::vector<float> buf(scratch);
     simd::KernelArgs local = a;
     local.scratch = buf.data();
     update_kernel_(local, b, e);
-    std::vector<int> mine;
-    FinishRange(geom, o, true, true, b * lanes_, std::min<std::size_t>(e * lanes_, num_vertices_), refine.data(),
-                padded_verify.data(), model, &mine);
+    std::vector<int> mine, significant;
+    FinishRange(geom, o, true, true, a.provisional, b * lanes_, std::min<std::size_t>(e * lanes_, num_vertices_),
+                refine.data(), padded_verify.data(), model, &mine, &significant);
     for (const int v : mine) needs[v] = 1;
+    for (const int v : significant) padded_verify[v] = 1;  // (this thread's batches only)
   }, 256 / lanes_);
   std::copy(padded_verify.begin(), padded_verify.begin() + num_vertices_, verify->begin());
   std::vector<int> from_samples;

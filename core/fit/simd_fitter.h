@@ -151,19 +151,24 @@ class SimdFitter {
   // FinishStart fills *out with the state's params and counts, and h and sigma2 where
   // the sums finish it (kSigmas); kSamples: FinishVertexModel must finish it from its
   // samples (*out then holds the state's params, as that call expects). FinishEnd:
-  // false where it must still (a lobe removed as insignificant); `linearised`: v was
-  // just moved by the linearised update (the lobe is then re-solved on its
-  // linearisation).
-  enum class FinishStep { kDone, kSigmas, kSamples };
+  // kDone, or kSamples where it must still (a lobe removed as insignificant);
+  // `linearised`: v was just moved by the linearised update (the lobe is then re-solved
+  // on its linearisation); `provisional`: that step went past the bounds (the sums took
+  // the photo, the state did not), which stands only where the lobe is insignificant
+  // (the model is then the albedo re-solved on the linearisation, which the step does
+  // not enter); kVerify where it is significant.
+  enum class FinishStep { kDone, kSigmas, kSamples, kVerify };
   FinishStep FinishStart(const VertexGeometry& geom, const FitOptions& options, int v, bool sums, VertexModel* out,
                          Eigen::Matrix<double, 5, 5>* h, double* sigma2) const;
-  bool FinishEnd(const FitOptions& options, int v, bool linearised, const Eigen::Matrix<double, 5, 1>& var,
-                 double sigma2, VertexModel* out) const;
+  FinishStep FinishEnd(const FitOptions& options, int v, bool linearised, bool provisional,
+                       const Eigen::Matrix<double, 5, 1>& var, double sigma2, VertexModel* out) const;
   // Both steps for the vertices in [begin, end) where refine (if given) and not skip
-  // (if given); those to finish from their samples are appended to *from_samples.
+  // (if given); those to finish from their samples are appended to *from_samples, the
+  // provisional ones (if given) whose lobe is significant to *to_verify.
   void FinishRange(const VertexGeometry& geom, const FitOptions& options, bool sums, bool linearised,
-                   std::size_t begin, std::size_t end, const uint8_t* refine, const uint8_t* skip,
-                   std::vector<VertexModel>* model, std::vector<int>* from_samples) const;
+                   const uint8_t* provisional, std::size_t begin, std::size_t end, const uint8_t* refine,
+                   const uint8_t* skip, std::vector<VertexModel>* model, std::vector<int>* from_samples,
+                   std::vector<int>* to_verify = nullptr) const;
   // FinishVertexModel on the samples of `vertices` (ascending), read from the store.
   void FinishFromSamples(const VertexGeometry& geom, const FitOptions& options, const std::vector<int>& vertices,
                          std::vector<VertexModel>* model) const;

@@ -98,6 +98,10 @@ struct KernelArgs {
   float lin_max_step = 0.02f;        // UpdateBatches: larger albedo or ks steps from theta_lin are verified
   float lin_max_log_shininess_step = 0.1f;  // UpdateBatches: the same for ln alpha
   uint8_t* verify = nullptr;         // UpdateBatches: [vertex] 1 where a lane of refine needs a verified fit
+  uint8_t* provisional = nullptr;    // UpdateBatches: [vertex] 1 where a full lane's step went past the
+                                     // bounds: its sums, cost and linearisation are updated, its theta
+                                     // is not (the caller verifies it unless its lobe is insignificant);
+                                     // nullptr: such lanes are marked in verify
   float* scratch = nullptr;          // ScratchFloats(num_photos) floats, one batch's decoded samples
 };
 

@@ -845,8 +845,9 @@ void FitBatch(const KernelArgs& a, std::size_t batch) {
 // a.refine whose linearisation is valid take one damped Gauss-Newton step on it plus
 // the new photos' normal equations at theta_lin (diffuse lanes: the albedo's IRLS
 // step, ks staying 0, unless a new photo brings their first specular sample); the
-// rest are marked in a.verify. Status bits: 1 converged, 2 full (warm) state, 4 a
-// linearisation is held.
+// rest are marked in a.verify (with a.provisional, a full lane whose step goes past
+// the bounds is updated but for its theta, and marked there instead). Status bits:
+// 1 converged, 2 full (warm) state, 4 a linearisation is held.
 template <int kLoss>
 void UpdateBatch(const KernelArgs& a, std::size_t batch) {
   const std::size_t v0 = batch * W;
@@ -868,6 +869,8 @@ void UpdateBatch(const KernelArgs& a, std::size_t batch) {
     if (elig[l] && covered < p_begin) p_begin = covered;
   }
   for (int l = 0; l < W; ++l) a.verify[v0 + l] = static_cast<uint8_t>(run[l] & !elig[l]);
+  if (a.provisional)
+    for (int l = 0; l < W; ++l) a.provisional[v0 + l] = 0;
   if (!Any(elig)) return;
   const float s = a.loss_scale;
   float* sp = a.scratch;
@@ -901,13 +904,20 @@ void UpdateBatch(const KernelArgs& a, std::size_t batch) {
   for (int k = 3; k < 5; ++k)
     for (int l = 0; l < W; ++l) cand.t[k][l] = diffuse[l] ? th_lin.t[k][l] : cand.t[k][l];
   Project(&cand);
-  int32_t upd[W];
+  int32_t upd[W], prov[W];
   for (int l = 0; l < W; ++l) {
     float big = 0.f;
     for (int k = 0; k < 4; ++k) big = Max(big, Abs(cand.t[k][l] - th_lin.t[k][l]) - a.lin_max_step);
     big = Max(big, Abs(cand.t[4][l] - th_lin.t[4][l]) - a.lin_max_log_shininess_step);
     const int32_t ok = diffuse[l] ? (specular[l] == 0 ? 1 : 0) : solved[l];
-    upd[l] = elig[l] & ok & (big <= 0.f ? 1 : 0);
+    const int32_t within = big <= 0.f ? 1 : 0;
+    // Past the bounds, where the caller takes it, a full lane is updated provisionally:
+    // its sums and linearisation take the photo, its state stays (the warm start of
+    // the verified fits: a step scaled back onto the bounds can leave ks stranded near
+    // 0, where LM neither moves it nor restarts the lobe).
+    prov[l] = a.provisional && elig[l] && ok && !diffuse[l] && !within ? 1 : 0;
+    if (a.provisional) a.provisional[v0 + l] = static_cast<uint8_t>(prov[l]);
+    upd[l] = elig[l] & ok & (within | prov[l]);
   }
   // Written with selects (no per-lane branches): the updated lanes take the new values.
   const FinishArrays& f = *a.finish;
@@ -932,7 +942,7 @@ void UpdateBatch(const KernelArgs& a, std::size_t batch) {
     f.num_specular[v] += upd[l] ? specular[l] : 0;
   }
   for (int k = 0; k < 5; ++k)
-    for (int l = 0; l < W; ++l) a.state.theta[k][v0 + l] = upd[l] ? cand.t[k][l] : a.state.theta[k][v0 + l];
+    for (int l = 0; l < W; ++l) a.state.theta[k][v0 + l] = upd[l] & !prov[l] ? cand.t[k][l] : a.state.theta[k][v0 + l];
   for (int k = 0; k < 12; ++k)
     for (int l = 0; l < W; ++l) f.h[k][v0 + l] += upd[l] ? h[k][l] : 0.f;
 }

@@ -670,7 +670,8 @@ TEST(SimdFitter, LinearisedUpdateNeedsALinearisationAndIgnoresWhereTheStoreIs) {
   ExpectIdentical(ma, mb);
 }
 
-// Bounds: a step past max_step goes to the verified fit; bad options are refused.
+// Bounds: with PastBoundsStep::kVerify a step past max_step goes to the verified fit;
+// bad options are refused.
 TEST(SimdFitter, LinearisedStepsPastTheBoundsAreVerified) {
   LinearisedCase c;
   const int fit = 6;  // few photos: the new one moves the model a lot
@@ -680,6 +681,7 @@ TEST(SimdFitter, LinearisedStepsPastTheBoundsAreVerified) {
   const std::vector<uint8_t> touched = c.Touched(fit);
   c.lo.max_step = 1e-6;
   c.lo.max_log_shininess_step = 1e-6;
+  c.lo.past_bounds = PastBoundsStep::kVerify;
   std::vector<uint8_t> verify;
   f.UpdateLinearised(c.s.geometry, c.fo, c.lo, touched, &verify, &model);
   EXPECT_GE(std::count(verify.begin(), verify.end(), 1), std::count(touched.begin(), touched.end(), 1) * 95 / 100);
@@ -692,6 +694,64 @@ TEST(SimdFitter, LinearisedStepsPastTheBoundsAreVerified) {
   bad = {};
   bad.max_log_shininess_step = -1;
   EXPECT_THROW(bad.Check(), InputError);
+}
+
+// The default past the bounds (PastBoundsStep::kProvisionalUnlessSignificant): a
+// specular vertex whose step goes past them is verified where its lobe is significant
+// (the state's ks against the new sigma); elsewhere it is updated provisionally: its
+// state (the background refit's warm start) stays bit for bit, its model is the diffuse
+// one re-solved on the linearisation (ks 0, the shininess at its bound), not converged,
+// and its linearisation now covers the photo, as for a step within the bounds.
+TEST(SimdFitter, LinearisedStepsPastTheBoundsWithAnInsignificantLobeAreProvisional) {
+  LinearisedCase c;
+  const int fit = 6;
+  const int n = c.s.geometry.NumVertices();
+  SimdFitter prov, ver;
+  std::vector<VertexModel> model = c.Start(&prov, fit), model_ver = c.Start(&ver, fit);
+  std::vector<float> theta_before(5 * n), cost_before(n);
+  for (int v = 0; v < n; ++v) prov.State(v, &theta_before[5 * v], &cost_before[v]);
+  for (SimdFitter* f : {&prov, &ver}) f->AddPhotos(c.First(fit + 1), fit);
+  const std::vector<uint8_t> touched = c.Touched(fit);
+  c.lo.max_step = 1e-6;  // every step is past the bounds
+  c.lo.max_log_shininess_step = 1e-6;
+  LinearisedUpdateOptions vo = c.lo;
+  vo.past_bounds = PastBoundsStep::kVerify;
+  ASSERT_EQ(c.lo.past_bounds, PastBoundsStep::kProvisionalUnlessSignificant) << "the default";
+  std::vector<uint8_t> verify, verify_ver;
+  prov.UpdateLinearised(c.s.geometry, c.fo, c.lo, touched, &verify, &model);
+  ver.UpdateLinearised(c.s.geometry, c.fo, vo, touched, &verify_ver, &model_ver);
+  int provisional = 0, significant = 0;
+  for (int v = 0; v < n; ++v) {
+    if (!touched[v] || verify[v]) continue;
+    ASSERT_EQ(verify_ver[v], 1) << "vertex " << v << ": every step is past the bounds";
+    float t[5], cost;
+    prov.State(v, t, &cost);
+    for (int k = 0; k < 5; ++k) ASSERT_EQ(t[k], theta_before[5 * v + k]) << "vertex " << v;
+    EXPECT_EQ(model[v].params.ks, 0.0) << "vertex " << v;
+    EXPECT_EQ(model[v].params.shininess, kMinShininess) << "vertex " << v;
+    EXPECT_FALSE(model[v].converged) << "vertex " << v;
+    ++provisional;
+  }
+  for (int v = 0; v < n; ++v) {
+    if (!touched[v] || !verify[v]) continue;
+    // Verified: diffuse vertices past the bounds or with their first specular sample, and
+    // specular ones whose (unchanged) ks stands clear of the new sigma.
+    float t[5], cost;
+    prov.State(v, t, &cost);
+    significant += t[3] > 0 ? 1 : 0;
+  }
+  EXPECT_GE(provisional, 20) << "the case must have vertices with an insignificant lobe";
+  EXPECT_GE(significant, 20) << "and vertices with a significant one";
+  // A second photo: the provisional vertices' linearisations took the first (covered
+  // moved on), so they absorb one more photo each.
+  for (SimdFitter* f : {&prov, &ver}) f->AddPhotos(c.First(fit + 2), fit + 1);
+  c.lo.max_step = 1.0;
+  c.lo.max_log_shininess_step = 5.0;
+  std::vector<uint8_t> verify2;
+  prov.UpdateLinearised(c.s.geometry, c.fo, c.lo, c.Touched(fit + 1), &verify2, &model);
+  int still = 0;
+  for (int v = 0; v < n; ++v) still += touched[v] && !verify[v] && c.Touched(fit + 1)[v] && !verify2[v] ? 1 : 0;
+  EXPECT_GT(still, provisional / 2) << "provisional vertices keep their linearisation";
 }
 
 }  // namespace
