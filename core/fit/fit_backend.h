@@ -24,11 +24,11 @@ enum class Backend {
 // What the linearised update does with a full (specular) vertex whose step would move
 // it past LinearisedUpdateOptions' bounds.
 enum class PastBoundsStep {
-  kVerify,                       // the verified fit, before the update returns
-  kProvisionalUnlessSignificant  // where the lobe is insignificant (the state's ks against the new
-                                 // sigma), the albedo re-solved on the linearisation, which the step
-                                 // does not enter; the state stays for the background refit; else
-                                 // the verified fit
+  kVerify,      // the verified fit, before the update returns
+  kProvisional  // the step scaled back onto the bounds (direction kept) is its model (the albedo
+                // re-solved on the linearisation where the lobe is insignificant), not converged;
+                // its sums and linearisation take the photo, its state stays for the background
+                // refit's warm start
 };
 
 // The linearised update after a photo (FitterOptions::incremental): a vertex whose
@@ -40,7 +40,7 @@ struct LinearisedUpdateOptions {
   int max_photos = 8;                  // photos absorbed per linearisation before a verified refit
   double max_step = 0.02;              // albedo or ks moved further than this from the linearisation: past the bounds
   double max_log_shininess_step = 0.1; // ln shininess moved further than this: past the bounds
-  PastBoundsStep past_bounds = PastBoundsStep::kProvisionalUnlessSignificant;
+  PastBoundsStep past_bounds = PastBoundsStep::kProvisional;
   void Check() const;
 };
 

@@ -23,7 +23,7 @@ void LinearisedUpdateOptions::Check() const {
   GLINT_CHECK_INPUT(max_step > 0 && max_step <= 1, "fitter: linearised.max_step must be in (0, 1]");
   GLINT_CHECK_INPUT(max_log_shininess_step > 0 && max_log_shininess_step <= 5,
                     "fitter: linearised.max_log_shininess_step must be in (0, 5]");
-  GLINT_CHECK_INPUT(past_bounds == PastBoundsStep::kVerify || past_bounds == PastBoundsStep::kProvisionalUnlessSignificant,
+  GLINT_CHECK_INPUT(past_bounds == PastBoundsStep::kVerify || past_bounds == PastBoundsStep::kProvisional,
                     "fitter: linearised.past_bounds is not a PastBoundsStep");
 }
 

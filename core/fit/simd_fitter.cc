@@ -412,13 +412,14 @@ bool SimdFitter::RunCompacted(const FitOptions& o, bool warm, int max_iterations
 }
 
 SimdFitter::FinishStep SimdFitter::FinishStart(const VertexGeometry& geom, const FitOptions& o, int v, bool sums,
-                                               VertexModel* out, Eigen::Matrix<double, 5, 5>* h, double* sigma2) const {
+                                               bool provisional, VertexModel* out, Eigen::Matrix<double, 5, 5>* h,
+                                               double* sigma2) const {
   VertexModel& m = *out;
   m = UndeterminedVertex();
   m.fitted = true;
   if (!geom.visible[v] || !fit_vertex_[v]) return FinishStep::kDone;
   RobustTheta t;
-  for (int k = 0; k < 5; ++k) t[k] = theta_[k][v];
+  for (int k = 0; k < 5; ++k) t[k] = provisional ? prov_theta_[k][v] : theta_[k][v];
   m.params = PhongFromRobustParams(t);
   m.cost = cost_[v];
   m.iterations = iterations_[v];
@@ -456,12 +457,11 @@ SimdFitter::FinishStep SimdFitter::FinishEnd(const FitOptions& o, int v, bool li
   const bool zero_insignificant_ks = (status_[v] & 2) != 0;
   const bool ks_present = m.params.ks > o.ks_significance * m.ks_sigma;
   assert(!provisional || (linearised && zero_insignificant_ks));
-  if (provisional && ks_present) return FinishStep::kVerify;
   // The lobe goes: the albedo is re-solved from the samples; after a linearised update
   // by one IRLS step on its linearisation instead (the model is linear in the albedo
   // and ks: with ks = 0, a_c = sum w j_a r / sum w j_a^2 = a_lin + (g_c + ks_lin h_c3) / h_cc
   // in the normal equations at theta_lin), as the verified refit will. (A provisional
-  // step's albedo is re-solved even where its ks was projected to 0.)
+  // step's albedo is re-solved even where its ks is 0: the bounds held it back.)
   if (!ks_present && zero_insignificant_ks && (m.params.ks != 0 || provisional)) {
     if (!linearised) return FinishStep::kSamples;
     Eigen::Vector3d albedo;
@@ -483,9 +483,8 @@ SimdFitter::FinishStep SimdFitter::FinishEnd(const FitOptions& o, int v, bool li
 
 void SimdFitter::FinishRange(const VertexGeometry& geom, const FitOptions& o, bool sums, bool linearised,
                              const uint8_t* provisional, std::size_t begin, std::size_t end, const uint8_t* refine,
-                             const uint8_t* skip, std::vector<VertexModel>* model, std::vector<int>* from_samples,
-                             std::vector<int>* to_verify) const {
-  assert(!provisional || to_verify);
+                             const uint8_t* skip, std::vector<VertexModel>* model,
+                             std::vector<int>* from_samples) const {
   // In groups, so that the variances of a group are computed together.
   constexpr int kGroup = 32;
   int group[kGroup], n = 0;
@@ -496,15 +495,16 @@ void SimdFitter::FinishRange(const VertexGeometry& geom, const FitOptions& o, bo
     ParameterVariancesBatch(h, n, var);
     for (int i = 0; i < n; ++i) {
       const int v = group[i];
-      const FinishStep step = FinishEnd(o, v, linearised, provisional && provisional[v], var[i], sigma2[i], &(*model)[v]);
-      if (step == FinishStep::kSamples) from_samples->push_back(v);
-      if (step == FinishStep::kVerify) to_verify->push_back(v);
+      if (FinishEnd(o, v, linearised, provisional && provisional[v], var[i], sigma2[i], &(*model)[v]) ==
+          FinishStep::kSamples)
+        from_samples->push_back(v);
     }
     n = 0;
   };
   for (std::size_t v = begin; v < end; ++v) {
     if ((refine && !refine[v]) || (skip && skip[v])) continue;
-    const FinishStep step = FinishStart(geom, o, static_cast<int>(v), sums, &(*model)[v], &h[n], &sigma2[n]);
+    const FinishStep step = FinishStart(geom, o, static_cast<int>(v), sums, provisional && provisional[v],
+                                        &(*model)[v], &h[n], &sigma2[n]);
     if (step == FinishStep::kSamples) from_samples->push_back(static_cast<int>(v));
     if (step != FinishStep::kSigmas) continue;
     group[n++] = static_cast<int>(v);
@@ -584,26 +584,28 @@ void SimdFitter::UpdateLinearised(const VertexGeometry& geom, const FitOptions& 
   a.lin_max_log_shininess_step = static_cast<float>(lin.max_log_shininess_step);
   a.verify = padded_verify.data();
   std::vector<uint8_t> provisional;
-  if (lin.past_bounds == PastBoundsStep::kProvisionalUnlessSignificant) {
+  if (lin.past_bounds == PastBoundsStep::kProvisional) {
     provisional.assign(padded_n, 0);
     a.provisional = provisional.data();
+    for (int k = 0; k < 5; ++k) {
+      if (prov_theta_[k].size() != padded_n) prov_theta_[k].assign(padded_n, 0.f);
+      a.provisional_theta[k] = prov_theta_[k].data();
+    }
   }
   const std::size_t scratch = simd::ScratchFloats(np);
   const std::size_t blocks_per_batch = static_cast<std::size_t>(lanes_ / simd::kSimdLanes);
   // Each thread finishes the vertices of the batches it just updated (their sums are
-  // still in cache): from the sums, or marked for their samples (too few residuals);
-  // a provisional step with a significant lobe is marked for the verified fit.
+  // still in cache): from the sums, or marked for their samples (too few residuals).
   std::vector<uint8_t> needs(num_vertices_, 0);
   ParallelFor(num_batches_ / blocks_per_batch, [&](std::size_t b, std::size_t e) {
     std::vector<float> buf(scratch);
     simd::KernelArgs local = a;
     local.scratch = buf.data();
     update_kernel_(local, b, e);
-    std::vector<int> mine, significant;
+    std::vector<int> mine;
     FinishRange(geom, o, true, true, a.provisional, b * lanes_, std::min<std::size_t>(e * lanes_, num_vertices_),
-                refine.data(), padded_verify.data(), model, &mine, &significant);
+                refine.data(), padded_verify.data(), model, &mine);
     for (const int v : mine) needs[v] = 1;
-    for (const int v : significant) padded_verify[v] = 1;  // (this thread's batches only)
   }, 256 / lanes_);
   std::copy(padded_verify.begin(), padded_verify.begin() + num_vertices_, verify->begin());
   std::vector<int> from_samples;

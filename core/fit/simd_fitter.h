@@ -153,22 +153,19 @@ class SimdFitter {
   // samples (*out then holds the state's params, as that call expects). FinishEnd:
   // kDone, or kSamples where it must still (a lobe removed as insignificant);
   // `linearised`: v was just moved by the linearised update (the lobe is then re-solved
-  // on its linearisation); `provisional`: that step went past the bounds (the sums took
-  // the photo, the state did not), which stands only where the lobe is insignificant
-  // (the model is then the albedo re-solved on the linearisation, which the step does
-  // not enter); kVerify where it is significant.
-  enum class FinishStep { kDone, kSigmas, kSamples, kVerify };
-  FinishStep FinishStart(const VertexGeometry& geom, const FitOptions& options, int v, bool sums, VertexModel* out,
-                         Eigen::Matrix<double, 5, 5>* h, double* sigma2) const;
+  // on its linearisation); `provisional`: that step went past the bounds, and the
+  // params are its step scaled back onto them (prov_theta_), not the state's.
+  enum class FinishStep { kDone, kSigmas, kSamples };
+  FinishStep FinishStart(const VertexGeometry& geom, const FitOptions& options, int v, bool sums, bool provisional,
+                         VertexModel* out, Eigen::Matrix<double, 5, 5>* h, double* sigma2) const;
   FinishStep FinishEnd(const FitOptions& options, int v, bool linearised, bool provisional,
                        const Eigen::Matrix<double, 5, 1>& var, double sigma2, VertexModel* out) const;
   // Both steps for the vertices in [begin, end) where refine (if given) and not skip
-  // (if given); those to finish from their samples are appended to *from_samples, the
-  // provisional ones (if given) whose lobe is significant to *to_verify.
+  // (if given), provisional where `provisional` (if given) says; those to finish from
+  // their samples are appended to *from_samples.
   void FinishRange(const VertexGeometry& geom, const FitOptions& options, bool sums, bool linearised,
                    const uint8_t* provisional, std::size_t begin, std::size_t end, const uint8_t* refine,
-                   const uint8_t* skip, std::vector<VertexModel>* model, std::vector<int>* from_samples,
-                   std::vector<int>* to_verify = nullptr) const;
+                   const uint8_t* skip, std::vector<VertexModel>* model, std::vector<int>* from_samples) const;
   // FinishVertexModel on the samples of `vertices` (ascending), read from the store.
   void FinishFromSamples(const VertexGeometry& geom, const FitOptions& options, const std::vector<int>& vertices,
                          std::vector<VertexModel>* model) const;
@@ -195,6 +192,7 @@ class SimdFitter {
   // The linearisations (simd::LinearisedArrays; allocated by the first UpdateLinearised,
   // then kept by every finished fit).
   std::vector<float> lin_ne_[17], lin_theta_[5], lin_cost_;
+  std::vector<float> prov_theta_[5];  // the linearised update's provisional steps (simd::KernelArgs)
   std::vector<int32_t> lin_covered_;
   std::vector<uint8_t> lin_absorbed_;
   simd::LinearisedArrays lin_{};

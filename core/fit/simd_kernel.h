@@ -100,8 +100,9 @@ struct KernelArgs {
   uint8_t* verify = nullptr;         // UpdateBatches: [vertex] 1 where a lane of refine needs a verified fit
   uint8_t* provisional = nullptr;    // UpdateBatches: [vertex] 1 where a full lane's step went past the
                                      // bounds: its sums, cost and linearisation are updated, its theta
-                                     // is not (the caller verifies it unless its lobe is insignificant);
-                                     // nullptr: such lanes are marked in verify
+                                     // is not, and provisional_theta holds the step scaled back onto
+                                     // the bounds; nullptr: such lanes are marked in verify
+  float* provisional_theta[5] = {};  // UpdateBatches (with provisional): [k][vertex]
   float* scratch = nullptr;          // ScratchFloats(num_photos) floats, one batch's decoded samples
 };
 

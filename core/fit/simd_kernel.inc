@@ -846,8 +846,9 @@ void FitBatch(const KernelArgs& a, std::size_t batch) {
 // the new photos' normal equations at theta_lin (diffuse lanes: the albedo's IRLS
 // step, ks staying 0, unless a new photo brings their first specular sample); the
 // rest are marked in a.verify (with a.provisional, a full lane whose step goes past
-// the bounds is updated but for its theta, and marked there instead). Status bits:
-// 1 converged, 2 full (warm) state, 4 a linearisation is held.
+// the bounds is updated but for its theta, its step scaled back onto them written to
+// a.provisional_theta, and marked there instead). Status bits: 1 converged, 2 full
+// (warm) state, 4 a linearisation is held.
 template <int kLoss>
 void UpdateBatch(const KernelArgs& a, std::size_t batch) {
   const std::size_t v0 = batch * W;
@@ -914,10 +915,22 @@ void UpdateBatch(const KernelArgs& a, std::size_t batch) {
     // Past the bounds, where the caller takes it, a full lane is updated provisionally:
     // its sums and linearisation take the photo, its state stays (the warm start of
     // the verified fits: a step scaled back onto the bounds can leave ks stranded near
-    // 0, where LM neither moves it nor restarts the lobe).
+    // 0, where LM neither moves it nor restarts the lobe), and the step scaled back
+    // onto the bounds, direction kept, goes to provisional_theta (a point between two
+    // feasible ones, so feasible).
     prov[l] = a.provisional && elig[l] && ok && !diffuse[l] && !within ? 1 : 0;
-    if (a.provisional) a.provisional[v0 + l] = static_cast<uint8_t>(prov[l]);
     upd[l] = elig[l] & ok & (within | prov[l]);
+    if (!a.provisional) continue;
+    a.provisional[v0 + l] = static_cast<uint8_t>(prov[l]);
+    float share = 1.f;
+    for (int k = 0; k < 5; ++k) {
+      const float d = Abs(cand.t[k][l] - th_lin.t[k][l]), bound = k < 4 ? a.lin_max_step : a.lin_max_log_shininess_step;
+      share = d > bound ? Min(share, bound / d) : share;
+    }
+    for (int k = 0; k < 5; ++k) {
+      const float scaled = th_lin.t[k][l] + share * (cand.t[k][l] - th_lin.t[k][l]);
+      a.provisional_theta[k][v0 + l] = prov[l] ? scaled : a.provisional_theta[k][v0 + l];
+    }
   }
   // Written with selects (no per-lane branches): the updated lanes take the new values.
   const FinishArrays& f = *a.finish;

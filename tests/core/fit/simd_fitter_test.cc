@@ -696,13 +696,13 @@ TEST(SimdFitter, LinearisedStepsPastTheBoundsAreVerified) {
   EXPECT_THROW(bad.Check(), InputError);
 }
 
-// The default past the bounds (PastBoundsStep::kProvisionalUnlessSignificant): a
-// specular vertex whose step goes past them is verified where its lobe is significant
-// (the state's ks against the new sigma); elsewhere it is updated provisionally: its
-// state (the background refit's warm start) stays bit for bit, its model is the diffuse
-// one re-solved on the linearisation (ks 0, the shininess at its bound), not converged,
-// and its linearisation now covers the photo, as for a step within the bounds.
-TEST(SimdFitter, LinearisedStepsPastTheBoundsWithAnInsignificantLobeAreProvisional) {
+// The default past the bounds (PastBoundsStep::kProvisional): a specular vertex whose
+// step goes past them is not verified: its model is the step scaled back onto the
+// bounds (or, where the lobe is then insignificant, the diffuse albedo re-solved on the
+// linearisation: ks 0, the shininess at its bound), not converged; its state (the
+// background refit's warm start) stays bit for bit; its linearisation now covers the
+// photo, as for a step within the bounds.
+TEST(SimdFitter, LinearisedStepsPastTheBoundsAreProvisional) {
   LinearisedCase c;
   const int fit = 6;
   const int n = c.s.geometry.NumVertices();
@@ -712,36 +712,41 @@ TEST(SimdFitter, LinearisedStepsPastTheBoundsWithAnInsignificantLobeAreProvision
   for (int v = 0; v < n; ++v) prov.State(v, &theta_before[5 * v], &cost_before[v]);
   for (SimdFitter* f : {&prov, &ver}) f->AddPhotos(c.First(fit + 1), fit);
   const std::vector<uint8_t> touched = c.Touched(fit);
-  c.lo.max_step = 1e-6;  // every step is past the bounds
-  c.lo.max_log_shininess_step = 1e-6;
+  c.lo.max_step = 0.005;  // most steps past the bounds
+  c.lo.max_log_shininess_step = 0.02;
   LinearisedUpdateOptions vo = c.lo;
   vo.past_bounds = PastBoundsStep::kVerify;
-  ASSERT_EQ(c.lo.past_bounds, PastBoundsStep::kProvisionalUnlessSignificant) << "the default";
+  ASSERT_EQ(c.lo.past_bounds, PastBoundsStep::kProvisional) << "the default";
   std::vector<uint8_t> verify, verify_ver;
   prov.UpdateLinearised(c.s.geometry, c.fo, c.lo, touched, &verify, &model);
   ver.UpdateLinearised(c.s.geometry, c.fo, vo, touched, &verify_ver, &model_ver);
-  int provisional = 0, significant = 0;
+  int lobe = 0, diffuse = 0;
   for (int v = 0; v < n; ++v) {
-    if (!touched[v] || verify[v]) continue;
-    ASSERT_EQ(verify_ver[v], 1) << "vertex " << v << ": every step is past the bounds";
+    if (verify[v]) ASSERT_EQ(verify_ver[v], 1) << "vertex " << v;
+    if (!touched[v] || verify[v] || !verify_ver[v]) continue;  // (within the bounds, or verified)
     float t[5], cost;
     prov.State(v, t, &cost);
     for (int k = 0; k < 5; ++k) ASSERT_EQ(t[k], theta_before[5 * v + k]) << "vertex " << v;
-    EXPECT_EQ(model[v].params.ks, 0.0) << "vertex " << v;
-    EXPECT_EQ(model[v].params.shininess, kMinShininess) << "vertex " << v;
     EXPECT_FALSE(model[v].converged) << "vertex " << v;
-    ++provisional;
+    if (model[v].params.ks == 0) {
+      EXPECT_EQ(model[v].params.shininess, kMinShininess) << "vertex " << v;
+      ++diffuse;
+      continue;
+    }
+    // On the bounds around theta_lin (the state before), one parameter at its bound.
+    const RobustTheta r = RobustParamsFromPhong(model[v].params);
+    double reach = 0;
+    for (int k = 0; k < 5; ++k) {
+      const double bound = k < 4 ? c.lo.max_step : c.lo.max_log_shininess_step;
+      const double d = std::abs(r[k] - theta_before[5 * v + k]);
+      EXPECT_LE(d, bound * (1 + 1e-4) + 1e-6) << "vertex " << v << " parameter " << k;
+      reach = std::max(reach, d / bound);
+    }
+    EXPECT_GT(reach, 1 - 1e-3) << "vertex " << v;
+    ++lobe;
   }
-  for (int v = 0; v < n; ++v) {
-    if (!touched[v] || !verify[v]) continue;
-    // Verified: diffuse vertices past the bounds or with their first specular sample, and
-    // specular ones whose (unchanged) ks stands clear of the new sigma.
-    float t[5], cost;
-    prov.State(v, t, &cost);
-    significant += t[3] > 0 ? 1 : 0;
-  }
-  EXPECT_GE(provisional, 20) << "the case must have vertices with an insignificant lobe";
-  EXPECT_GE(significant, 20) << "and vertices with a significant one";
+  EXPECT_GE(lobe, 20) << "the case must have provisional vertices with a significant lobe";
+  EXPECT_GE(diffuse, 10) << "and with an insignificant one";
   // A second photo: the provisional vertices' linearisations took the first (covered
   // moved on), so they absorb one more photo each.
   for (SimdFitter* f : {&prov, &ver}) f->AddPhotos(c.First(fit + 2), fit + 1);
@@ -749,8 +754,12 @@ TEST(SimdFitter, LinearisedStepsPastTheBoundsWithAnInsignificantLobeAreProvision
   c.lo.max_log_shininess_step = 5.0;
   std::vector<uint8_t> verify2;
   prov.UpdateLinearised(c.s.geometry, c.fo, c.lo, c.Touched(fit + 1), &verify2, &model);
-  int still = 0;
-  for (int v = 0; v < n; ++v) still += touched[v] && !verify[v] && c.Touched(fit + 1)[v] && !verify2[v] ? 1 : 0;
+  int provisional = 0, still = 0;
+  for (int v = 0; v < n; ++v) {
+    if (!touched[v] || verify[v] || !verify_ver[v] || !c.Touched(fit + 1)[v]) continue;
+    ++provisional;
+    still += verify2[v] ? 0 : 1;
+  }
   EXPECT_GT(still, provisional / 2) << "provisional vertices keep their linearisation";
 }
 
