@@ -6,6 +6,7 @@
 
 #include "core/util/error.h"
 #include "server/cli/commands.h"
+#include "server/cli/process.h"
 #include "server/cli/rti_commands.h"
 
 namespace {
@@ -74,6 +75,7 @@ const char* kUsage = R"(usage: glint COMMAND [options]
 }  // namespace
 
 int main(int argc, char** argv) {
+  glint::cli::KeepFreedMemoryForReuse();  // (a refusal leaves glibc's defaults: only slower)
   using Command = int (*)(const std::vector<std::string>&, std::ostream&, std::ostream&);
   const std::map<std::string, Command> commands = {
       {"simulate", &glint::cli::RunSimulate}, {"fit", &glint::cli::RunFit},

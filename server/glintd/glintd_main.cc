@@ -8,11 +8,13 @@
 #include <vector>
 
 #include "core/util/error.h"
+#include "server/cli/process.h"
 #include "server/glintd/options.h"
 #include "server/glintd/server.h"
 
 
 int main(int argc, char** argv) {
+  glint::cli::KeepFreedMemoryForReuse();  // (a refusal leaves glibc's defaults: only slower)
   using namespace glint::glintd;
   std::vector<std::string> args(argv + 1, argv + argc);
   GlintdOptions options;

@@ -1,5 +1,6 @@
 # Tests of server/cli: the flag parser, and the subcommands end to end on a simulated capture.
 glint_add_test(args_test SRCS args_test.cc DEPS glint_cli)
+glint_add_test(process_test SRCS process_test.cc DEPS glint_cli)
 glint_add_test(commands_test SRCS commands_test.cc DEPS glint_cli glint_proto glint_fit glint_eval glint_sim)
 glint_add_test(svg_plot_test SRCS svg_plot_test.cc DEPS glint_cli)
 glint_add_test(bench_test SRCS bench_test.cc DEPS glint_cli)
