@@ -20,6 +20,7 @@ benches=(
   "throughput-sizes|glint bench --vertices 10000,100000,1000000 --photos 16,64,256 --backends cpu-simd,gl --cycles 2"
   "latency|glint bench-latency --backend cpu-simd --photos 64 --planner both --steps 1"
   "latency-verified|glint bench-latency --backend cpu-simd --photos 64 --planner uncertainty --steps 1 --incremental verified"
+  "latency-past-bounds-verify|glint bench-latency --backend cpu-simd --photos 64 --planner uncertainty --steps 1 --past-bounds verify"
   "latency-back-to-back|glint bench-latency --backend cpu-simd --photos 64 --planner uncertainty --steps 1 --background none"
   "ceres|glint bench-ceres"
   "accuracy|glint bench-accuracy --out docs"

@@ -30,11 +30,19 @@ double Percentile(std::vector<double> v, double q) {
   return v[i];
 }
 
+// The foreground model after a photo against the converged one after the background
+// refit, over sampled touched vertices: the largest albedo channel's difference
+// (absolute and in the converged sigmas), the ks difference, coverage classes differing.
+struct ModelGap {
+  std::vector<double> albedo, albedo_sigmas, ks;
+  long coverage_differs = 0;
+};
+
 }  // namespace
 
 int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   Args args(argv, {"resolution", "photos", "image", "planner", "backend", "candidates", "planner-evaluation", "steps",
-                   "refine", "incremental", "background"},
+                   "refine", "incremental", "background", "past-bounds"},
             {"per-photo"});
   const int res = args.GetInt("resolution", 500);  // relief vertices per side: 500 -> 250k
   const int photos = args.GetInt("photos", 64);
@@ -77,6 +85,10 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
   GLINT_CHECK_INPUT(incremental == "linearised" || incremental == "verified",
                     "--incremental must be linearised or verified (got '" << incremental << "')");
   fo.incremental = incremental == "verified" ? IncrementalUpdate::kVerified : IncrementalUpdate::kLinearised;
+  const std::string past_bounds = args.Get("past-bounds", "provisional");
+  GLINT_CHECK_INPUT(past_bounds == "provisional" || past_bounds == "verify",
+                    "--past-bounds must be provisional or verify (got '" << past_bounds << "')");
+  fo.linearised.past_bounds = past_bounds == "verify" ? PastBoundsStep::kVerify : PastBoundsStep::kProvisional;
   // Between photos (while the lamp moves), as glintd's LiveFit: the background refit of
   // every vertex not converged, untimed. "none": photos back to back.
   const std::string background = args.Get("background", "converge");
@@ -90,6 +102,7 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
   PlannerOptions po;
   po.num_candidates = args.GetInt("candidates", po.num_candidates);
   std::vector<double> linearised_share, t_background;
+  ModelGap gap_early, gap_late;  // photos 1-8, 9 on
   std::vector<double> t_sample, t_fit, t_cov, t_bins, t_unc, t_total_bins, t_total_unc, t_own, refined_share;
   // Planner evaluations timed: the incremental one (the default everywhere), the
   // reference (the direct evaluation the planner had before), or both on the same photos.
@@ -163,9 +176,28 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
     t_total_bins.push_back(Seconds(t0, t3) + bins);
     if (unc > 0) t_total_unc.push_back(Seconds(t0, t3) + unc);
     if (background == "converge" && i + 1 < photos) {
+      // What the foreground model costs in accuracy: against the converged model after
+      // the background refit, on every 8th vertex the photo touched (untimed).
+      const std::vector<VertexModel> foreground = fitter.Model();
+      const std::vector<uint8_t> touched = refined;  // (the refit below replaces LastRefined)
       const auto b0 = std::chrono::steady_clock::now();
       fitter.Refine(fo.fit.max_cycles, RefineScope::kUnconverged);
       t_background.push_back(Seconds(b0, std::chrono::steady_clock::now()));
+      ModelGap& gap = i < 8 ? gap_early : gap_late;
+      for (std::size_t v = 0; v < touched.size(); v += 8) {
+        const VertexModel &f = foreground[v], &c = fitter.Model()[v];
+        if (!touched[v] || !c.converged || c.num_usable == 0) continue;
+        double da = 0, ds = 0;
+        for (int k = 0; k < 3; ++k) {
+          const double d = std::abs(f.params.Albedo()[k] - c.params.Albedo()[k]);
+          da = std::max(da, d);
+          ds = std::max(ds, d / std::max(c.albedo_sigma[k], 1e-9));
+        }
+        gap.albedo.push_back(da);
+        gap.albedo_sigmas.push_back(ds);
+        gap.ks.push_back(std::abs(f.params.ks - c.params.ks));
+        gap.coverage_differs += f.coverage != c.coverage;
+      }
     }
     err << "\rphoto " << (i + 1) << "/" << photos << std::flush;
   }
@@ -220,6 +252,18 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
                     1e3 * Percentile(rest, 0.95), 1e3 * Percentile(fit_rest, 0.5), 1e3 * Percentile(fit_rest, 0.95));
       out << buf;
     }
+  }
+  for (const bool early : {true, false}) {
+    const ModelGap& g = early ? gap_early : gap_late;
+    if (g.albedo.empty()) continue;
+    std::snprintf(buf, sizeof buf,
+                  "foreground model against the converged one after the background refit, photos %s (every 8th touched "
+                  "vertex, %zu): albedo |d| median %.4f, p95 %.4f (in sigmas %.2f, %.2f); ks |d| median %.4f, p95 %.4f; "
+                  "coverage class differs on %.1f%%\n",
+                  early ? "1-8" : "9 on", g.albedo.size(), Percentile(g.albedo, 0.5), Percentile(g.albedo, 0.95),
+                  Percentile(g.albedo_sigmas, 0.5), Percentile(g.albedo_sigmas, 0.95), Percentile(g.ks, 0.5),
+                  Percentile(g.ks, 0.95), 100.0 * g.coverage_differs / g.albedo.size());
+    out << buf;
   }
   if (args.Has("per-photo")) {
     out << "\n| photo | sample ms | refine ms | coverage ms | planner ms | total ms | refitted | linearised |\n"

@@ -41,7 +41,10 @@ const char* kUsage = R"(usage: glint COMMAND [options]
       fit throughput per optimisation cycle, CPU and GL, beside the memory bandwidth
   bench-latency [--resolution 500] [--photos 64] [--image 640] [--planner both|bins|uncertainty]
       [--backend cpu|cpu-simd|gl|auto] [--candidates 160] [--planner-evaluation incremental|reference|both]
-      photo-to-suggestion latency on a relief of resolution^2 vertices (500: 250k)
+      [--steps 1] [--refine touched|all] [--incremental linearised|verified] [--past-bounds provisional|verify]
+      [--background converge|none] [--per-photo]
+      photo-to-suggestion latency on a relief of resolution^2 vertices (500: 250k), and the foreground
+      model's distance to the converged one
   bench-memory [--vertices 1000000] [--photos 256] [--ram-budget-mb 1024] [--chunk-mb 64] [--spill-dir DIR]
       [--cycles 2] [--backends cpu-simd,gl] [--spilled-only] [--no-refine]
       bytes/sample, peak RSS and throughput per cycle: sample store in RAM against spilled past the budget
