@@ -95,7 +95,8 @@ struct KernelArgs {
   const LinearisedArrays* lin = nullptr;  // set: fits keep each refitted lane's linearisation (fused
                                           // cycle only); UpdateBatches reads and updates it
   int lin_max_photos = 8;            // UpdateBatches: at most this many photos absorbed per linearisation
-  float lin_max_step = 0.02f;        // UpdateBatches: larger albedo or ks steps from theta_lin are verified
+  float lin_max_step = 0.02f;        // UpdateBatches: larger albedo or ks steps from theta_lin are past the
+                                     // bounds (verified, or provisional below)
   float lin_max_log_shininess_step = 0.1f;  // UpdateBatches: the same for ln alpha
   uint8_t* verify = nullptr;         // UpdateBatches: [vertex] 1 where a lane of refine needs a verified fit
   uint8_t* provisional = nullptr;    // UpdateBatches: [vertex] 1 where a full lane's step went past the
