@@ -920,16 +920,18 @@ void UpdateBatch(const KernelArgs& a, std::size_t batch) {
     // feasible ones, so feasible).
     prov[l] = a.provisional && elig[l] && ok && !diffuse[l] && !within ? 1 : 0;
     upd[l] = elig[l] & ok & (within | prov[l]);
-    if (!a.provisional) continue;
-    a.provisional[v0 + l] = static_cast<uint8_t>(prov[l]);
-    float share = 1.f;
-    for (int k = 0; k < 5; ++k) {
-      const float d = Abs(cand.t[k][l] - th_lin.t[k][l]), bound = k < 4 ? a.lin_max_step : a.lin_max_log_shininess_step;
-      share = d > bound ? Min(share, bound / d) : share;
-    }
-    for (int k = 0; k < 5; ++k) {
-      const float scaled = th_lin.t[k][l] + share * (cand.t[k][l] - th_lin.t[k][l]);
-      a.provisional_theta[k][v0 + l] = prov[l] ? scaled : a.provisional_theta[k][v0 + l];
+  }
+  // (Most batches have none: the steady state reads and writes nothing more.)
+  if (Any(prov)) {
+    for (int l = 0; l < W; ++l) {
+      a.provisional[v0 + l] = static_cast<uint8_t>(prov[l]);
+      if (!prov[l]) continue;
+      float share = 1.f;
+      for (int k = 0; k < 5; ++k) {
+        const float d = Abs(cand.t[k][l] - th_lin.t[k][l]), bound = k < 4 ? a.lin_max_step : a.lin_max_log_shininess_step;
+        share = d > bound ? Min(share, bound / d) : share;
+      }
+      for (int k = 0; k < 5; ++k) a.provisional_theta[k][v0 + l] = th_lin.t[k][l] + share * (cand.t[k][l] - th_lin.t[k][l]);
     }
   }
   // Written with selects (no per-lane branches): the updated lanes take the new values.
