@@ -71,8 +71,15 @@ namespace {
 
 using Variances = Eigen::Matrix<double, 5, 1>;
 
-// The eigen path: sum_j v_kj^2 / lambda_j over the eigenvalues above 1e-10 * the
-// largest; infinite where an eigenvector below that cut has weight in parameter k.
+// The eigen path's cut: eigenvalues at or below kEigenCut * the largest are null.
+constexpr double kEigenCut = 1e-10;
+// The fast paths' margin on each side of the cut: they decide only where their bounds
+// put every eigenvalue at least this factor clear of it (the bounds are exact up to
+// rounding many orders of magnitude below this), and leave the rest to the eigen path.
+constexpr double kCutMargin = 2;
+
+// The eigen path: sum_j v_kj^2 / lambda_j over the eigenvalues above the cut;
+// infinite where an eigenvector below the cut has weight in parameter k.
 Variances EigenVariances(const Eigen::Matrix<double, 5, 5>& h) {
   Variances var = Variances::Zero();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 5, 5>> es(h);
@@ -82,29 +89,37 @@ Variances EigenVariances(const Eigen::Matrix<double, 5, 5>& h) {
   for (int j = 0; j < 5; ++j) {
     for (int k = 0; k < 5; ++k) {
       const double c2 = vec(k, j) * vec(k, j);
-      if (ev[j] > 1e-10 * emax && ev[j] > 1e-300) var[k] += c2 / ev[j];
+      if (ev[j] > kEigenCut * emax && ev[j] > 1e-300) var[k] += c2 / ev[j];
       else if (c2 > 1e-8) var[k] = std::numeric_limits<double>::infinity();
     }
   }
   return var;
 }
 
-// The Cholesky path's cut: every eigenvalue provably above 1e-10 * the largest, as
-// lambda_min >= 1 / trace(h^-1) and lambda_max <= trace(h) (a factor 10 of margin).
-bool CholeskyConditioned(double tr, double tr_inv, double min_diag) {
-  return std::isfinite(tr_inv) && min_diag > 0 && 1.0 / tr_inv > 1e-9 * tr;
+// The Cholesky path's cut: every eigenvalue provably above the cut, as
+// lambda_min >= 1 / trace(h^-1) and lambda_max <= lmax, the smaller of trace(h) and
+// the largest absolute row sum (Gershgorin; both bound a positive definite h's).
+bool CholeskyConditioned(double lmax, double tr_inv, double min_diag) {
+  return std::isfinite(tr_inv) && min_diag > 0 && 1.0 / tr_inv > kCutMargin * kEigenCut * lmax;
 }
 
 // (r^-1)_ii of the leading N x N block of r by a Cholesky r = L L^T written out, then
-// (r^-1)_ii = sum_j (L^-1)_ji^2; with the traces of r and r^-1 and the smallest
-// (r^-1)_ii. False where r is not positive definite. ParameterVariancesBatch below
-// runs the same operations in the same order, lane by lane.
+// (r^-1)_ii = sum_j (L^-1)_ji^2; with the bound lmax of CholeskyConditioned, the
+// trace of r^-1 and the smallest (r^-1)_ii. False where r is not positive definite.
+// ParameterVariancesBatch below runs the same operations in the same order, lane by
+// lane.
 template <int N>
-bool CholeskyInverseDiagonal(const double (&r)[5][5], double (&inv)[5], double* tr, double* tr_inv, double* min_diag) {
+bool CholeskyInverseDiagonal(const double (&r)[5][5], double (&inv)[5], double* lmax, double* tr_inv,
+                             double* min_diag) {
   double l[N][N] = {}, rl[N];  // rl: 1 / L_jj
-  *tr = 0;
+  double tr = 0, row_max = 0;
+  for (int i = 0; i < N; ++i) {
+    double row = 0;
+    for (int j = 0; j < N; ++j) row += std::abs(r[i][j]);
+    row_max = std::max(row_max, row);
+  }
   for (int j = 0; j < N; ++j) {
-    *tr += r[j][j];
+    tr += r[j][j];
     double d = r[j][j];
     for (int k = 0; k < j; ++k) d -= l[j][k] * l[j][k];
     if (!(d > 0)) return false;
@@ -133,31 +148,33 @@ bool CholeskyInverseDiagonal(const double (&r)[5][5], double (&inv)[5], double* 
     *tr_inv += inv[i];
     *min_diag = std::min(*min_diag, inv[i]);
   }
+  *lmax = std::min(tr, row_max);
   return true;
 }
 
 // CholeskyInverseDiagonal<n> (the size unrolled) and the Cholesky path's cut: false
 // where r is not positive definite or not provably conditioned.
 bool ConditionedInverseDiagonal(const double (&r)[5][5], int n, double (&inv)[5]) {
-  double tr = 0, tr_inv = 0, min_diag = 0;
+  double lmax = 0, tr_inv = 0, min_diag = 0;
   bool pd = false;
   switch (n) {
-    case 5: pd = CholeskyInverseDiagonal<5>(r, inv, &tr, &tr_inv, &min_diag); break;
-    case 4: pd = CholeskyInverseDiagonal<4>(r, inv, &tr, &tr_inv, &min_diag); break;
-    case 3: pd = CholeskyInverseDiagonal<3>(r, inv, &tr, &tr_inv, &min_diag); break;
-    case 2: pd = CholeskyInverseDiagonal<2>(r, inv, &tr, &tr_inv, &min_diag); break;
-    case 1: pd = CholeskyInverseDiagonal<1>(r, inv, &tr, &tr_inv, &min_diag); break;
+    case 5: pd = CholeskyInverseDiagonal<5>(r, inv, &lmax, &tr_inv, &min_diag); break;
+    case 4: pd = CholeskyInverseDiagonal<4>(r, inv, &lmax, &tr_inv, &min_diag); break;
+    case 3: pd = CholeskyInverseDiagonal<3>(r, inv, &lmax, &tr_inv, &min_diag); break;
+    case 2: pd = CholeskyInverseDiagonal<2>(r, inv, &lmax, &tr_inv, &min_diag); break;
+    case 1: pd = CholeskyInverseDiagonal<1>(r, inv, &lmax, &tr_inv, &min_diag); break;
     default: break;
   }
-  return pd && CholeskyConditioned(tr, tr_inv, min_diag);
+  return pd && CholeskyConditioned(lmax, tr_inv, min_diag);
 }
 
 // The eigen path's values without the eigen-decomposition where the n x n matrix r
 // (no zero diagonal) is singular with a clean gap, as a vertex with too few photos for
 // its lobe is: a pivoted Cholesky finds the rank and the null space Z (orthonormal),
-// which must be provably null at the eigen path's cut (Z^T r Z, with the interlacing
-// bound, below 1e-11 * the largest diagonal) while r + s Z Z^T is conditioned
-// (its smallest eigenvalue bounds r's next one from below). Then the pseudo-inverse
+// which must be provably null at the eigen path's cut (Z^T r Z's largest eigenvalue,
+// which bounds r's m-th smallest from above, below the cut * the largest diagonal with
+// the margin) while r + s Z Z^T is conditioned (its smallest eigenvalue bounds r's
+// next one from below). Then the pseudo-inverse
 // diagonal is (r + s Z Z^T)^-1 - diag(Z Z^T) / s, and infinite where Z has weight.
 // Nothing where that cannot be shown: the eigen path decides.
 std::optional<Variances> NullSpaceVariances(const double (&r)[5][5], int n) {
@@ -174,7 +191,7 @@ std::optional<Variances> NullSpaceVariances(const double (&r)[5][5], int n) {
     int p = k;
     for (int i = k + 1; i < n; ++i)
       if (a[i][i] > a[p][p]) p = i;
-    if (!(a[p][p] > 1e-10 * maxd)) break;
+    if (!(a[p][p] > kEigenCut * maxd)) break;
     if (p != k) {
       std::swap(perm[k], perm[p]);
       for (int j = 0; j < n; ++j) std::swap(a[k][j], a[p][j]);
@@ -210,8 +227,9 @@ std::optional<Variances> NullSpaceVariances(const double (&r)[5][5], int n) {
     if (!(norm > 0) || !std::isfinite(norm)) return std::nullopt;
     for (int i = 0; i < n; ++i) z[t][i] /= norm;
   }
-  // Null at the cut: every eigenvalue of Z^T r Z (Gershgorin rows) below 1e-11 * maxd
-  // (<= 1e-11 * r's largest eigenvalue), so r has m eigenvalues at least that small.
+  // Null at the cut: every eigenvalue of Z^T r Z (Gershgorin discs: the diagonal plus
+  // the row's other absolute values) at most the cut / the margin * maxd (maxd <= r's
+  // largest eigenvalue), so r has m eigenvalues at least that small (Courant-Fischer).
   double rz[5][5];
   for (int t = 0; t < m; ++t)
     for (int i = 0; i < n; ++i) {
@@ -219,13 +237,13 @@ std::optional<Variances> NullSpaceVariances(const double (&r)[5][5], int n) {
       for (int j = 0; j < n; ++j) rz[t][i] += r[i][j] * z[t][j];
     }
   for (int t = 0; t < m; ++t) {
-    double row = 0;
+    double disc = 0;
     for (int u = 0; u < m; ++u) {
       double g = 0;
       for (int i = 0; i < n; ++i) g += z[u][i] * rz[t][i];
-      row += std::abs(g);
+      disc += u == t ? g : std::abs(g);
     }
-    if (!(row <= 1e-11 * maxd)) return std::nullopt;
+    if (!(disc <= kEigenCut / kCutMargin * maxd)) return std::nullopt;
   }
   double mr[5][5], proj[5] = {};
   for (int i = 0; i < n; ++i)
@@ -236,7 +254,9 @@ std::optional<Variances> NullSpaceVariances(const double (&r)[5][5], int n) {
       if (i == j) proj[i] = zz;
     }
   double inv[5] = {};
-  // The rest clear of the cut: lambda_{m+1}(r) >= lambda_min(r + s Z Z^T) > 1e-9 tr.
+  // The rest clear of the cut: lambda_{m+1}(r) >= lambda_min(r + s Z Z^T) (Weyl, a rank-m
+  // positive shift), which CholeskyConditioned puts above the cut * the margin *
+  // lambda_max(r + s Z Z^T) >= lambda_max(r).
   if (!ConditionedInverseDiagonal(mr, n, inv)) return std::nullopt;
   Variances var = Variances::Zero();
   for (int i = 0; i < n; ++i)
@@ -246,7 +266,9 @@ std::optional<Variances> NullSpaceVariances(const double (&r)[5][5], int n) {
 
 }  // namespace
 
-Eigen::Matrix<double, 5, 1> ParameterVariances(const Eigen::Matrix<double, 5, 5>& h, bool cholesky_when_conditioned) {
+Eigen::Matrix<double, 5, 1> ParameterVariances(const Eigen::Matrix<double, 5, 5>& h, bool cholesky_when_conditioned,
+                                               VariancePath* path) {
+  VariancePath taken = VariancePath::kEigen;
   if (cholesky_when_conditioned) {
     // Parameters whose row of h is exactly 0 (no sample moves them) span an exact null
     // eigenspace: infinite variance. The rest: (h^-1)_kk by Cholesky where that is
@@ -262,15 +284,19 @@ Eigen::Matrix<double, 5, 1> ParameterVariances(const Eigen::Matrix<double, 5, 5>
     if (ConditionedInverseDiagonal(r, n, inv)) {
       reduced = Variances::Zero();
       for (int i = 0; i < n; ++i) (*reduced)[i] = inv[i];
+      taken = VariancePath::kCholesky;
     } else if (n > 1) {
       reduced = NullSpaceVariances(r, n);
+      taken = VariancePath::kNullSpace;
     }
     if (reduced) {
+      if (path) *path = taken;
       Variances var = Variances::Constant(std::numeric_limits<double>::infinity());
       for (int i = 0; i < n; ++i) var[idx[i]] = (*reduced)[i];
       return var;
     }
   }
+  if (path) *path = VariancePath::kEigen;
   return EigenVariances(h);
 }
 
@@ -278,21 +304,37 @@ void ParameterVariancesBatch(const Eigen::Matrix<double, 5, 5>* h, int count, Ei
   constexpr int kB = 8;  // lanes: the innermost loops below run over them
   for (int b0 = 0; b0 < count; b0 += kB) {
     const int nb = std::min(kB, count - b0);
-    // Lanes with no zero diagonal take the interleaved 5 x 5 Cholesky (the others, and
-    // unused lanes, run on the identity and are finished one by one).
+    // Every lane takes the interleaved 5 x 5 Cholesky of its h with the rows and columns
+    // of a zero diagonal (parameters no sample moves, which ParameterVariances leaves
+    // out) replaced by the identity's: the same steps on the other entries, as the
+    // identity's contribute exact zeros to them (block diagonal), so the same values.
+    // The bounds (traces, row sums, smallest diagonal) are over the other entries only.
+    // Unused lanes run on the identity; lanes that fail are finished one by one.
     double r[5][5][kB], l[5][5][kB] = {}, rl[5][kB], li[5][5][kB] = {};
-    double tr[kB] = {}, tr_inv[kB] = {}, min_diag[kB], inv[5][kB];
-    bool full[kB], pd[kB];
+    double tr[kB] = {}, row_max[kB] = {}, tr_inv[kB] = {}, min_diag[kB], inv[5][kB];
+    bool moved[5][kB], full[kB], pd[kB];
     for (int b = 0; b < kB; ++b) {
-      full[b] = b < nb && (h[b0 + b].diagonal().array() != 0).all();
-      pd[b] = full[b];
+      full[b] = b < nb;
+      pd[b] = false;
+      for (int i = 0; i < 5; ++i) {
+        moved[i][b] = b < nb && h[b0 + b](i, i) != 0;
+        full[b] = full[b] && moved[i][b];
+        pd[b] = pd[b] || moved[i][b];
+      }
       for (int i = 0; i < 5; ++i)
-        for (int j = 0; j < 5; ++j) r[i][j][b] = full[b] ? h[b0 + b](i, j) : (i == j ? 1.0 : 0.0);
+        for (int j = 0; j < 5; ++j)
+          r[i][j][b] = moved[i][b] && moved[j][b] ? h[b0 + b](i, j) : (i == j ? 1.0 : 0.0);
+    }
+    for (int i = 0; i < 5; ++i) {
+      double row[kB] = {};
+      for (int j = 0; j < 5; ++j)
+        for (int b = 0; b < kB; ++b) row[b] += std::abs(r[i][j][b]);
+      for (int b = 0; b < kB; ++b) row_max[b] = moved[i][b] ? std::max(row_max[b], row[b]) : row_max[b];
     }
     for (int j = 0; j < 5; ++j) {
       double d[kB];
       for (int b = 0; b < kB; ++b) {
-        tr[b] += r[j][j][b];
+        tr[b] += moved[j][b] ? r[j][j][b] : 0.0;
         d[b] = r[j][j][b];
       }
       for (int k = 0; k < j; ++k)
@@ -337,16 +379,16 @@ void ParameterVariancesBatch(const Eigen::Matrix<double, 5, 5>* h, int count, Ei
       for (int j = i; j < 5; ++j)
         for (int b = 0; b < kB; ++b) inv[i][b] += li[j][i][b] * li[j][i][b];
       for (int b = 0; b < kB; ++b) {
-        tr_inv[b] += inv[i][b];
-        min_diag[b] = std::min(min_diag[b], inv[i][b]);
+        tr_inv[b] += moved[i][b] ? inv[i][b] : 0.0;
+        min_diag[b] = moved[i][b] ? std::min(min_diag[b], inv[i][b]) : min_diag[b];
       }
     }
     for (int b = 0; b < nb; ++b) {
-      if (pd[b] && CholeskyConditioned(tr[b], tr_inv[b], min_diag[b])) {
-        for (int i = 0; i < 5; ++i) var[b0 + b][i] = inv[i][b];
+      if (pd[b] && CholeskyConditioned(std::min(tr[b], row_max[b]), tr_inv[b], min_diag[b])) {
+        for (int i = 0; i < 5; ++i) var[b0 + b][i] = moved[i][b] ? inv[i][b] : std::numeric_limits<double>::infinity();
       } else {
-        // A full lane failed the same Cholesky ParameterVariances would run: its next
-        // steps.
+        // The lane failed the same Cholesky ParameterVariances would run: its next steps
+        // (a full one's here, as r is h).
         std::optional<Variances> null_space;
         if (full[b]) {
           double rb[5][5];

@@ -92,13 +92,17 @@ double RobustNoiseVariance(const FitOptions& options, int num_residuals, double 
 // and sigma2 (kd_sigma picks m->params' largest albedo channel). With
 // `cholesky_when_conditioned`, (h^-1)_kk by Cholesky where every eigenvalue provably
 // passes the eigen path's cut, and the pseudo-inverse's diagonal from the null space
-// of a pivoted Cholesky where a clean gap provably splits them at the cut (the same
-// values up to rounding, 10x and 2.5x cheaper);
+// of a pivoted Cholesky where the rest provably pass it while the null space is
+// provably below it (the same values up to rounding, 10x and 2.5x cheaper; each
+// decides only where its bounds put every eigenvalue a factor 2 clear of the cut);
 void SetParameterSigmas(const Eigen::Matrix<double, 5, 5>& h, double sigma2, bool cholesky_when_conditioned,
                         VertexModel* m);
 // Its two steps: the variances (h^-1)_kk before the noise (infinite along a null
-// direction), then the capped sigmas from them and sigma2.
-Eigen::Matrix<double, 5, 1> ParameterVariances(const Eigen::Matrix<double, 5, 5>& h, bool cholesky_when_conditioned);
+// direction), then the capped sigmas from them and sigma2. *path (when given) says
+// which of the three paths gave the variances.
+enum class VariancePath { kCholesky, kNullSpace, kEigen };
+Eigen::Matrix<double, 5, 1> ParameterVariances(const Eigen::Matrix<double, 5, 5>& h, bool cholesky_when_conditioned,
+                                               VariancePath* path = nullptr);
 void SetParameterSigmasFromVariances(Eigen::Matrix<double, 5, 1> var, double sigma2, VertexModel* m);
 // ParameterVariances(h[i], true) for count vertices at once, the same values: the
 // Cholesky steps of eight interleaved, so that their square roots and divisions

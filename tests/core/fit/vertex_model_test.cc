@@ -285,7 +285,9 @@ TEST(ParameterVariances, FastPathsGiveTheEigenPathsValues) {
     for (int k = 0; k < 5; ++k) {
       SCOPED_TRACE(::testing::Message() << "case " << t << " rank " << rank << " zero row " << zero_row << " k " << k);
       ASSERT_EQ(std::isinf(fast[k]), std::isinf(eigen[k])) << fast[k] << " vs " << eigen[k];
-      if (!std::isinf(eigen[k])) EXPECT_NEAR(fast[k], eigen[k], 1e-7 * std::abs(eigen[k]));
+      if (!std::isinf(eigen[k])) {
+        EXPECT_NEAR(fast[k], eigen[k], 1e-7 * std::abs(eigen[k]));
+      }
     }
     if (lobe_null && zero_row < 0) {
       // One specular sample: ks and the shininess are not identifiable, the albedo is.
@@ -296,13 +298,77 @@ TEST(ParameterVariances, FastPathsGiveTheEigenPathsValues) {
   EXPECT_GT(singular, 300);
 }
 
+// Q diag(lambda) Q^T with Q's first column along (a, a, a, cos t, sin t) (a lobe
+// direction with a trace of albedo, as one specular sample leaves it) and the others
+// random, orthonormalised; lambda[0] is the small eigenvalue, the others in [0.2, 12].
+Eigen::Matrix<double, 5, 5> MatrixWithSmallEigenvalue(std::mt19937* rng, double small) {
+  std::normal_distribution<double> nd;
+  std::uniform_real_distribution<double> ud(0.2, 12.0);
+  Eigen::Matrix<double, 5, 5> q;
+  const double t = ud(*rng);
+  q.col(0) << 1e-10, 1e-10, 1e-10, std::cos(t), std::sin(t);
+  for (int c = 1; c < 5; ++c)
+    for (int r = 0; r < 5; ++r) q(r, c) = nd(*rng);
+  for (int c = 0; c < 5; ++c) {
+    for (int u = 0; u < c; ++u) q.col(c) -= q.col(u).dot(q.col(c)) * q.col(u);
+    q.col(c).normalize();
+  }
+  Eigen::Matrix<double, 5, 1> lambda;
+  lambda << small, ud(*rng), ud(*rng), ud(*rng), 12.0;
+  return q * lambda.asDiagonal() * q.transpose();
+}
+
+TEST(ParameterVariances, FastPathsDecideUpToAFactorTwoFromTheCut) {
+  // A small eigenvalue on either side of the eigen path's cut (1e-10 * the largest, 12):
+  // the fast paths decide wherever their bounds put it a factor 2 clear, which for these
+  // matrices is every case at least a factor 10 away, with the eigen path's values. The
+  // positive ones above the cut take the Cholesky, the rest the null space.
+  std::mt19937 rng(5);
+  const double cut = 1e-10 * 12.0;
+  for (const double ratio : {-1e3, -10.0, -1e-3, 0.0, 1e-3, 1e-2, 0.1, 0.5, 2.0, 10.0, 100.0, 1e4}) {
+    for (int t = 0; t < 20; ++t) {
+      SCOPED_TRACE(::testing::Message() << "small eigenvalue " << ratio << " * the cut, case " << t);
+      const Eigen::Matrix<double, 5, 5> h = MatrixWithSmallEigenvalue(&rng, ratio * cut);
+      VariancePath path;
+      const Eigen::Matrix<double, 5, 1> fast = ParameterVariances(h, true, &path), eigen = ParameterVariances(h, false);
+      if (std::abs(ratio) >= 10 || std::abs(ratio) <= 0.1) {
+        EXPECT_EQ(path, ratio >= 10 ? VariancePath::kCholesky : VariancePath::kNullSpace);
+      }
+      // Finite values agree to the rounding of h itself, relative eps * 12 / lambda
+      // along the small direction (1e-7 at 10x the cut).
+      const double tolerance = std::max(1e-7, 1e-15 * 12.0 / std::abs(ratio * cut));
+      for (int k = 0; k < 5; ++k) {
+        ASSERT_EQ(std::isinf(fast[k]), std::isinf(eigen[k])) << "k " << k << ": " << fast[k] << " vs " << eigen[k];
+        if (!std::isinf(eigen[k])) {
+          EXPECT_NEAR(fast[k], eigen[k], tolerance * std::abs(eigen[k])) << "k " << k;
+        }
+      }
+      // Below the cut the lobe is not identifiable, the albedo is.
+      if (ratio <= 0.1) {
+        EXPECT_TRUE(std::isinf(fast[3]) && std::isinf(fast[4]) && std::isfinite(fast[0]));
+      }
+    }
+  }
+}
+
 TEST(ParameterVariances, BatchIsTheOneByOneValueBitForBit) {
-  // Conditioned, singular, zero-row and scaled matrices mixed in one batch whose size
+  // Conditioned, singular, zero-row (one or two: a diffuse vertex's lobe) and scaled
+  // matrices, and ones with an eigenvalue near the cut, mixed in one batch whose size
   // is not a multiple of the interleaved lanes.
   std::mt19937 rng(11);
   std::vector<Eigen::Matrix<double, 5, 5>> h;
-  for (int t = 0; t < 37; ++t)
-    h.push_back(TestNormalMatrix(&rng, t % 4 == 0 ? 3 : 5, t % 5 == 0 ? 4 : -1, t % 7 == 0) * (t % 3 ? 1.0 : 1e4));
+  for (int t = 0; t < 61; ++t) {
+    if (t % 9 == 4) {
+      h.push_back(MatrixWithSmallEigenvalue(&rng, (t % 2 ? 1.0 : -1.0) * 1.2e-9 * (1 + t % 4)));
+      continue;
+    }
+    h.push_back(TestNormalMatrix(&rng, t % 4 == 0 ? 3 : 5, t % 5 == 0 ? t % 3 + 2 : -1, t % 7 == 0) *
+                (t % 3 ? 1.0 : 1e4));
+    if (t % 6 == 1) {
+      h.back().row(3).setZero();
+      h.back().col(3).setZero();
+    }
+  }
   h[5].setZero();
   std::vector<Eigen::Matrix<double, 5, 1>> batch(h.size());
   ParameterVariancesBatch(h.data(), static_cast<int>(h.size()), batch.data());
