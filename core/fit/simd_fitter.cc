@@ -594,17 +594,22 @@ void SimdFitter::UpdateLinearised(const VertexGeometry& geom, const FitOptions& 
   }
   const std::size_t scratch = simd::ScratchFloats(np);
   const std::size_t blocks_per_batch = static_cast<std::size_t>(lanes_ / simd::kSimdLanes);
-  // Each thread finishes the vertices of the batches it just updated (their sums are
-  // still in cache): from the sums, or marked for their samples (too few residuals).
+  // Each thread finishes the vertices of the batches it just updated, 256 vertices at a
+  // time (their sums and state are still in cache): from the sums, or marked for their
+  // samples (too few residuals).
   std::vector<uint8_t> needs(num_vertices_, 0);
+  const std::size_t finish_batches = std::max<std::size_t>(1, 256 / lanes_);
   ParallelFor(num_batches_ / blocks_per_batch, [&](std::size_t b, std::size_t e) {
     std::vector<float> buf(scratch);
     simd::KernelArgs local = a;
     local.scratch = buf.data();
-    update_kernel_(local, b, e);
     std::vector<int> mine;
-    FinishRange(geom, o, true, true, a.provisional, b * lanes_, std::min<std::size_t>(e * lanes_, num_vertices_),
-                refine.data(), padded_verify.data(), model, &mine);
+    for (std::size_t s = b; s < e; s += finish_batches) {
+      const std::size_t s_end = std::min(e, s + finish_batches);
+      update_kernel_(local, s, s_end);
+      FinishRange(geom, o, true, true, a.provisional, s * lanes_, std::min<std::size_t>(s_end * lanes_, num_vertices_),
+                  refine.data(), padded_verify.data(), model, &mine);
+    }
     for (const int v : mine) needs[v] = 1;
   }, 256 / lanes_);
   std::copy(padded_verify.begin(), padded_verify.begin() + num_vertices_, verify->begin());
