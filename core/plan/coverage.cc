@@ -53,15 +53,19 @@ CoverageSummary SummarizeCoverage(const Mesh& mesh, const VertexGeometry& geom, 
   std::vector<double> part_unc(blocks, 0.0);
   ParallelFor(blocks, [&](std::size_t b0, std::size_t b1) {
     for (std::size_t b = b0; b < b1; ++b) {
-      CoverageSummary& s = part[b];
+      // Summed here, stored once: neighbouring blocks may be another thread's.
+      CoverageSummary s;
+      double unc = 0;
       for (std::size_t v = b * kBlock; v < std::min(n, (b + 1) * kBlock); ++v) {
         if (!geom.visible[v] || (!mesh.valid.empty() && !mesh.valid[v])) continue;
         const int c = static_cast<int>(model[v].coverage);
         s.visible_area += area[v];
         s.area_fraction[c] += area[v];
         ++s.vertices[c];
-        part_unc[b] += area[v] * UncertaintyScore(model[v], options);
+        unc += area[v] * UncertaintyScore(model[v], options);
       }
+      part[b] = s;
+      part_unc[b] = unc;
     }
   }, 1);
   CoverageSummary s;

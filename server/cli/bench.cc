@@ -5,6 +5,7 @@
 #include <ctime>
 #include <cstdio>
 #include <fstream>
+#include <mutex>
 #include <sstream>
 #include <thread>
 
@@ -30,7 +31,8 @@ double MeasureBandwidth() {
   std::vector<float> a(n, 1.0f);
   double best = 0;
   for (int rep = 0; rep < 3; ++rep) {
-    std::vector<double> partial(NumThreads() * 8, 0.0);
+    double total = 0;
+    std::mutex total_mutex;
     const double t0 = Now();
     ParallelFor(n, [&](std::size_t b, std::size_t e) {
       double s0 = 0, s1 = 0, s2 = 0, s3 = 0;  // double: a float sum stops at 2^24
@@ -42,11 +44,10 @@ double MeasureBandwidth() {
         s3 += a[i + 3];
       }
       for (; i < e; ++i) s0 += a[i];
-      partial[(b * NumThreads()) / n] += s0 + s1 + s2 + s3;
+      std::lock_guard<std::mutex> lock(total_mutex);  // once per chunk (of 1 << 20 or more)
+      total += s0 + s1 + s2 + s3;
     }, 1 << 20);
     const double dt = Now() - t0;
-    double total = 0;
-    for (double p : partial) total += p;
     if (total != static_cast<double>(n)) std::fprintf(stderr, "bandwidth check sum off: %f\n", total);
     best = std::max(best, n * sizeof(float) / dt / 1e9);
   }

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
+#include <condition_variable>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
@@ -32,9 +34,44 @@ TEST(ParallelFor, CoversEveryIndexExactlyOnce) {
       if (n == 0) {
         EXPECT_TRUE(chunks.empty());
       }
-      EXPECT_LE(chunks.size(), static_cast<std::size_t>(std::max(1, NumThreads())));
+      // About kParallelChunksPerThread per thread, none (but the last) under min_chunk.
+      EXPECT_LE(chunks.size(), static_cast<std::size_t>(NumThreads()) * kParallelChunksPerThread);
+      for (const auto& [b, e] : chunks) {
+        if (e < n) {
+          EXPECT_GE(e - b, min_chunk) << "n " << n << " chunk " << b;
+        }
+      }
     }
   }
+}
+
+TEST(ParallelFor, AThreadHeldUpLeavesTheOtherChunksToTheRest) {
+  // The first chunk to start waits until every other chunk is done: with the chunks
+  // split among the threads up front, the rest of its thread's share would never run.
+  if (NumThreads() < 2) GTEST_SKIP() << "one hardware thread: ParallelFor runs on the caller alone";
+  const std::size_t n = 1000;
+  std::atomic<int> started{0}, done{0};
+  std::atomic<int> total{-1};
+  std::atomic<bool> waited_out{false};
+  std::mutex mutex;
+  std::condition_variable cv;
+  ParallelFor(n, [&](std::size_t b, std::size_t e) {
+    if (started++ == 0) {
+      // Chunks of about n / (threads * kParallelChunksPerThread): every chunk but this
+      // one is n / its size - 1.
+      const std::size_t per = static_cast<std::size_t>(NumThreads()) * kParallelChunksPerThread;
+      EXPECT_LE(e - b, (n + per - 1) / per);
+      std::unique_lock<std::mutex> lock(mutex);
+      const int others = static_cast<int>((n + (e - b) - 1) / (e - b)) - 1;
+      if (!cv.wait_for(lock, std::chrono::seconds(20), [&] { return done.load() >= others; })) waited_out = true;
+      total = others + 1;
+    } else {
+      ++done;
+      cv.notify_all();
+    }
+  }, 1);
+  EXPECT_FALSE(waited_out) << "the held-up thread's other chunks did not run elsewhere";
+  EXPECT_EQ(done.load() + 1, total.load());
 }
 
 TEST(ParallelFor, SmallRangesRunOnTheCallingThread) {
