@@ -18,5 +18,12 @@ else()
       --phong-reference $<TARGET_FILE:glint_web_phong_reference>
       --artifacts ${GLINT_WEB_ARTIFACTS})
 endif()
+# The console's pure modules, in node alone.
+if(GLINT_NODE)
+  add_test(NAME web.newest COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/newest.test.mjs)
+else()
+  add_test(NAME web.newest COMMAND sh -c "echo 'SKIPPED: web newest: node is not installed (apt-get install nodejs npm)'; exit 77")
+endif()
+set_tests_properties(web.newest PROPERTIES SKIP_RETURN_CODE 77)
 # Several photos are fitted on 2 cores: well under the suite's budget, with room.
 set_tests_properties(web.e2e PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 480 RUN_SERIAL TRUE)

@@ -5,6 +5,7 @@ import { Dome, azEl } from './dome.js';
 import { parsePly } from './ply.js';
 import { RelightView } from './viewer.js';
 import { AlignPanel } from './align.js';
+import { Newest } from './newest.js';
 
 const $ = (id) => document.getElementById(id);
 const api = new Api();
@@ -191,20 +192,27 @@ async function openSession(id) {
   await refreshAll();
 }
 
+// The session, coverage and suggestion reads: the newest of each kind wins (newest.js).
+const newestRead = new Newest();
+const ask = (kind) => newestRead.ask(kind);
+
 async function refreshAll() {
   const id = state.id;
   if (!id) return;
   try {
+    const newest = ask('session');
     const [session, photos] = await Promise.all([api.session(id), api.photos(id)]);
     if (id !== state.id) return;
-    state.session = session;
-    state.fit = session.fit;
+    if (newest() || !state.session) {  // else a newer read or event has the session already
+      state.session = session;
+      state.fit = session.fit;
+    }
     state.photos = photos.photos;
     renderSession();
     renderPhotos();
-    align.sessionLoaded(session);
+    align.sessionLoaded(state.session);
     clearTimeout(replayTimer);
-    if (session.state === 'replaying') replayTimer = setTimeout(() => refreshSession().catch(() => {}), 1000);
+    if (state.session.state === 'replaying') replayTimer = setTimeout(() => refreshSession().catch(() => {}), 1000);
     await Promise.all([refreshLights(), refreshSuggestions(true), refreshCoverage(true)]);
     if (state.photos.length && state.selected === null) showPhoto(state.photos[state.photos.length - 1].number, false);
   } catch (e) {
@@ -219,8 +227,9 @@ async function refreshSession() {
   if (!state.id) return;
   const id = state.id;
   const wasReplaying = state.session && state.session.state === 'replaying';
+  const newest = ask('session');
   const s = await api.session(id);
-  if (id !== state.id) return;
+  if (id !== state.id || !newest()) return;
   state.session = s;
   align.sessionLoaded(s);
   if (s.state === 'replaying' || wasReplaying) {
@@ -281,8 +290,9 @@ async function refreshCoverage(force) {
   if (!state.id) return;
   const id = state.id;
   try {
+    const newest = ask('coverage');
     const c = await api.coverage(id);
-    if (id !== state.id) return;
+    if (id !== state.id || !newest()) return;
     renderCoverage(c);
     if (!force && c.version === state.coverageVersion) return;
     state.coverageVersion = c.version;
@@ -302,8 +312,9 @@ async function refreshSuggestions(force) {
   if (!state.id) return;
   const id = state.id;
   try {
+    const newest = ask('suggestions');
     const p = await api.suggestions(id);
-    if (id !== state.id) return;
+    if (id !== state.id || !newest()) return;
     if (!force && p.plan_version === state.planVersion) return;
     state.planVersion = p.plan_version;
     state.suggestions = p.suggestions;
@@ -485,6 +496,7 @@ function onEvent(type, data) {
       break;
     case 'fit_updated':
       state.fit = data;
+      ask('session');  // a session read in flight now is older than this
       if (state.session) {
         state.session.fit = { ...(state.session.fit || {}), ...data };
         renderSession();
@@ -494,6 +506,7 @@ function onEvent(type, data) {
       if (relightModelVersion >= 0 && $('relight-auto').checked) scheduleRelight();
       break;
     case 'coverage_changed':
+      ask('coverage');
       renderCoverage(data);
       refreshCoverage(false);
       break;
