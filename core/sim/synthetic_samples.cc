@@ -1,11 +1,29 @@
 #include "core/sim/synthetic_samples.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
 #include "core/util/parallel.h"
 
 namespace glint {
+namespace {
+
+// Calls fn(rng, begin, end) over [0, n) in fixed blocks of vertices, each with its own
+// random stream (stream_seed + the block's first vertex), over the threads: the same
+// values whatever the thread count or how ParallelFor splits the work.
+template <typename Fn>
+void ForEachSeededBlock(std::size_t n, uint64_t stream_seed, const Fn& fn) {
+  constexpr std::size_t kBlock = 4096;
+  ParallelFor((n + kBlock - 1) / kBlock, [&](std::size_t kb, std::size_t ke) {
+    for (std::size_t k = kb; k < ke; ++k) {
+      std::mt19937_64 rng(stream_seed + k * kBlock);
+      fn(rng, k * kBlock, std::min(n, (k + 1) * kBlock));
+    }
+  }, 1);
+}
+
+}  // namespace
 
 SyntheticSamples MakeSyntheticSamples(int num_vertices, int num_photos, uint64_t seed) {
   SyntheticSamples s = MakeSyntheticScene(num_vertices, seed);
@@ -23,8 +41,7 @@ SyntheticSamples MakeSyntheticScene(int num_vertices, uint64_t seed) {
   g.pixel.assign(n, Eigen::Vector2d::Zero());
   g.visible.assign(n, 1);
   s.truth.resize(n);
-  ParallelFor(n, [&](std::size_t b, std::size_t e) {
-    std::mt19937_64 rng(seed * 1315423911ULL + b);
+  ForEachSeededBlock(n, seed * 1315423911ULL, [&](std::mt19937_64& rng, std::size_t b, std::size_t e) {
     std::uniform_real_distribution<double> u(0, 1);
     for (std::size_t v = b; v < e; ++v) {
       const double z = 0.3 + 0.7 * u(rng), phi = 2 * M_PI * u(rng), r = std::sqrt(1 - z * z);
@@ -47,8 +64,7 @@ PhotoSamples MakeSyntheticPhoto(const SyntheticSamples& s, int p, int num_photos
     ps.light_rgb = Eigen::Vector3d::Ones();
     ps.rgb.resize(n);
     ps.flags.resize(n);
-    ParallelFor(n, [&](std::size_t b, std::size_t e) {
-      std::mt19937_64 rng(seed * 2654435761ULL + p * 7919ULL + b);
+    ForEachSeededBlock(n, seed * 2654435761ULL + p * 7919ULL, [&](std::mt19937_64& rng, std::size_t b, std::size_t e) {
       std::normal_distribution<float> noise(0.f, 0.01f);
       for (std::size_t v = b; v < e; ++v) {
         const Eigen::Vector3d rgb = PhongRadiance(s.truth[v], g.normal_world[v], ps.light_dir_world,

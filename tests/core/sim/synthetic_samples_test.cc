@@ -31,5 +31,17 @@ TEST(SyntheticSamples, ShapesAndTheModelBehindThem) {
   EXPECT_NE(other.photos[3].rgb[10], s.photos[3].rgb[10]);
 }
 
+TEST(SyntheticSamples, AVertexsValuesDependOnItsIndexAloneNotOnTheSplit) {
+  // Random streams per fixed block of vertices: the first 5000 vertices of a 9000-vertex
+  // scene are those of a 5000-vertex one, whatever the threads' chunks were (a stream
+  // per chunk made the scene depend on the thread count).
+  const SyntheticSamples small = MakeSyntheticSamples(5000, 3, 7), large = MakeSyntheticSamples(9000, 3, 7);
+  for (int v = 0; v < 5000; ++v) {
+    ASSERT_EQ(small.geometry.normal_world[v], large.geometry.normal_world[v]) << "vertex " << v;
+    ASSERT_EQ(small.truth[v].Albedo(), large.truth[v].Albedo()) << "vertex " << v;
+    for (int p = 0; p < 3; ++p) ASSERT_EQ(small.photos[p].rgb[v], large.photos[p].rgb[v]) << "vertex " << v;
+  }
+}
+
 }  // namespace
 }  // namespace glint
