@@ -66,7 +66,10 @@ TEST(ParallelFor, AThreadHeldUpLeavesTheOtherChunksToTheRest) {
       if (!cv.wait_for(lock, std::chrono::seconds(20), [&] { return done.load() >= others; })) waited_out = true;
       total = others + 1;
     } else {
-      ++done;
+      {
+        std::lock_guard<std::mutex> lock(mutex);  // no wake-up lost between the check and the wait
+        ++done;
+      }
       cv.notify_all();
     }
   }, 1);
