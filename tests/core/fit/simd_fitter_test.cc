@@ -753,10 +753,11 @@ TEST(SimdFitter, LinearisedStepsPastTheBoundsAreProvisional) {
   c.lo.max_step = 1.0;
   c.lo.max_log_shininess_step = 5.0;
   std::vector<uint8_t> verify2;
-  prov.UpdateLinearised(c.s.geometry, c.fo, c.lo, c.Touched(fit + 1), &verify2, &model);
+  const std::vector<uint8_t> touched2 = c.Touched(fit + 1);
+  prov.UpdateLinearised(c.s.geometry, c.fo, c.lo, touched2, &verify2, &model);
   int provisional = 0, still = 0;
   for (int v = 0; v < n; ++v) {
-    if (!touched[v] || verify[v] || !verify_ver[v] || !c.Touched(fit + 1)[v]) continue;
+    if (!touched[v] || verify[v] || !verify_ver[v] || !touched2[v]) continue;
     ++provisional;
     still += verify2[v] ? 0 : 1;
   }
