@@ -32,7 +32,7 @@ glint_add_library(glint_render
   PUBLIC_DEPS glint_mesh glint_camera glint_model glint_photo glint_util)
 
 glint_add_library(glint_fit
-  SRCS fit/samples.cc fit/sampler.cc fit/seed_fit.cc fit/robust_fit.cc fit/vertex_model.cc fit/fitter.cc fit/model_io.cc
+  SRCS fit/samples.cc fit/sampler.cc fit/seed_fit.cc fit/robust_fit.cc fit/vertex_model.cc fit/shared_lobes.cc fit/fitter.cc fit/model_io.cc
        fit/simd_fitter.cc fit/sample_store.cc fit/simd_kernel_sse2.cc fit/simd_kernel_avx2.cc fit/simd_kernel_avx512.cc
   PUBLIC_DEPS glint_mesh glint_camera glint_photo glint_lights glint_model glint_render glint_util)
 # The vectorised kernel: -O3 (full vectoriser cost model), no errno/trap semantics
@@ -64,8 +64,9 @@ glint_add_library(glint_align
   PUBLIC_DEPS glint_mesh glint_camera glint_photo glint_render glint_util ${OpenCV_LIBS})
 
 glint_add_library(glint_eval
-  SRCS eval/compare.cc eval/plan_eval.cc eval/align_eval.cc
-  PUBLIC_DEPS glint_fit glint_mesh glint_plan glint_sim glint_align)
+  SRCS eval/compare.cc eval/plan_eval.cc eval/align_eval.cc eval/mesh_holdout.cc
+  PUBLIC_DEPS glint_fit glint_mesh glint_plan glint_sim glint_align glint_render glint_photo glint_lights glint_camera
+  PRIVATE_DEPS glint_rti)
 
 # core/gpu: headless OpenGL 4.5 through EGL (libepoxy). The only place GL appears.
 find_package(PkgConfig REQUIRED)

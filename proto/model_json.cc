@@ -2,10 +2,23 @@
 
 namespace glint::proto {
 
-Json ModelToJson(const std::vector<VertexModel>& model) {
+Json SharedMaterialsToJson(const SharedLobeFit& shared) {
+  Json out = Json::array();
+  for (const auto& m : shared.materials)
+    out.push_back({{"shininess", m.shininess},
+                   {"log_shininess_sigma", m.log_shininess_sigma},
+                   {"ks", m.ks},
+                   {"num_vertices", m.num_vertices},
+                   {"num_evidence_vertices", m.num_evidence_vertices},
+                   {"determined", m.determined}});
+  return out;
+}
+
+Json ModelToJson(const std::vector<VertexModel>& model, const SharedLobeFit* shared) {
   Json kd = Json::array(), ks = Json::array(), shin = Json::array(), color = Json::array(), rms = Json::array(),
        cov = Json::array(), det = Json::array(), kd_sigma = Json::array(), ks_sigma = Json::array(),
        shin_sigma = Json::array(), nsamp = Json::array();
+  Json show_kd = Json::array(), show_color = Json::array(), show_ks = Json::array(), show_shin = Json::array();
   static const char* kCoverage[] = {"none", "diffuse", "specular", "well_determined"};
   for (const auto& m : model) {
     const bool a = m.determined & kAlbedoDetermined, k = m.determined & kKsDetermined,
@@ -21,12 +34,28 @@ Json ModelToJson(const std::vector<VertexModel>& model) {
     cov.push_back(kCoverage[static_cast<int>(m.coverage)]);
     det.push_back(m.determined);
     nsamp.push_back(m.num_usable);
+    show_kd.push_back(m.params.kd);
+    show_color.push_back(Json{m.params.color.x(), m.params.color.y(), m.params.color.z()});
+    show_ks.push_back(m.params.ks);
+    show_shin.push_back(m.params.shininess);
   }
-  return Json{{"format", "glint-model"},  {"version", 1},          {"num_vertices", model.size()},
+  Json j{{"format", "glint-model"},  {"version", 1},          {"num_vertices", model.size()},
               {"kd", kd},                 {"diffuse_color", color}, {"ks", ks},
               {"shininess", shin},        {"kd_sigma", kd_sigma},   {"ks_sigma", ks_sigma},
               {"log_shininess_sigma", shin_sigma}, {"fit_rms", rms}, {"coverage", cov},
               {"determined", det},        {"num_samples", nsamp}};
+  j["determined_bits"] = {{"albedo", kAlbedoDetermined},           {"ks", kKsDetermined},
+                          {"shininess", kShininessDetermined},     {"albedo_inherited", kAlbedoInherited},
+                          {"specular_inherited", kSpecularInherited}, {"lobe_present", kLobePresent}};
+  j["display"] = {{"kd", show_kd}, {"diffuse_color", show_color}, {"ks", show_ks}, {"shininess", show_shin}};
+  if (shared) {
+    j["model"] = "shared";
+    j["materials"] = SharedMaterialsToJson(*shared);
+    j["material"] = shared->material;
+  } else {
+    j["model"] = "per-vertex";
+  }
+  return j;
 }
 
 }  // namespace glint::proto

@@ -80,6 +80,7 @@ CaptureLoopResult RunCaptureLoop(const Scene& scene, LightStrategy strategy, con
   const SimulatedCapture& cap = renderer.Capture();
   FitterOptions fo;
   fo.sampler.cast_shadows = true;
+  fo.model = opts.model;
   Fitter fitter(cap.mesh, cap.camera, fo);
   PlannerOptions po = opts.planner;
   if (scene.effects.sensor_noise) po.noise_sigma = std::max(1e-4, scene.effects.sensor_noise->read_sigma);
@@ -142,10 +143,14 @@ CaptureLoopResult RunCaptureLoop(const Scene& scene, LightStrategy strategy, con
     const int n = k + 1;
     const bool checkpoint = std::find(opts.checkpoints.begin(), opts.checkpoints.end(), n) != opts.checkpoints.end();
     if (checkpoint) fitter.Converge();
-    double wd = 0;
-    for (int v = 0; v < mesh.NumVertices(); ++v)
-      if (coverable[v] && fitter.Model()[v].coverage == Coverage::kWellDetermined) wd += area[v];
+    double wd = 0, wd_visible = 0;
+    for (int v = 0; v < mesh.NumVertices(); ++v) {
+      if (!geom.visible[v] || !mesh.valid[v] || fitter.Model()[v].coverage != Coverage::kWellDetermined) continue;
+      wd_visible += area[v];
+      if (coverable[v]) wd += area[v];
+    }
     res.well_determined_fraction.push_back(coverable_area > 0 ? wd / coverable_area : 0);
+    res.well_determined_visible_fraction.push_back(visible_area > 0 ? wd_visible / visible_area : 0);
     if (res.photos_to_target < 0 && res.well_determined_fraction.back() >= opts.target_fraction)
       res.photos_to_target = n;
     if (checkpoint) {

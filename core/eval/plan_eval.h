@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "core/fit/fitter.h"
 #include "core/plan/next_light.h"
 #include "core/sim/scene.h"
 
@@ -25,6 +26,7 @@ struct CaptureLoopOptions {
   double target_fraction = 0.95; // of the coverable area well_determined
   PlannerOptions planner;        // rig limits and planner settings (method set per strategy)
   uint64_t seed = 1;             // random strategy
+  ReflectanceModel model = ReflectanceModel::kPerVertex;  // what the loop's Fitter publishes (and the planner reads)
   void Check() const;
 };
 
@@ -38,6 +40,7 @@ struct LoopCheckpoint {
 struct CaptureLoopResult {
   LightStrategy strategy;
   std::vector<double> well_determined_fraction;  // after each photo (index = photos - 1), of the coverable area
+  std::vector<double> well_determined_visible_fraction;  // the same, of the whole visible area
   int photos_to_target = -1;                     // first photo count reaching the target; -1: never
   std::vector<LoopCheckpoint> checkpoints;
   std::vector<Eigen::Vector3d> lights_rti;       // the lights used, in order

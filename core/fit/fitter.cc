@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cassert>
 
 #include "core/fit/robust_fit.h"
 #include "core/fit/seed_fit.h"
@@ -10,8 +11,35 @@
 
 namespace glint {
 
+namespace {
+struct ReflectanceModelEntry {
+  ReflectanceModel model;
+  const char* name;
+};
+constexpr ReflectanceModelEntry kReflectanceModels[] = {
+    {ReflectanceModel::kPerVertex, "per-vertex"},
+    {ReflectanceModel::kShared, "shared"},
+};
+}  // namespace
+
+const char* ReflectanceModelName(ReflectanceModel m) {
+  for (const auto& e : kReflectanceModels)
+    if (e.model == m) return e.name;
+  assert(false && "unknown ReflectanceModel");
+  return "";
+}
+
+std::optional<ReflectanceModel> ParseReflectanceModel(const std::string& s) {
+  for (const auto& e : kReflectanceModels)
+    if (s == e.name) return e.model;
+  return std::nullopt;
+}
+
 void FitterOptions::Check() const {
   sampler.Check();
+  shared.Check();
+  GLINT_CHECK_INPUT(model == ReflectanceModel::kPerVertex || model == ReflectanceModel::kShared,
+                    "fitter: model is not a ReflectanceModel");
   fit.Check();
   store.Check();
   linearised.Check();
@@ -36,6 +64,7 @@ Fitter::Fitter(Mesh mesh, Camera camera, FitterOptions options)
   GLINT_CHECK_INPUT(mesh_.normals.size() == mesh_.positions.size(), "fitter: the mesh has no normals");
   geometry_ = ComputeVertexGeometry(mesh_, camera_, options_.sampler);
   model_.assign(mesh_.NumVertices(), UndeterminedVertex());
+  shared_model_ = model_;
   touched_.assign(mesh_.NumVertices(), 0);
 }
 
@@ -53,6 +82,7 @@ Fitter::Fitter(Mesh mesh, Camera camera, VertexGeometry geometry, FitterOptions 
                     "fitter: the vertex geometry does not match the mesh");
   geometry_ = std::move(geometry);
   model_.assign(mesh_.NumVertices(), UndeterminedVertex());
+  shared_model_ = model_;
   touched_.assign(mesh_.NumVertices(), 0);
 }
 
@@ -118,6 +148,8 @@ void Fitter::RemovePhoto(int index) {
   }
   // The removed photo must not linger in a warm start: the model starts again.
   model_.assign(mesh_.NumVertices(), UndeterminedVertex());
+  shared_model_ = model_;
+  shared_fit_ = SharedLobeFit{};
   all_stale_ = true;
   ++version_;
 }
@@ -189,6 +221,7 @@ void Fitter::Update(bool warm, int max_steps, const char* stage, RefineScope sco
         model_[v].fitted = true;
       }
     }
+    UpdateShared(scope);
     if (progress_) progress_(stage, n, n);
     ++version_;
     return;
@@ -227,8 +260,36 @@ void Fitter::Update(bool warm, int max_steps, const char* stage, RefineScope sco
     throw;
   }
   if (store_) model_ = std::move(copy);
+  UpdateShared(scope);
   if (progress_) progress_(stage, n, n);
   ++version_;
+}
+
+void Fitter::UpdateShared(RefineScope scope) {
+  if (options_.model != ReflectanceModel::kShared) return;
+  const int np = NumPhotos();
+  // After a photo: the live update (the materials kept, only the new photos' samples
+  // read), until max_live_photos photos have come since the materials were chosen.
+  const bool live = scope == RefineScope::kTouched && shared_fit_.num_photos > 0 && shared_fit_.num_photos < np &&
+                    np - shared_fit_.materials_photos <= options_.shared.max_live_photos;
+  if (live) {
+    for (int p = shared_fit_.num_photos; p < np; ++p) {
+      if (store_) {
+        const PhotoSamples photo = store_->Decode(p);
+        UpdateSharedLobes(mesh_, geometry_, photo, options_.fit, options_.shared, &shared_fit_, &shared_model_);
+      } else {
+        UpdateSharedLobes(mesh_, geometry_, photos_[p], options_.fit, options_.shared, &shared_fit_, &shared_model_);
+      }
+    }
+    return;
+  }
+  // A full fit; the materials are chosen again only when photos came since they were.
+  const SharedLobeFit* reuse = shared_fit_.materials_photos == np && shared_fit_.num_photos > 0 ? &shared_fit_ : nullptr;
+  SharedLobeFit fit;
+  std::vector<VertexModel> model =
+      FitSharedLobes(mesh_, geometry_, Photos(), model_, options_.fit, options_.shared, &fit, reuse);
+  shared_model_ = std::move(model);
+  shared_fit_ = std::move(fit);
 }
 
 }  // namespace glint

@@ -2,12 +2,15 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "core/camera/camera.h"
 #include "core/fit/fit_backend.h"
 #include "core/fit/sample_store.h"
 #include "core/fit/sampler.h"
+#include "core/fit/shared_lobes.h"
 #include "core/fit/vertex_model.h"
 #include "core/lights/lights.h"
 #include "core/mesh/mesh.h"
@@ -34,6 +37,15 @@ enum class IncrementalUpdate {
                 // step's cost checked (every sample read)
 };
 
+// What Fitter::Model() holds.
+enum class ReflectanceModel {
+  kPerVertex,  // every vertex's own Phong fit (albedo, ks, shininess from its samples alone)
+  kShared,     // specular lobes shared across the surface (core/fit/shared_lobes.h), fitted
+               // over the per-vertex fit after every update
+};
+const char* ReflectanceModelName(ReflectanceModel m);  // "per-vertex", "shared"
+std::optional<ReflectanceModel> ParseReflectanceModel(const std::string& s);
+
 struct FitterOptions {
   SamplerOptions sampler;
   FitOptions fit;
@@ -41,6 +53,10 @@ struct FitterOptions {
   IncrementalUpdate incremental = IncrementalUpdate::kLinearised;  // see IncrementalUpdate
   LinearisedUpdateOptions linearised;  // the linearised update's bounds (defaults in fit_backend.h)
   SampleStoreOptions store;   // the float backends' compact store: RAM budget (default a quarter of RAM), spill folder (default the temp folder)
+  // The library's default stays the per-vertex fit (what the backends compute); glint and
+  // glintd ask for kShared.
+  ReflectanceModel model = ReflectanceModel::kPerVertex;
+  SharedLobeOptions shared;   // the shared model's options (used with model = kShared)
   void Check() const;
 };
 
@@ -81,7 +97,16 @@ class Fitter {
   // A full fit from scratch over every photo.
   void FitAll();
 
-  const std::vector<VertexModel>& Model() const { return model_; }
+  // The model options.model asks for: the per-vertex fit, or the shared-lobe model
+  // fitted over it (every vertex filled, inherited values flagged: kAlbedoInherited,
+  // kSpecularInherited).
+  const std::vector<VertexModel>& Model() const {
+    return options_.model == ReflectanceModel::kShared ? shared_model_ : model_;
+  }
+  // The per-vertex fit (what Model() is with kPerVertex; the shared model starts from it).
+  const std::vector<VertexModel>& PerVertexModel() const { return model_; }
+  // The shared model's materials after the last update (empty with kPerVertex).
+  const SharedLobeFit& SharedFit() const { return shared_fit_; }
   // Increases on every model update.
   uint64_t Version() const { return version_; }
   const Mesh& GetMesh() const { return mesh_; }
@@ -114,7 +139,10 @@ class Fitter {
   VertexGeometry geometry_;
   std::vector<PhotoSamples> photos_;      // the CPU reference's float samples (empty with a backend)
   std::unique_ptr<SampleStore> store_;    // the backend's compact store (with a backend only)
-  std::vector<VertexModel> model_;
+  std::vector<VertexModel> model_;         // the per-vertex fit
+  std::vector<VertexModel> shared_model_;  // with ReflectanceModel::kShared: the shared model
+  SharedLobeFit shared_fit_;               // its materials
+  void UpdateShared(RefineScope scope);
   uint64_t version_ = 0;
   Progress progress_;
   FitBackend* backend_ = nullptr;

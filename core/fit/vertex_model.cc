@@ -25,6 +25,7 @@ void FitOptions::Check() const {
   GLINT_CHECK_INPUT(determined_rel_sigma > 0 && determined_floor > 0 && determined_log_sigma > 0,
                     "fit: determination thresholds must be positive");
   GLINT_CHECK_INPUT(ks_significance > 0 && noise_sigma_prior > 0, "fit: ks_significance and noise prior must be > 0");
+  GLINT_CHECK_INPUT(lobe_lr_threshold > 0 && std::isfinite(lobe_lr_threshold), "fit: lobe_lr_threshold must be > 0");
 }
 
 bool IsUsable(const VertexSample& s) { return (s.flags & kSampleUnusable) == 0; }
@@ -417,8 +418,20 @@ void SetParameterSigmas(const Eigen::Matrix<double, 5, 5>& h, double sigma2, boo
   SetParameterSigmasFromVariances(ParameterVariances(h, cholesky_when_conditioned), sigma2, m);
 }
 
+double LobeLikelihoodRatio(double cost_diffuse, double cost_lobe, double sigma2, double mean_dpsi) {
+  const double scale = sigma2 * std::max(mean_dpsi, 1e-6);
+  if (!(scale > 0) || !std::isfinite(scale)) return 0;
+  return std::max(0.0, 2 * (cost_diffuse - cost_lobe) / scale);
+}
+
+bool LobeExplainsSamples(const FitOptions& options, double cost_diffuse, double cost_lobe, double sigma2,
+                         double mean_dpsi) {
+  return LobeLikelihoodRatio(cost_diffuse, cost_lobe, sigma2, mean_dpsi) > options.lobe_lr_threshold;
+}
+
 void ClassifyVertexModel(const FitOptions& options, bool ks_present, VertexModel* m) {
   m->determined = 0;
+  if (ks_present && m->params.ks > 0) m->determined |= kLobePresent;
   const double rel = options.determined_rel_sigma, floor = options.determined_floor;
   if (m->num_usable >= options.min_diffuse_samples &&
       (m->albedo_sigma.array() < rel * m->params.Albedo().array().max(floor)).all())
@@ -472,6 +485,7 @@ void FinishVertexModel(const std::vector<VertexSample>& samples, const FitOption
   NormalEquations(samples, theta, options, &h, &g, &cost, &wsse, &nres);
   const int dof = nres - 5;
   double sigma2 = options.noise_sigma_prior * options.noise_sigma_prior;
+  double mean_dpsi = 1;  // E[psi'] of the likelihood-ratio test (1: least squares at the prior noise)
   if (dof >= 3) {
     double sum_psi2 = 0, sum_dpsi = 0;
     std::vector<double> abs_r;
@@ -487,6 +501,7 @@ void FinishVertexModel(const std::vector<VertexSample>& samples, const FitOption
     }
     std::nth_element(abs_r.begin(), abs_r.begin() + abs_r.size() / 2, abs_r.end());
     sigma2 = RobustNoiseVariance(options, nres, sum_psi2, sum_dpsi, abs_r[abs_r.size() / 2]);
+    mean_dpsi = sum_dpsi / nres;
     FitOptions least_squares = options;
     least_squares.loss = RobustLoss::kNone;
     NormalEquations(samples, theta, least_squares, &h, &g, &cost, &wsse, &nres);  // h = J^T J
@@ -494,10 +509,16 @@ void FinishVertexModel(const std::vector<VertexSample>& samples, const FitOption
   SetParameterSigmas(h, sigma2, true, m);
 
   bool ks_present = m->params.ks > options.ks_significance * m->ks_sigma;
+  if (!ks_present && zero_insignificant_ks && m->params.ks > 0) {
+    // Too weak by its marginal sigma (one or two highlight samples leave ks and the
+    // shininess trading off): the lobe stays when it explains the samples.
+    const PhongParams diffuse = PhongParams::FromAlbedo(SolveDiffuseAlbedo(samples, options), 0.0, kMinShininess);
+    const double cost_lobe = RobustCost(samples, theta, options);
+    const double cost_diffuse = RobustCost(samples, RobustParamsFromPhong(diffuse), options);
+    if (LobeExplainsSamples(options, cost_diffuse, cost_lobe, sigma2, mean_dpsi)) ks_present = true;
+    else m->params = diffuse;
+  }
   if (!ks_present) {
-    if (zero_insignificant_ks && m->params.ks > 0) {
-      m->params = PhongParams::FromAlbedo(SolveDiffuseAlbedo(samples, options), 0.0, kMinShininess);
-    }
     if (m->params.ks == 0 || zero_insignificant_ks) {
       m->params.shininess = kMinShininess;
       m->log_shininess_sigma = kSigmaCap;

@@ -32,6 +32,14 @@ enum DeterminedBit : uint8_t {
   kAlbedoDetermined = 1 << 0,     // kd and C
   kKsDetermined = 1 << 1,
   kShininessDetermined = 1 << 2,
+  // The shared model (core/fit/shared_lobes.h) fills what the photos leave open from the
+  // neighbours, for display and export; these bits say so.
+  kAlbedoInherited = 1 << 3,      // no usable sample: the albedo is the neighbours'
+  kSpecularInherited = 1 << 4,    // ks not determined by the vertex's own samples: the neighbours'
+  // A lobe is present (significant, or kept by the likelihood-ratio test) although ks or
+  // the shininess may not be separately determined: then what the samples determine is the
+  // lobe's value at them (ks (R.E)^alpha), not each factor.
+  kLobePresent = 1 << 5,
 };
 
 struct FitOptions {
@@ -49,6 +57,12 @@ struct FitOptions {
   double determined_floor = 0.02;        // the floor above (absolute, albedo units)
   double determined_log_sigma = 0.35;    // shininess determined when sigma(ln alpha) < this
   double ks_significance = 3.0;     // ks counts as present when ks > this * sigma(ks)
+  // ...or when the lobe explains the samples: the robust likelihood-ratio statistic of the
+  // fit with the lobe against the diffuse fit alone, 2 (C_diffuse - C_lobe) / (sigma^2 E[psi']),
+  // exceeds this. Under "no lobe" it is a maximum over the shininess of a chi^2(1) (ks at a
+  // bound, the shininess unidentified: no plain chi^2 quantile holds); 16 keeps false lobes
+  // on pure noise below about 1 in 1000 vertices (tests/core/fit/vertex_model_test.cc).
+  double lobe_lr_threshold = 16.0;
   double noise_sigma_prior = 0.01;  // noise level when too few samples to estimate it
   void Check() const;
 };
@@ -81,6 +95,12 @@ Eigen::Vector3d PredictSample(const PhongParams& p, const VertexSample& s);
 // written as the lower bound with its determined bit clear.
 void FinishVertexModel(const std::vector<VertexSample>& samples, const FitOptions& options,
                        bool zero_insignificant_ks, VertexModel* m);
+
+// The likelihood-ratio statistic above from the two robust costs, the noise variance and
+// the mean psi'(r) (1 for least squares); and whether it keeps the lobe.
+double LobeLikelihoodRatio(double cost_diffuse, double cost_lobe, double sigma2, double mean_dpsi);
+bool LobeExplainsSamples(const FitOptions& options, double cost_diffuse, double cost_lobe, double sigma2,
+                         double mean_dpsi);
 
 // The steps of FinishVertexModel, for a caller that has the sums over the samples
 // from elsewhere (the vectorised kernel, core/fit/simd_fitter.cc):

@@ -98,6 +98,18 @@ struct LiveFit::Impl {
     s->num_photos = static_cast<int>(fitter->Photos().size());
     s->lights = lights;
     s->model = fitter->Model();
+    if (options.fitter.model == ReflectanceModel::kShared) {
+      auto shared = std::make_shared<SharedLobeFit>();
+      const SharedLobeFit& f = fitter->SharedFit();
+      shared->materials = f.materials;
+      shared->material = f.material;
+      shared->heldout_cost = f.heldout_cost;
+      shared->noise_sigma = f.noise_sigma;
+      shared->num_evidence_vertices = f.num_evidence_vertices;
+      shared->num_photos = f.num_photos;
+      shared->materials_photos = f.materials_photos;
+      s->shared = std::move(shared);
+    }
     const Mesh& mesh = fitter->GetMesh();
     const VertexGeometry& geom = fitter->Geometry();
     s->coverage = SummarizeCoverage(mesh, geom, s->model, options.fitter.fit, &areas);

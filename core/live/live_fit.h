@@ -46,7 +46,9 @@ struct FitSnapshot {
   SnapshotStage stage = SnapshotStage::kEmpty;
   int num_photos = 0;
   std::vector<LightSpec> lights;     // of the photos in the fit, in photo order
-  std::vector<VertexModel> model;    // per vertex
+  std::vector<VertexModel> model;    // per vertex (the Fitter's Model(): shared or per-vertex)
+  // With the shared model: its materials and each vertex's (sums left out); else null.
+  std::shared_ptr<const SharedLobeFit> shared;
   CoverageSummary coverage;
   PlanResult plan;                   // empty when options.plan is off
   uint64_t plan_version = 0;         // the snapshot version the plan was computed for

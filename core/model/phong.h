@@ -38,13 +38,22 @@ struct PhongParams {
 // T may be an automatic-differentiation type (ceres::Jet): log and exp are found by
 // argument-dependent lookup.
 template <typename T>
+inline T SpecularLobeOfLog(T log_r_dot_e, T shininess);
+template <typename T>
 inline T SpecularLobe(T r_dot_e, T shininess) {
-  using std::exp;
   using std::log;
   if (!(r_dot_e > T(0))) return T(0);
   if (r_dot_e >= T(1)) return T(1);
   if (!(shininess > T(0))) return T(1);
-  const T e = shininess * log(r_dot_e);
+  return SpecularLobeOfLog(log(r_dot_e), shininess);
+}
+
+// The lobe from log(R.E) for 0 < R.E < 1 and shininess > 0 (SpecularLobe's last step), for
+// callers that evaluate one sample at many shininesses (core/fit/shared_lobes.cc).
+template <typename T>
+inline T SpecularLobeOfLog(T log_r_dot_e, T shininess) {
+  using std::exp;
+  const T e = shininess * log_r_dot_e;
   return e < T(-700) ? T(0) : exp(e);
 }
 

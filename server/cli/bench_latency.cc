@@ -42,7 +42,7 @@ struct ModelGap {
 
 int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   Args args(argv, {"resolution", "photos", "image", "planner", "backend", "candidates", "planner-evaluation", "steps",
-                   "refine", "incremental", "background", "past-bounds"},
+                   "refine", "incremental", "background", "past-bounds", "model"},
             {"per-photo"});
   const int res = args.GetInt("resolution", 500);  // relief vertices per side: 500 -> 250k
   const int photos = args.GetInt("photos", 64);
@@ -81,6 +81,10 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
       &note);
   FitterOptions fo;
   fo.incremental_steps = args.GetInt("steps", fo.incremental_steps);
+  const std::string model = args.Get("model", "shared");
+  const auto parsed_model = ParseReflectanceModel(model);
+  GLINT_CHECK_INPUT(parsed_model, "--model must be shared or per-vertex (got '" << model << "')");
+  fo.model = *parsed_model;
   const std::string incremental = args.Get("incremental", "linearised");
   GLINT_CHECK_INPUT(incremental == "linearised" || incremental == "verified",
                     "--incremental must be linearised or verified (got '" << incremental << "')");
@@ -204,8 +208,8 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
   err << "\n";
   char buf[256];
   out << "photo-to-suggestion latency, " << fitter.GetMesh().NumVertices() << " vertices, " << photos
-      << " photos, backend " << fitter.BackendName() << (note.empty() ? "" : " (" + note + ")") << ", "
-      << incremental << " update after each photo, "
+      << " photos, backend " << fitter.BackendName() << (note.empty() ? "" : " (" + note + ")") << ", model "
+      << ReflectanceModelName(fo.model) << ", " << incremental << " update after each photo, "
       << (background == "converge" ? "background refit of the unconverged vertices between photos (untimed)"
                                    : "photos back to back (no background refit)")
       << "\n\n"

@@ -31,6 +31,7 @@
 #include "proto/model_json.h"
 #include "proto/scene_json.h"
 #include "server/cli/args.h"
+#include "server/cli/capture_files.h"
 #include "server/cli/rti_commands.h"
 #include "server/cli/svg_plot.h"
 
@@ -40,8 +41,6 @@ namespace fs = std::filesystem;
 
 const char* DemoSceneJson() { return proto::DemoSceneJson(); }
 
-namespace {
-
 PhotoEncoding ParseEncoding(const std::string& s) {
   if (s == "auto") return PhotoEncoding::kAuto;
   if (s == "linear") return PhotoEncoding::kLinear;
@@ -49,10 +48,41 @@ PhotoEncoding ParseEncoding(const std::string& s) {
   GLINT_THROW_INPUT("--encoding must be auto, linear or srgb (got '" << s << "')");
 }
 
+Backend ParseBackend(const std::string& s) {
+  if (s == "cpu") return Backend::kCpu;
+  if (s == "gl") return Backend::kGl;
+  if (s == "auto") return Backend::kAuto;
+  if (s == "cpu-simd") return Backend::kCpuSimd;
+  GLINT_THROW_INPUT("--backend must be cpu, cpu-simd, gl or auto (got '" << s << "')");
+}
+
+CaptureFiles LoadCaptureFiles(const std::string& mesh_path, const std::string& camera_path,
+                              const std::string& lights_path, std::ostream& err) {
+  CaptureFiles c;
+  MeshReport report;
+  c.mesh = ReadMesh(mesh_path, &report);
+  err << "mesh: " << mesh_path << ": " << c.mesh.NumVertices() << " vertices, " << c.mesh.NumFaces() << " faces\n";
+  for (const auto& m : report.Messages()) err << "mesh: " << m << "\n";
+  c.camera = proto::ReadCameraFile(camera_path);
+  c.lights = proto::ReadLightsFile(lights_path);
+  GLINT_CHECK_INPUT(!c.lights.empty(), lights_path << ": no photos listed");
+  return c;
+}
+
+namespace {
+
 FitMethod ParseMethod(const std::string& s) {
   if (s == "robust") return FitMethod::kRobust;
   if (s == "seed") return FitMethod::kSeed;
   GLINT_THROW_INPUT("--method must be seed or robust (got '" << s << "')");
+}
+
+// --model shared|per-vertex (default shared, as glintd).
+ReflectanceModel ParseModelFlag(const Args& args) {
+  const std::string s = args.Get("model", "shared");
+  const auto m = ParseReflectanceModel(s);
+  GLINT_CHECK_INPUT(m, "--model must be shared or per-vertex (got '" << s << "')");
+  return *m;
 }
 
 RobustLoss ParseLoss(const std::string& s) {
@@ -89,14 +119,6 @@ class Stopwatch {
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
-Backend ParseBackend(const std::string& s) {
-  if (s == "cpu") return Backend::kCpu;
-  if (s == "gl") return Backend::kGl;
-  if (s == "auto") return Backend::kAuto;
-  if (s == "cpu-simd") return Backend::kCpuSimd;
-  GLINT_THROW_INPUT("--backend must be cpu, cpu-simd, gl or auto (got '" << s << "')");
-}
-
 struct FitRun {
   std::unique_ptr<FitBackend> backend;  // outlives the fitter (declared first)
   std::unique_ptr<Fitter> fitter;
@@ -110,18 +132,13 @@ FitRun FitFromFiles(const std::string& mesh_path, const std::string& camera_path
                     const FitterOptions& options, const PhotoOptions& photo_options, bool incremental,
                     bool skip_bad_photos, std::ostream& err, Backend backend = Backend::kCpu,
                     const ColorCorrection* color = nullptr) {
-  MeshReport report;
-  Mesh mesh = ReadMesh(mesh_path, &report);
-  err << "mesh: " << mesh_path << ": " << mesh.NumVertices() << " vertices, " << mesh.NumFaces() << " faces\n";
-  for (const auto& m : report.Messages()) err << "mesh: " << m << "\n";
-  const Camera camera = proto::ReadCameraFile(camera_path);
-  const std::vector<LightSpec> lights = proto::ReadLightsFile(lights_path);
-  GLINT_CHECK_INPUT(!lights.empty(), lights_path << ": no photos listed");
+  CaptureFiles files = LoadCaptureFiles(mesh_path, camera_path, lights_path, err);
+  const std::vector<LightSpec>& lights = files.lights;
   FitRun run;
   std::string note;
   run.backend = gpu::CreateBackend(backend, &note);
   if (!note.empty()) err << "backend: " << note << "\n";
-  run.fitter = std::make_unique<Fitter>(mesh, camera, options);
+  run.fitter = std::make_unique<Fitter>(std::move(files.mesh), files.camera, options);
   Fitter& fitter = *run.fitter;
   if (run.backend) {
     fitter.SetBackend(run.backend.get());
@@ -157,6 +174,25 @@ void PrintCoverage(const std::vector<VertexModel>& model, std::ostream& out) {
   for (const auto& m : model) ++counts[static_cast<int>(m.coverage)];
   out << "coverage: none " << counts[0] << ", diffuse " << counts[1] << ", specular " << counts[2]
       << ", well_determined " << counts[3] << " (of " << model.size() << " vertices)\n";
+}
+
+// The shared model's materials and what it inherited.
+void PrintSharedModel(const std::vector<VertexModel>& model, const SharedLobeFit& shared, std::ostream& out) {
+  int albedo_inherited = 0, specular_inherited = 0;
+  for (const auto& m : model) {
+    albedo_inherited += (m.determined & kAlbedoInherited) != 0;
+    specular_inherited += (m.determined & kSpecularInherited) != 0;
+  }
+  out << "shared model: " << shared.materials.size() << " materials from " << shared.num_evidence_vertices
+      << " vertices with lobe samples (noise " << std::setprecision(4) << shared.noise_sigma << "); inherited: albedo "
+      << albedo_inherited << ", specular " << specular_inherited << " vertices\n";
+  for (std::size_t k = 0; k < shared.materials.size(); ++k) {
+    const SharedMaterial& m = shared.materials[k];
+    out << "  material " << k << ": shininess " << std::setprecision(4) << m.shininess << " (sigma ln "
+        << std::setprecision(3) << m.log_shininess_sigma << (m.determined ? ", determined" : ", not determined")
+        << "), ks " << std::setprecision(3) << m.ks << ", " << m.num_vertices << " vertices (" << m.num_evidence_vertices
+        << " with lobe samples)\n";
+  }
 }
 
 RigLimits ParseRigLimits(const Args& args) {
@@ -206,7 +242,7 @@ void PrintPlan(const PlanResult& plan, std::ostream& out) {
 int RunSuggest(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   Args args(argv,
             {"mesh", "camera", "lights", "k", "planner", "min-elevation", "max-elevation", "block", "reachable",
-             "coverage-map", "uncertainty-map", "view", "encoding"},
+             "coverage-map", "uncertainty-map", "view", "encoding", "model"},
             {});
   PlannerOptions po;
   const std::string planner = args.Get("planner", "uncertainty");
@@ -217,6 +253,7 @@ int RunSuggest(const std::vector<std::string>& argv, std::ostream& out, std::ost
   po.limits = ParseRigLimits(args);
   po.Check();
   FitterOptions options;
+  options.model = ParseModelFlag(args);
   PhotoOptions photo_options;
   photo_options.encoding = ParseEncoding(args.Get("encoding", "auto"));
   const FitRun run = FitFromFiles(args.Get("mesh"), args.Get("camera"), args.Get("lights"), options, photo_options,
@@ -242,7 +279,9 @@ int RunSuggest(const std::vector<std::string>& argv, std::ostream& out, std::ost
 
 Scene PlanEvalScene(const std::string& name) {
   std::string json;
-  if (name == "sphere") {
+  if (name == "demo") {
+    json = DemoSceneJson();  // glintd's simulated camera
+  } else if (name == "sphere") {
     json = R"({"version": 1, "seed": 21, "mesh": {"builtin": "sphere", "subdivisions": 4},
       "material": {"type": "patches", "axis": "x", "bands": 3, "materials": [
         {"kd": 0.7, "color": [1.0, 0.55, 0.35], "ks": 0.35, "shininess": 40},
@@ -261,13 +300,13 @@ Scene PlanEvalScene(const std::string& name) {
       "camera": {"width": 320, "height": 320, "hfov_deg": 25},
       "effects": {"cast_shadows": {}, "specular": {}, "sensor_noise": {"read_sigma": 0.01}}})";
   } else {
-    GLINT_THROW_INPUT("--scenes: unknown scene '" << name << "' (sphere, bunny, concave)");
+    GLINT_THROW_INPUT("--scenes: unknown scene '" << name << "' (demo, sphere, bunny, concave)");
   }
   return proto::SceneFromJson(proto::ParseJson(json, "plan-eval scene " + name), "", "plan-eval scene " + name);
 }
 
 int RunPlanEval(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
-  Args args(argv, {"scenes", "strategies", "max-photos", "out", "min-elevation", "max-elevation", "block"}, {});
+  Args args(argv, {"scenes", "strategies", "max-photos", "out", "min-elevation", "max-elevation", "block", "model"}, {});
   std::vector<std::string> scenes, strategies;
   for (auto* list : {&scenes, &strategies}) {
     std::stringstream ss(args.Get(list == &scenes ? "scenes" : "strategies",
@@ -281,6 +320,7 @@ int RunPlanEval(const std::vector<std::string>& argv, std::ostream& out, std::os
   for (int c : {16, 32, 64})
     if (c <= lo.max_photos) lo.checkpoints.push_back(c);
   lo.planner.limits = ParseRigLimits(args);
+  lo.model = ParseModelFlag(args);
   if (!args.Has("block")) lo.planner.limits.blocked.push_back({Eigen::Vector3d::UnitZ(), 5.0});  // the camera
   std::vector<LightStrategy> strats;
   for (const auto& s : strategies) {
@@ -292,9 +332,11 @@ int RunPlanEval(const std::vector<std::string>& argv, std::ostream& out, std::os
   }
   std::vector<PlotPanel> panels;
   char buf[512];
-  out << "| scene | strategy | coverable | photos to 50% / 75% / 95% | well_determined at 16 / 32 / 64 | albedo RMSE at 16 / 32 / 64 "
+  out << "model " << ReflectanceModelName(lo.model) << "\n\n"
+      << "| scene | strategy | coverable | photos to 50% / 75% / 95% | well_determined at 16 / 32 / 64 "
+         "| of the visible area at 16 / 24 / 32 | albedo RMSE at 16 / 32 / 64 "
          "| ks rel.err at 16 / 32 / 64 | shininess rel.err at 16 / 32 / 64 |\n"
-         "|---|---|---|---|---|---|---|---|\n";
+         "|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& name : scenes) {
     const Scene scene = PlanEvalScene(name);
     PlotPanel panel;
@@ -327,6 +369,14 @@ int RunPlanEval(const std::vector<std::string>& argv, std::ostream& out, std::os
         std::snprintf(buf, sizeof buf, "%s%.3f", sh.empty() ? "" : " / ", cp ? cp->shininess_rel_error : 0.0);
         sh += buf;
       }
+      std::string visible;
+      for (int c : {16, 24, 32}) {
+        const double f = c <= static_cast<int>(r.well_determined_visible_fraction.size())
+                             ? r.well_determined_visible_fraction[c - 1]
+                             : 0.0;
+        std::snprintf(buf, sizeof buf, "%s%.3f", visible.empty() ? "" : " / ", f);
+        visible += buf;
+      }
       std::string to_target;
       for (double level : {0.5, 0.75, 0.95}) {
         int n = -1;
@@ -334,9 +384,9 @@ int RunPlanEval(const std::vector<std::string>& argv, std::ostream& out, std::os
           if (r.well_determined_fraction[i] >= level) n = static_cast<int>(i) + 1;
         to_target += (to_target.empty() ? "" : " / ") + (n > 0 ? std::to_string(n) : "> " + std::to_string(lo.max_photos));
       }
-      std::snprintf(buf, sizeof buf, "| %s | %s | %.0f%% | %s | %s | %s | %s | %s |\n", name.c_str(),
-                    LightStrategyName(st), 100 * r.coverable_area_fraction, to_target.c_str(), wd.c_str(), alb.c_str(),
-                    ks.c_str(), sh.c_str());
+      std::snprintf(buf, sizeof buf, "| %s | %s | %.0f%% | %s | %s | %s | %s | %s | %s |\n", name.c_str(),
+                    LightStrategyName(st), 100 * r.coverable_area_fraction, to_target.c_str(), wd.c_str(),
+                    visible.c_str(), alb.c_str(), ks.c_str(), sh.c_str());
       out << buf << std::flush;
     }
     panels.push_back(panel);
@@ -382,9 +432,10 @@ int RunFit(const std::vector<std::string>& argv, std::ostream& out, std::ostream
   if (std::find(argv.begin(), argv.end(), "--rti") != argv.end()) return RunFitRti(argv, out, err);
   Args args(argv,
             {"mesh", "camera", "lights", "out", "json", "method", "cycles", "encoding", "loss", "loss-scale", "backend",
-             "color"},
+             "color", "model"},
             {"incremental", "skip-bad-photos", "no-shadows"});
   FitterOptions options;
+  options.model = ParseModelFlag(args);
   options.fit.method = ParseMethod(args.Get("method", "robust"));
   options.fit.max_cycles = args.GetInt("cycles", options.fit.max_cycles);
   options.fit.loss = ParseLoss(args.Get("loss", "cauchy"));
@@ -404,11 +455,16 @@ int RunFit(const std::vector<std::string>& argv, std::ostream& out, std::ostream
                                   ParseBackend(args.Get("backend", "cpu")), color ? &color->correction : nullptr);
   const std::string out_path = args.Get("out");
   WriteModelPly(out_path, run.mesh(), run.model());
-  if (args.Has("json")) proto::WriteJsonFile(args.Get("json"), proto::ModelToJson(run.model()));
+  if (args.Has("json"))
+    proto::WriteJsonFile(args.Get("json"),
+                         proto::ModelToJson(run.model(), options.model == ReflectanceModel::kShared
+                                                             ? &run.fitter->SharedFit()
+                                                             : nullptr));
   out << "fitted " << run.mesh().NumVertices() << " vertices from " << run.photos << " photos"
       << (run.skipped ? " (" + std::to_string(run.skipped) + " skipped)" : std::string()) << " in " << std::fixed
       << std::setprecision(2) << sw.Seconds() << " s -> " << out_path << "\n";
   PrintCoverage(run.model(), out);
+  if (options.model == ReflectanceModel::kShared) PrintSharedModel(run.model(), run.fitter->SharedFit(), out);
   return 0;
 }
 

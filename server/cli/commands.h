@@ -24,6 +24,8 @@ int RunCalibrateColor(const std::vector<std::string>& args, std::ostream& out, s
 int RunAlign(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunBenchSample(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunBenchAlign(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+// `glint evaluate --mesh ...` (server/cli/evaluate_mesh.cc; `glint evaluate` without --rti).
+int RunEvaluateMesh(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunDemo(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 
 // The built-in demo scene (JSON text), also used by glintd's simulated camera.

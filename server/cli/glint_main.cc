@@ -56,10 +56,18 @@ const char* kUsage = R"(usage: glint COMMAND [options]
       [--normals from-photos|NORMALMAP.png] [--depth D.png [--depth-scale S]] [--block k]
       [--mask M.png] [--lit-level L] [--min-lit-photos N] [--encoding ..] [--method ..] [--cycles N]
       image-space fit of an RTI capture: normal, albedo, ks, shininess maps (16-bit PNG),
-      model.ply and manifest.json (how a viewer relights the maps)
+      model.ply and manifest.json (how a viewer relights the maps); with --block 1 also
+      camera.json and lights.lp (model.ply + camera.json + lights.lp: a capture for evaluate --mesh)
   evaluate --rti ... [same options] [--holdout K|all] [--stride N] [--reference-normals F.dat|F.png]
       [--figure F.png (with --holdout K: photo | Phong | PTM side by side)]
       leave-one-out PSNR/RMSE of the Phong fit against the classic PTM; normal error
+  evaluate --mesh M --camera C.json --lights L.lp|L.json [--holdout K|all] [--stride 4]
+      [--models per-vertex,shared] [--encoding auto|linear|srgb] [--backend cpu|cpu-simd] [--no-shadows]
+      [--curve 8,16,24,...] [--plot F.svg (with --curve)]
+      held-out relighting: fit once on the photos not held out (all: photos 0, N, 2N, ... of --stride N;
+      K: photo K), render each held-out light and compare with the photo over every pixel the mesh
+      covers (less saturated ones): RMSE/PSNR, linear and sRGB, per model; --curve: mean held-out
+      PSNR (sRGB) fitting only the first n training photos
   align --mesh M --photo P --pairs pairs.json [--camera initial.json] --out C.json [--overlay O.png]
       [--report R.json] [--refine none|mi|mc] [--feature normals|occlusion|combined] [--renderer auto|cpu|gl]
       [--fix-focal] [--weight W] [--click-sigma PX] [--levels N] [--evaluations N] [--max-width PX]

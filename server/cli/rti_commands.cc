@@ -15,8 +15,10 @@
 #include "core/rti/maps_io.h"
 #include "core/rti/normal_maps.h"
 #include "core/util/error.h"
+#include "proto/camera_json.h"
 #include "proto/rti_manifest.h"
 #include "server/cli/args.h"
+#include "server/cli/commands.h"
 
 namespace glint::cli {
 
@@ -151,14 +153,26 @@ int RunFitRti(const std::vector<std::string>& argv, std::ostream& out, std::ostr
   const RtiMapsInfo info = WriteImageFitMaps(dir, s.stack, s.grid, fit);
   WriteModelPly((fs::path(dir) / "model.ply").string(), fit.mesh, fit.model);
   proto::WriteJsonFile((fs::path(dir) / "manifest.json").string(), proto::RtiManifestToJson(info));
+  // With one cell per pixel the grid's orthographic camera sees the photos pixel for
+  // pixel: model.ply (the grid mesh and its normals), camera.json and lights.lp are then
+  // a mesh capture that `glint evaluate --mesh` and `glint fit --mesh` read.
+  std::string mesh_capture;
+  if (s.stack.block == 1) {
+    proto::WriteCameraFile((fs::path(dir) / "camera.json").string(), fit.camera);
+    std::vector<LightSpec> lights = s.stack.lights;
+    for (LightSpec& l : lights) l.photo_path = fs::absolute(l.photo_path).string();
+    WriteLpFile((fs::path(dir) / "lights.lp").string(), lights);
+    mesh_capture = ", camera.json, lights.lp";
+  }
   out << "fitted " << s.grid.NumVertices() << " grid vertices from " << s.stack.NumPhotos() << " photos in "
       << std::fixed << std::setprecision(2) << Seconds(t0) << " s -> " << dir
-      << "/{normal,albedo,ks,shininess,determined}.png, model.ply, manifest.json\n";
+      << "/{normal,albedo,ks,shininess,determined}.png, model.ply, manifest.json" << mesh_capture << "\n";
   PrintFitSummary(fit, out);
   return 0;
 }
 
 int RunEvaluate(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
+  if (std::find(argv.begin(), argv.end(), "--rti") == argv.end()) return RunEvaluateMesh(argv, out, err);
   Args args(argv, With(kCommonFlags, {"holdout", "stride", "reference-normals", "figure"}), {});
   const RtiSetup s = LoadSetup(args, err);
   out << "capture " << args.Get("rti") << ": " << s.stack.NumPhotos() << " photos, " << s.stack.image_width << " x "

@@ -106,6 +106,12 @@ Roi ParseRoi(const std::string& s, const std::string& what) {
   return r;
 }
 
+ReflectanceModel Model(const std::string& s, const std::string& what) {
+  const auto m = ParseReflectanceModel(s);
+  GLINT_CHECK_INPUT(m, what << ": must be shared or per-vertex (got \"" << s << "\")");
+  return *m;
+}
+
 PixelFormat Format(const std::string& s, const std::string& what) {
   const auto f = ParsePixelFormat(s);
   GLINT_CHECK_INPUT(f, what << ": unknown pixel format \"" << s << "\" (auto, Mono8, Mono16, RGB8, BayerRG8, ...)");
@@ -135,6 +141,7 @@ GlintdOptions OptionsFromJson(const proto::Json& j, const std::string& what, Gli
   o.max_elevation_deg = r.Number("max_elevation_deg", o.max_elevation_deg);
   o.background_converge = r.Bool("background_converge", o.background_converge);
   if (r.Has("fit_backend")) o.fit_backend = ParseBackend(r.String("fit_backend"), r.Path("fit_backend"));
+  if (r.Has("model")) o.model = Model(r.String("model"), r.Path("model"));
   o.event_keepalive_ms = r.Int("event_keepalive_ms", o.event_keepalive_ms);
   if (r.Has("sample_ram_mb")) o.sample_ram_bytes = Megabytes(r.Number("sample_ram_mb"), r.Path("sample_ram_mb"));
   if (r.Has("align")) {
@@ -219,6 +226,8 @@ The Glint capture daemon: sessions, photos, the live fit and the camera over HTT
   --planner uncertainty|seed-bins   next-light method (default uncertainty)
   --planner-candidates N candidate directions of the uncertainty planner (default 160)
   --no-background-converge   fit only the bounded steps after each photo
+  --model shared|per-vertex   the reflectance model each session publishes (default shared: specular
+                         lobes shared across the surface; per-vertex: every vertex's own fit)
   --backend cpu|gl|auto  where the fit runs (default cpu; gl/auto: an EGL context per session's fit thread)
   --sample-ram-mb MB     cpu-simd/gl sample store in RAM per session (default a quarter of the RAM);
                          later photos spill to a file in the session folder (disk-limited)
@@ -237,7 +246,7 @@ GlintdOptions ParseGlintdArgs(const std::vector<std::string>& argv, const char* 
   cli::Args args(argv,
                  {"config", "bind", "port", "data-dir", "demo-scene", "web-dir", "camera", "camera-id", "pixel-format", "roi",
                   "exposure-us", "gain-db", "max-photo-mb", "max-mesh-mb", "min-free-mb", "planner",
-                  "planner-candidates", "http-threads", "tokens", "backend", "sample-ram-mb", "align-renderer"},
+                  "planner-candidates", "http-threads", "tokens", "backend", "sample-ram-mb", "align-renderer", "model"},
                  {"help", "no-background-converge", "read-requires-token"});
   *help = args.Has("help");
   GlintdOptions o;
@@ -264,6 +273,7 @@ GlintdOptions ParseGlintdArgs(const std::vector<std::string>& argv, const char* 
   o.http_threads = args.GetInt("http-threads", o.http_threads);
   if (args.Has("no-background-converge")) o.background_converge = false;
   if (args.Has("backend")) o.fit_backend = ParseBackend(args.Get("backend"), "--backend");
+  if (args.Has("model")) o.model = Model(args.Get("model"), "--model");
   if (args.Has("sample-ram-mb")) o.sample_ram_bytes = Megabytes(args.GetDouble("sample-ram-mb", 0), "--sample-ram-mb");
   if (args.Has("align-renderer")) o.align.renderer = ParseBackend(args.Get("align-renderer"), "--align-renderer");
   if (args.Has("read-requires-token")) o.auth.read_requires_token = true;

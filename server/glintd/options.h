@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/fit/fit_backend.h"
+#include "core/fit/fitter.h"
 #include "core/plan/next_light.h"
 #include "proto/strict_json.h"
 #include "server/camera/camera_device.h"
@@ -63,6 +64,8 @@ struct GlintdOptions {
   bool background_converge = true;         // converge the fit between photos
   Backend fit_backend = Backend::kCpu;     // where each session's robust fit runs (gl: its own EGL context on
                                            // the session's fit thread; a failure leaves the CPU running)
+  ReflectanceModel model = ReflectanceModel::kShared;  // what each session's fit publishes: lobes shared across
+                                           // the surface (default), or per-vertex (core/fit/fitter.h)
   uint64_t sample_ram_bytes = 0;           // cpu-simd/gl sample store kept in RAM per session (0: a quarter of the
                                            // RAM); later photos spill to a file in the session folder
   AlignServiceOptions align;               // mesh-to-photo alignment jobs

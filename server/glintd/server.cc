@@ -815,7 +815,7 @@ struct GlintdServer::Impl {
     Route("GET", S + "/model.json", Role::kViewer, [this](const auto& req, auto& res) {
       auto s = FindSession(req.matches[1]);
       auto snap = RequireSnapshot(*s);
-      Json j = proto::ModelToJson(snap->model);
+      Json j = proto::ModelToJson(snap->model, snap->shared.get());
       j["fit_version"] = snap->version;
       j["num_photos"] = snap->num_photos;
       res.set_content(j.dump() + "\n", "application/json");
@@ -1168,6 +1168,7 @@ int GlintdServer::Start() {
   m.session_config.live.planner.limits.max_elevation_deg = o.max_elevation_deg;
   m.session_config.live.background_converge = o.background_converge;
   m.session_config.backend = o.fit_backend;
+  m.session_config.live.fitter.model = o.model;
   m.session_config.live.fitter.store.ram_budget_bytes = o.sample_ram_bytes;
 
   m.aligner = std::make_unique<AlignService>(o.align);

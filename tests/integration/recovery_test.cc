@@ -125,9 +125,15 @@ TEST(Recovery, IncrementalThenConvergeEqualsFullRefit) {
     ASSERT_EQ(a.coverage == Coverage::kNone, b.coverage == Coverage::kNone) << "vertex " << i;
     if (b.coverage == Coverage::kNone) continue;
     ++compared;
-    const bool same = (a.params.Albedo() - b.params.Albedo()).norm() < 1e-3 && std::abs(a.params.ks - b.params.ks) < 2e-3 &&
-                      (b.params.ks < 0.01 ||
-                       std::abs(std::log(a.params.shininess / b.params.shininess)) < 0.02);
+    // A lobe the samples show but whose ks and shininess they do not separate (kept by
+    // the likelihood-ratio test) lies in a valley of equal cost: the same minimum is the
+    // same cost there, not the same point.
+    const bool separated = (b.determined & kKsDetermined) != 0;
+    const bool same = separated ? (a.params.Albedo() - b.params.Albedo()).norm() < 1e-3 &&
+                                      std::abs(a.params.ks - b.params.ks) < 2e-3 &&
+                                      (b.params.ks < 0.01 ||
+                                       std::abs(std::log(a.params.shininess / b.params.shininess)) < 0.02)
+                                : std::abs(a.cost - b.cost) <= 1e-2 * std::max(1e-3, b.cost);
     mismatched += !same;
   }
   ASSERT_GT(compared, 200);

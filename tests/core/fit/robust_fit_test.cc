@@ -10,11 +10,13 @@
 #include <limits>
 #include <random>
 
+#include "core/util/error.h"
 #include "tests/core/fit/synthetic_samples.h"
 
 namespace glint {
 namespace {
 
+using glint::testing::AroundAxis;
 using glint::testing::CountUsable;
 using glint::testing::ExpectSane;
 using glint::testing::LightSet;
@@ -154,7 +156,7 @@ TEST(FitVertexRobust, RecoversCleanDataWithEveryLoss) {
     ExpectSane(m);
     EXPECT_LT(MaxRelErr(m.params, kTruth), 0.01) << m.params.Albedo().transpose() << " ks " << m.params.ks
                                                  << " alpha " << m.params.shininess;
-    EXPECT_EQ(m.determined, kAlbedoDetermined | kKsDetermined | kShininessDetermined);
+    EXPECT_EQ(m.determined, kAlbedoDetermined | kKsDetermined | kShininessDetermined | kLobePresent);
     EXPECT_EQ(m.coverage, Coverage::kWellDetermined);
     EXPECT_TRUE(m.converged);
     EXPECT_LT(m.rms, 1e-4);
@@ -570,6 +572,84 @@ TEST(FitVertexRobustHard, NonFiniteCosinesInFlaggedSamplesDoNotLeak) {
   const VertexModel m = Fit(samples);
   ExpectSane(m);
   ExpectSameModel(m, Fit(Clean()));
+}
+
+}  // namespace
+}  // namespace glint
+
+namespace glint {
+namespace {
+
+// 40 lights over the hemisphere none of which is within 15 degrees of the mirror
+// direction, and one more `offset_deg` from it: a vertex that sees its lobe once.
+std::vector<Eigen::Vector3d> OneHighlightLights(const SynthGeometry& g, double offset_deg) {
+  std::vector<Eigen::Vector3d> out;
+  for (const auto& l : LightSet(g, 60, 0))
+    if (std::acos(std::min(1.0, Reflect(l, g.n).dot(g.e))) > 15 * M_PI / 180 && out.size() < 40) out.push_back(l);
+  out.push_back(AroundAxis(g.Mirror(), offset_deg, 30));
+  return out;
+}
+
+// One highlight sample cannot separate ks from the shininess, so the lobe's marginal
+// sigma often fails the significance test; the lobe still explains that sample far
+// beyond the noise, so it stays, flagged present, with ks and the shininess not both
+// determined; its value at the sample is what the data fix. With the marginal rule
+// alone (an unreachable likelihood-ratio threshold) about half of these vertices lost
+// their lobe (11 of 20 here).
+TEST(LobePresence, ASingleHighlightSampleKeepsItsLobe) {
+  const SynthGeometry g;
+  const PhongParams truth = PhongParams::FromAlbedo({0.3, 0.3, 0.3}, 0.4, 500.0);
+  FitOptions marginal_only;
+  marginal_only.lobe_lr_threshold = 1e300;
+  int removed_before = 0;
+  for (int seed = 0; seed < 20; ++seed) {
+    SCOPED_TRACE(seed);
+    SynthOptions so;
+    so.noise = 0.005;
+    so.seed = seed;
+    const auto samples = Synthesize(truth, g, OneHighlightLights(g, 1.0), so);
+    const VertexModel m = Fit(samples);
+    ExpectSane(m);
+    ASSERT_TRUE(m.determined & kLobePresent);
+    EXPECT_GT(m.params.ks, 0.0);
+    EXPECT_FALSE((m.determined & kKsDetermined) && (m.determined & kShininessDetermined) &&
+                 std::abs(m.params.ks - truth.ks) > 0.1 * truth.ks)
+        << "a wrong ks may not be reported as determined";
+    const VertexSample& h = samples.back();
+    EXPECT_NEAR(PredictSample(m.params, h)[0], h.rgb[0], 0.02) << "the lobe's value at the highlight sample";
+    EXPECT_NEAR(m.params.kd, truth.kd, 0.01);
+    const VertexModel old = Fit(samples, marginal_only);
+    removed_before += old.params.ks == 0;
+  }
+  EXPECT_GE(removed_before, 5) << "the case must be one the marginal rule got wrong";
+}
+
+// No lobe, only noise: the likelihood-ratio test keeps almost no false lobes.
+TEST(LobePresence, NoiseAloneRarelyMakesALobe) {
+  const SynthGeometry g;
+  const PhongParams matte = PhongParams::FromAlbedo({0.4, 0.35, 0.3}, 0.0, 1.0);
+  const auto lights = LightSet(g, 40, 8, 10);
+  int lobes = 0;
+  const int trials = 1000;
+  for (int t = 0; t < trials; ++t) {
+    SynthOptions so;
+    so.noise = 0.01;
+    so.seed = 100 + t;
+    const VertexModel m = Fit(Synthesize(matte, g, lights, so));
+    lobes += (m.determined & kLobePresent) != 0;
+  }
+  EXPECT_LE(lobes, trials / 100) << lobes << " false lobes in " << trials;
+}
+
+TEST(LobePresence, LikelihoodRatio) {
+  EXPECT_DOUBLE_EQ(LobeLikelihoodRatio(10.0, 8.0, 0.5, 1.0), 8.0);
+  EXPECT_DOUBLE_EQ(LobeLikelihoodRatio(8.0, 10.0, 0.5, 1.0), 0.0) << "never negative";
+  EXPECT_EQ(LobeLikelihoodRatio(10.0, 8.0, std::numeric_limits<double>::infinity(), 1.0), 0.0);
+  FitOptions o;
+  EXPECT_FALSE(LobeExplainsSamples(o, 10.0, 8.0, 0.5, 1.0));
+  EXPECT_TRUE(LobeExplainsSamples(o, 10.0, 5.0, 0.5, 1.0));
+  o.lobe_lr_threshold = 0;
+  EXPECT_THROW(o.Check(), InputError);
 }
 
 }  // namespace

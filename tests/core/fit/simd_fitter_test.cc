@@ -623,6 +623,13 @@ TEST(SimdFitter, LinearisedUpdatesThenARefitReachTheVerifiedOptimum) {
     ++compared;
     EXPECT_EQ(a.coverage, b.coverage) << v;
     for (int k = 0; k < 3; ++k) EXPECT_NEAR(a.params.Albedo()[k], b.params.Albedo()[k], 2e-3) << v;
+    // A lobe kept by the likelihood-ratio test whose ks and shininess the samples do not
+    // separate lies in a valley of equal cost: there the optimum is the cost, not the point.
+    EXPECT_EQ(a.determined, b.determined) << v;
+    if (!(b.determined & kKsDetermined)) {
+      EXPECT_NEAR(a.cost, b.cost, 1e-2 * std::max(1e-3, b.cost)) << v;
+      continue;
+    }
     EXPECT_NEAR(a.params.ks, b.params.ks, 5e-3) << v;
     if (a.params.ks > 0.05) EXPECT_NEAR(LogShininess(a), LogShininess(b), 0.05) << v;
   }

@@ -124,7 +124,10 @@ inline void ExpectSane(const VertexModel& m, bool ks_capped = true) {
   EXPECT_TRUE(std::isfinite(m.rms) && m.rms >= 0) << m.rms;
   EXPECT_TRUE(std::isfinite(m.cost) && m.cost >= 0) << m.cost;
   EXPECT_TRUE(m.fitted);
-  EXPECT_EQ(m.determined & ~(kAlbedoDetermined | kKsDetermined | kShininessDetermined), 0);
+  EXPECT_EQ(m.determined & ~(kAlbedoDetermined | kKsDetermined | kShininessDetermined | kLobePresent), 0);
+  if (m.determined & kLobePresent) {
+    EXPECT_GT(p.ks, 0.0);
+  }
   // The coverage class agrees with the determined bits.
   EXPECT_EQ(m.coverage != Coverage::kNone, (m.determined & kAlbedoDetermined) != 0);
   if (m.coverage == Coverage::kWellDetermined) {

@@ -121,7 +121,7 @@ TEST(FinishVertexModel, TruthOnCleanDataIsWellDetermined) {
   const auto samples = Synthesize(kTruth, g, LightSet(g));
   const VertexModel m = Finish(samples, kTruth);
   ExpectSane(m);
-  EXPECT_EQ(m.determined, kAlbedoDetermined | kKsDetermined | kShininessDetermined);
+  EXPECT_EQ(m.determined, kAlbedoDetermined | kKsDetermined | kShininessDetermined | kLobePresent);
   EXPECT_EQ(m.coverage, Coverage::kWellDetermined);
   EXPECT_LT(m.rms, 1e-12);
   EXPECT_EQ(m.kd_sigma, m.albedo_sigma[0]) << "kd's sigma is the sigma of the largest albedo channel";

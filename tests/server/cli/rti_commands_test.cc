@@ -11,6 +11,7 @@
 #include "core/lights/lp_file.h"
 #include "core/rti/normal_maps.h"
 #include "core/util/error.h"
+#include "proto/camera_json.h"
 #include "proto/strict_json.h"
 #include "server/cli/commands.h"
 #include "tests/core/rti/rti_test_scene.h"
@@ -112,6 +113,30 @@ TEST_F(RtiCommands, EvaluatePrintsTheHoldoutTableAndNormalError) {
   EXPECT_EQ(fig.cols, 3 * 40 + 8);
   EXPECT_EQ(fig.rows, 40);
   EXPECT_THROW(RunEvaluate({"--rti", lp_, "--holdout", "all", "--figure", tmp_.File("f2.png")}, out2, err), InputError);
+}
+
+TEST_F(RtiCommands, FitWritesAMeshCaptureThatEvaluateMeshReads) {
+  std::ostringstream out, err;
+  const std::string dir = tmp_.File("out");
+  ASSERT_EQ(RunFit({"--rti", lp_, "--mask", mask_, "--out", dir}, out, err), 0);
+  EXPECT_NE(out.str().find("camera.json, lights.lp"), std::string::npos) << out.str();
+  const Camera cam = proto::ReadCameraFile(dir + "/camera.json");
+  EXPECT_EQ(cam.model, CameraModel::kOrthographic);
+  EXPECT_EQ(cam.width, 40);
+  EXPECT_EQ(ReadLpFile(dir + "/lights.lp").size(), 16u);
+  std::ostringstream eval;
+  ASSERT_EQ(RunEvaluate({"--mesh", dir + "/model.ply", "--camera", dir + "/camera.json", "--lights",
+                         dir + "/lights.lp", "--models", "per-vertex", "--no-shadows"},
+                        eval, err),
+            0)
+      << err.str();
+  EXPECT_NE(eval.str().find("held out 4 (photos 0, 4, 8, 12), fitted on the other 12"), std::string::npos)
+      << eval.str();
+  EXPECT_NE(eval.str().find("| mean of 4 |"), std::string::npos) << eval.str();
+  // With --block 2 the grid's camera is not the photos': no mesh capture.
+  std::ostringstream out2;
+  ASSERT_EQ(RunFit({"--rti", lp_, "--mask", mask_, "--block", "2", "--out", tmp_.File("b2")}, out2, err), 0);
+  EXPECT_FALSE(std::filesystem::exists(tmp_.File("b2") + "/camera.json"));
 }
 
 TEST_F(RtiCommands, BadArgumentsAreInputErrors) {

@@ -1,0 +1,144 @@
+#pragma once
+// Specular lobes shared across the surface (after Lensch et al. 2003's material
+// clusters): a few materials, each one shininess alpha_k found from every vertex that
+// uses it, and per vertex its own albedo a_v (RGB) and lobe weight w_v:
+//
+//   f_vp = S_p * ( a_v (N.L_p) + w_v (R_vp.E_v)^alpha_k(v) )    (the one Phong formula)
+//
+// With one fixed camera a vertex's mirror direction is fixed, so a sharp lobe is seen by
+// a vertex only when a lamp happens to sit within a few degrees of it: alone, its ks and
+// alpha are rarely both determined. Neighbours of the same material see other points of
+// the same lobe; pooled, they determine alpha_k, and given alpha_k every vertex's
+// (a_v, w_v) is a linear (non-negative, robustly reweighted) least-squares problem.
+//
+// The fit, from the photos' samples:
+//  1. per vertex with lobe evidence (a usable sample in the specular cone), the robust
+//     cost of the best (a, w) at every shininess of a log-spaced ladder, on two folds of
+//     the photos (even and odd);
+//  2. materials chosen greedily from the ladder (each one the shininess that lowers the
+//     summed per-vertex minimum most), one more kept only while it lowers the held-out
+//     cost (labels and shininesses chosen on one fold, scored on the other, both ways);
+//  3. vertex labels smoothed over the mesh graph (a Potts prior, edges weighted by albedo
+//     similarity), each material's shininess refined continuously (golden section on the
+//     pooled cost) with its 1-sigma from the pooled curvature;
+//  4. every vertex's (a, w) at its material's shininess, with sigmas from its own normal
+//     equations; vertices without lobe evidence take the label of their nearest
+//     evidence (along the mesh, through similar albedo);
+//  5. what the photos do not determine (a vertex with no usable sample: its albedo; a
+//     weight its own samples leave undetermined: w) is inherited from the neighbours
+//     (harmonic fill over the mesh graph) for display and export, flagged in `determined`.
+#include <cstdint>
+#include <vector>
+
+#include "core/fit/samples.h"
+#include "core/fit/vertex_model.h"
+#include "core/mesh/mesh.h"
+
+namespace glint {
+
+struct SharedLobeOptions {
+  int max_materials = 6;           // at most this many shared lobes
+  int max_pool_vertices = 2000;    // the materials are chosen and refined from at most this many evidence
+                                   // vertices (an even subsample; every evidence vertex then takes its label)
+  int ladder_size = 25;            // log-spaced shininesses over [ladder_min, ladder_max] for the cost profiles
+  double ladder_min = 2.0;         // the ladder's ends (a lobe broader than 2 is not told from the albedo)
+  double ladder_max = 5000.0;
+  int irls_iterations = 3;         // reweightings of each vertex's linear solve (Cauchy weights as the per-vertex fit)
+  // A material is added only when it lowers the held-out cost by more than this many
+  // noise variances (per added material), on top of a plain decrease.
+  double min_heldout_gain = 10.0;
+  int min_material_vertices = 8;   // a material needs this many evidence vertices
+  double label_smoothness = 2.0;   // Potts weight per disagreeing mesh edge, in noise variances (0: none)
+  int label_sweeps = 4;            // ICM sweeps of the label smoothing
+  double albedo_similarity = 0.1;  // edge weight exp(-(|a_u - a_v| / this)^2) in the smoothing and inheritance
+  int inherit_sweeps = 50;         // Jacobi sweeps of the harmonic fill (after a nearest-neighbour start)
+  int refine_iterations = 12;      // golden-section steps of each material's shininess
+  // Each vertex's lobe weight w_v scatters around its material's ks (a Gaussian prior,
+  // relative; the floor is absolute): one highlight sample then pins the lobe's shape,
+  // and a vertex with none takes its material's ks. The spread is estimated per material
+  // from the vertices whose samples pin their own weight, within [ks_spread_min,
+  // ks_spread_max] (ks_spread while the materials are chosen). A material whose weights
+  // scatter more than determined_rel_sigma determines no vertex's ks through it.
+  double ks_spread = 0.25;
+  double ks_spread_min = 0.03;
+  double ks_spread_max = 1.0;
+  double ks_spread_floor = 0.01;
+  // A vertex's label is trusted where it is confident (every other material costs its
+  // samples at least label_margin noise variances more) or, without lobe samples of its
+  // own, where it took the label from a confident vertex (the nearest with lobe samples)
+  // whose albedo is within label_albedo_tolerance (RGB distance) of its own. Through an
+  // untrusted label nothing is determined: the specular is only inherited.
+  double label_margin = 4.0;
+  // ... and not where the vertex's samples cost it more than this many noise variances
+  // (2 delta cost / sigma^2) under its label than under its own per-vertex fit.
+  double label_misfit = 25.0;
+  double label_albedo_tolerance = 0.05;
+  // After a photo the Fitter runs the live update (UpdateSharedLobes) until this many
+  // photos have come since the materials were chosen; then, and in every background or
+  // batch refinement, the full fit.
+  int max_live_photos = 8;
+  void Check() const;
+};
+
+// One shared lobe.
+struct SharedMaterial {
+  double shininess = kMinShininess;   // alpha_k
+  double log_shininess_sigma = 1e3;   // 1-sigma of ln alpha_k from the pooled curvature (capped)
+  double ks = 0;                      // the material's ks: the information-weighted median of its vertices' own
+  double ks_sigma = 1e3;              // its 1-sigma (a median's over the vertices that pin their weight; capped)
+  double ks_spread = 0.25;            // the relative scatter of its vertices' weights around ks
+  int num_vertices = 0;               // vertices labelled with it (evidence and inherited)
+  int num_evidence_vertices = 0;      // of those, with lobe samples of their own (all of them, not only the pool's)
+  bool determined = false;            // log_shininess_sigma < FitOptions::determined_log_sigma and ks_sigma
+                                      // < determined_rel_sigma * max(ks, determined_floor)
+};
+
+// A vertex's normal equations in (a_r, a_g, a_b, w) at its material's shininess, IRLS
+// weighted, the material's prior excluded: what the live update adds a photo to.
+struct SharedVertexSums {
+  double hcc[3] = {0, 0, 0}, hc3[3] = {0, 0, 0}, h33 = 0, gc[3] = {0, 0, 0}, g3 = 0;
+  double yy = 0;       // sum of the weighted squared measurements (for the residual)
+  double weight = 0;   // sum of the weights (for the residual's mean)
+  double sigma2 = 0;  // the vertex's noise variance at the last full fit (the pooled one with too few samples)
+};
+
+struct SharedLobeFit {
+  std::vector<SharedMaterial> materials;
+  std::vector<int> material;          // per vertex: its material, -1 where none (no lobe anywhere)
+  std::vector<uint8_t> label_trusted; // per vertex: 1 where its label is trusted (SharedLobeOptions::label_margin)
+  // [group][K-1]: per albedo group of the pool, the held-out cost with K materials (noise variances)
+  std::vector<std::vector<double>> heldout_cost;
+  double noise_sigma = 0;             // the pooled robust noise level (linear radiance)
+  int num_evidence_vertices = 0;      // vertices with a usable sample in the specular cone
+  int num_photos = 0;                 // photos in the model (the full fit's, plus those the live update added)
+  int materials_photos = 0;           // photos the materials were chosen from
+  std::vector<SharedVertexSums> sums; // per vertex
+};
+
+// Fits the shared model over `photos` and returns the model of every vertex in the
+// per-vertex form (params: albedo a_v, ks = w_v, shininess = alpha_k; sigmas; bits as
+// ClassifyVertexModel sets them, shininess determined through the material, plus
+// kAlbedoInherited / kSpecularInherited where inherited). `per_vertex` is the
+// per-vertex fit (its albedo seeds nothing but the smoothing weights of vertices that
+// have no samples). Vertices that are invalid in `mesh` stay UndeterminedVertex().
+// With `reuse` (a previous fit over the same photos) its materials and noise level are
+// kept and only the labels and vertices fitted again.
+std::vector<VertexModel> FitSharedLobes(const Mesh& mesh, const VertexGeometry& geom, const SampleSet& photos,
+                                        const std::vector<VertexModel>& per_vertex, const FitOptions& fit,
+                                        const SharedLobeOptions& options, SharedLobeFit* result,
+                                        const SharedLobeFit* reuse = nullptr);
+
+// The live update between full fits: photo `photo` (the next one after result->num_photos)
+// added to every vertex it has a usable sample of, at the materials, labels and noise
+// of `result` (kept): the sample joins the vertex's running sums (its IRLS weight at the
+// model before the photo), and its (a, w), sigmas and bits are solved from them. O(one
+// photo's samples). A vertex seen for the first time takes its own albedo (its
+// inherited bit goes); labels, materials and inheritance wait for the next full fit.
+void UpdateSharedLobes(const Mesh& mesh, const VertexGeometry& geom, const PhotoSamples& photo,
+                       const FitOptions& fit, const SharedLobeOptions& options, SharedLobeFit* result,
+                       std::vector<VertexModel>* model);
+
+// The vertices adjacent to each vertex over the mesh's faces (sorted, no repeats).
+std::vector<std::vector<int>> VertexNeighbours(const Mesh& mesh);
+
+}  // namespace glint

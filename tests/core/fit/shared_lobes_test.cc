@@ -1,0 +1,297 @@
+#include "core/fit/shared_lobes.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <opencv2/core.hpp>
+
+#include "core/fit/fitter.h"
+#include "core/render/renderer.h"
+#include "tests/core/fit/rendered_capture.h"
+#include "tests/core/test_helpers.h"
+
+namespace glint {
+namespace {
+
+using testing::AroundAxis;
+using testing::PhotoOf;
+
+// A sphere (4 subdivisions: 2562 vertices) seen by a 128x128 camera, rendered by
+// core/render with per-vertex truth under `num_lights` lights over a 60 degree cone,
+// with Gaussian noise of `noise` (linear radiance) added to every pixel.
+struct Capture {
+  Mesh mesh;
+  Camera camera;
+  std::vector<Photo> photos;
+  std::vector<LightSpec> lights;
+  std::vector<PhongParams> truth;
+};
+
+int kImageSize = std::getenv("IMG") ? std::atoi(std::getenv("IMG")) : 512;
+
+void Dump(const Fitter& f) {
+  const auto& r = f.SharedFit();
+  std::printf("noise %g evidence %d heldout:", r.noise_sigma, r.num_evidence_vertices);
+  for (const auto& g : r.heldout_cost) {
+    std::printf(" [");
+    for (double h : g) std::printf(" %.1f", h);
+    std::printf(" ]");
+  }
+  std::printf("\n");
+  for (const auto& m : r.materials)
+    std::printf("  material alpha %.2f sigma %.3f ks %.4f sigma %.4f spread %.3f vertices %d evidence %d\n", m.shininess,
+                m.log_shininess_sigma, m.ks, m.ks_sigma, m.ks_spread, m.num_vertices, m.num_evidence_vertices);
+}
+
+Capture RenderCapture(const std::function<PhongParams(const Eigen::Vector3f& position)>& material, int num_lights,
+                      double noise, uint64_t seed) {
+  Capture c;
+  c.mesh = testing::MakeIcosphere(4);
+  c.camera = LookAtCamera({0, 0, 4}, {0, 0, 0}, {0, 1, 0}, kImageSize, kImageSize, 40);
+  for (const auto& p : c.mesh.positions) c.truth.push_back(material(p));
+  RenderOptions ro;
+  ro.cast_shadows = false;
+  cv::RNG rng(seed);
+  for (int i = 0; i < num_lights; ++i) {
+    LightSpec l;
+    l.photo_path = "p" + std::to_string(i) + ".png";
+    l.dir_rti = AroundAxis(Eigen::Vector3d::UnitZ(), 60.0 * std::sqrt((i + 0.5) / num_lights), 137.508 * i);
+    c.lights.push_back(l);
+    cv::Mat img = RenderPhong(c.mesh, c.truth, c.camera, l, ro);
+    cv::Mat n(img.size(), img.type());
+    rng.fill(n, cv::RNG::NORMAL, 0.0, noise);
+    img += n;
+    c.photos.push_back(PhotoOf(img));
+  }
+  return c;
+}
+
+FitterOptions Options(ReflectanceModel model) {
+  FitterOptions o;
+  o.sampler.cast_shadows = false;
+  o.model = model;
+  return o;
+}
+
+Fitter FitAll(const Capture& c, ReflectanceModel model) {
+  Fitter f(c.mesh, c.camera, Options(model));
+  for (std::size_t i = 0; i < c.photos.size(); ++i) f.AddSamples(f.SamplePhotoOnly(c.photos[i], c.lights[i]));
+  f.FitAll();
+  return f;
+}
+
+// Visible vertices with some usable samples: what the photos cover.
+std::vector<int> Covered(const Fitter& f) {
+  std::vector<int> out;
+  for (int v = 0; v < f.GetMesh().NumVertices(); ++v)
+    if (f.Geometry().visible[v] && f.PerVertexModel()[v].num_usable >= 3) out.push_back(v);
+  return out;
+}
+
+struct KsScore {
+  double within_10pct = 0;  // share of vertices with |ks - truth| <= 10% of truth
+  double mean_signed = 0;   // mean (ks - truth) / truth
+};
+
+KsScore ScoreKs(const std::vector<VertexModel>& model, const std::vector<PhongParams>& truth,
+                const std::vector<int>& vertices) {
+  KsScore s;
+  for (int v : vertices) {
+    const double e = (model[v].params.ks - truth[v].ks) / truth[v].ks;
+    s.within_10pct += std::abs(e) <= 0.10;
+    s.mean_signed += e;
+  }
+  s.within_10pct /= vertices.size();
+  s.mean_signed /= vertices.size();
+  return s;
+}
+
+const PhongParams kShiny = PhongParams::FromAlbedo({0.3, 0.25, 0.2}, 0.4, 200.0);
+
+// The point of the model: one sharp lobe over a sphere under 16 lights. Alone, few
+// vertices see the lobe well enough to determine it; pooled, the shininess is found
+// within a few percent and every covered vertex's ks follows.
+TEST(SharedLobes, OneSharpMaterialIsDeterminedByThePoolWherePerVertexFittingIsNot) {
+  const Capture c = RenderCapture([](const Eigen::Vector3f&) { return kShiny; }, 16, 0.005, 1);
+  const Fitter f = FitAll(c, ReflectanceModel::kShared);
+  Dump(f);
+  const SharedLobeFit& fit = f.SharedFit();
+  ASSERT_EQ(fit.materials.size(), 1u);
+  EXPECT_NEAR(fit.materials[0].shininess, 200.0, 0.05 * 200.0);
+  EXPECT_TRUE(fit.materials[0].determined);
+  EXPECT_LT(fit.materials[0].log_shininess_sigma, 0.05);
+  // The photos' noise, partly averaged by the sampler's bilinear read.
+  EXPECT_GT(fit.noise_sigma, 0.002);
+  EXPECT_LT(fit.noise_sigma, 0.006);
+
+  const std::vector<int> covered = Covered(f);
+  ASSERT_GT(covered.size(), 500u);
+  int per_vertex_lobes = 0, shared_well = 0, per_vertex_well = 0;
+  for (int v : covered) {
+    per_vertex_lobes += (f.PerVertexModel()[v].determined & kShininessDetermined) != 0;
+    shared_well += f.Model()[v].coverage == Coverage::kWellDetermined;
+    per_vertex_well += f.PerVertexModel()[v].coverage == Coverage::kWellDetermined;
+    EXPECT_LT((f.Model()[v].params.Albedo() - kShiny.Albedo()).norm(), 0.03) << v;
+  }
+  const KsScore shared = ScoreKs(f.Model(), c.truth, covered);
+  const KsScore per_vertex = ScoreKs(f.PerVertexModel(), c.truth, covered);
+  EXPECT_GE(shared.within_10pct, 0.9);
+  EXPECT_LT(std::abs(shared.mean_signed), 0.03);
+  EXPECT_LT(per_vertex_lobes, 0.5 * covered.size()) << "the scene must be one where per-vertex fitting stalls";
+  EXPECT_LT(per_vertex.within_10pct, shared.within_10pct);
+  std::printf("covered %zu: per-vertex lobes %d, well determined %d; shared well determined %d; ks within 10%%: %.3f "
+              "(per-vertex %.3f), mean signed %.4f (per-vertex %.4f)\n",
+              covered.size(), per_vertex_lobes, per_vertex_well, shared_well, shared.within_10pct,
+              per_vertex.within_10pct, shared.mean_signed, per_vertex.mean_signed);
+  EXPECT_GT(shared_well, per_vertex_well);
+}
+
+// Two materials with the same albedo and different shininess (bands along y): the
+// held-out cost keeps the split, and the labels follow the bands.
+TEST(SharedLobes, TwoMaterialsWithTheSameAlbedoAreSplit) {
+  const PhongParams broad = PhongParams::FromAlbedo({0.3, 0.3, 0.3}, 0.3, 25.0);
+  const PhongParams sharp = PhongParams::FromAlbedo({0.3, 0.3, 0.3}, 0.5, 400.0);
+  const Capture c = RenderCapture([&](const Eigen::Vector3f& p) { return p.y() > 0 ? sharp : broad; }, 24, 0.005, 2);
+  const Fitter f = FitAll(c, ReflectanceModel::kShared);
+  Dump(f);
+  const SharedLobeFit& fit = f.SharedFit();
+  // The two largest materials are the bands; any other (the band edge, where the
+  // renderer blends the two) holds few vertices.
+  ASSERT_GE(fit.materials.size(), 2u) << "held-out costs: " << ::testing::PrintToString(fit.heldout_cost);
+  std::vector<int> order(fit.materials.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = static_cast<int>(k);
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return fit.materials[a].num_evidence_vertices > fit.materials[b].num_evidence_vertices;
+  });
+  const int lo = fit.materials[order[0]].shininess < fit.materials[order[1]].shininess ? order[0] : order[1];
+  const int hi = lo == order[0] ? order[1] : order[0];
+  EXPECT_NEAR(fit.materials[lo].shininess, 25.0, 0.1 * 25.0);
+  EXPECT_NEAR(fit.materials[hi].shininess, 400.0, 0.1 * 400.0);
+  int others = 0;
+  for (std::size_t k = 2; k < order.size(); ++k) others += fit.materials[order[k]].num_vertices;
+  EXPECT_LT(others, 0.05 * c.mesh.NumVertices());
+  const std::vector<int> covered = Covered(f);
+  int right = 0, counted = 0;
+  for (int v : covered) {
+    if (std::abs(c.mesh.positions[v].y()) < 0.1f) continue;  // the band edge
+    ++counted;
+    right += fit.material[v] == (c.mesh.positions[v].y() > 0 ? hi : lo);
+  }
+  EXPECT_GE(right, 0.9 * counted);
+  const KsScore s = ScoreKs(f.Model(), c.truth, covered);
+  EXPECT_GE(s.within_10pct, 0.85);
+  EXPECT_LT(std::abs(s.mean_signed), 0.05);
+}
+
+// A matte object: no lobe is invented (ks near 0 everywhere), no second material.
+TEST(SharedLobes, AMatteObjectGetsNoLobe) {
+  const PhongParams matte = PhongParams::FromAlbedo({0.5, 0.4, 0.3}, 0.0, 1.0);
+  const Capture c = RenderCapture([&](const Eigen::Vector3f&) { return matte; }, 16, 0.005, 3);
+  const Fitter f = FitAll(c, ReflectanceModel::kShared);
+  Dump(f);
+  EXPECT_LE(f.SharedFit().materials.size(), 1u);
+  for (int v : Covered(f)) {
+    EXPECT_LT(f.Model()[v].params.ks, 0.02) << v;
+    EXPECT_LT((f.Model()[v].params.Albedo() - matte.Albedo()).norm(), 0.03) << v;
+  }
+}
+
+// Nothing seen renders black: vertices without a usable sample (the far side, the
+// grazing rim) inherit their neighbours' albedo and lobe, flagged; every value finite.
+TEST(SharedLobes, VerticesWithoutSamplesInheritAndAreFlagged) {
+  const Capture c = RenderCapture([](const Eigen::Vector3f&) { return kShiny; }, 16, 0.005, 4);
+  const Fitter f = FitAll(c, ReflectanceModel::kShared);
+  int inherited = 0, unseen = 0;
+  for (int v = 0; v < c.mesh.NumVertices(); ++v) {
+    const VertexModel& m = f.Model()[v];
+    ASSERT_TRUE(std::isfinite(m.params.kd) && std::isfinite(m.params.ks) && std::isfinite(m.params.shininess)) << v;
+    EXPECT_GE(m.params.shininess, kMinShininess);
+    EXPECT_LE(m.params.shininess, kMaxShininess);
+    if (f.PerVertexModel()[v].num_usable > 0) {
+      EXPECT_FALSE(m.determined & kAlbedoInherited) << v;
+      continue;
+    }
+    ++unseen;
+    EXPECT_EQ(f.PerVertexModel()[v].params.kd, 0.0) << "the per-vertex fit leaves it black";
+    ASSERT_TRUE(m.determined & kAlbedoInherited) << v;
+    EXPECT_FALSE(m.determined & kAlbedoDetermined) << v;
+    EXPECT_EQ(m.coverage, Coverage::kNone);
+    ++inherited;
+    EXPECT_LT((m.params.Albedo() - kShiny.Albedo()).norm(), 0.05) << v;
+    EXPECT_TRUE(m.determined & kSpecularInherited) << v;
+    EXPECT_NEAR(m.params.ks, kShiny.ks, 0.1) << v;
+  }
+  EXPECT_GT(unseen, 500);
+  EXPECT_EQ(inherited, unseen);
+}
+
+// The per-vertex model stays the default of the library and what kPerVertex gives.
+TEST(SharedLobes, ThePerVertexModelIsUnchanged) {
+  const Capture c = RenderCapture([](const Eigen::Vector3f&) { return kShiny; }, 8, 0.005, 5);
+  EXPECT_EQ(FitterOptions{}.model, ReflectanceModel::kPerVertex);
+  const Fitter a = FitAll(c, ReflectanceModel::kPerVertex);
+  const Fitter b = FitAll(c, ReflectanceModel::kShared);
+  EXPECT_TRUE(a.SharedFit().materials.empty());
+  ASSERT_EQ(a.Model().size(), b.PerVertexModel().size());
+  for (std::size_t v = 0; v < a.Model().size(); ++v) {
+    EXPECT_EQ(a.Model()[v].params.ks, b.PerVertexModel()[v].params.ks) << v;
+    EXPECT_EQ(a.Model()[v].params.kd, b.PerVertexModel()[v].params.kd) << v;
+    EXPECT_EQ(a.Model()[v].determined, b.PerVertexModel()[v].determined) << v;
+  }
+}
+
+// After a photo the Fitter's live update keeps the materials and adds the photo to every
+// vertex's running sums: close to the full fit over the same photos, which a background
+// refinement (Converge) then gives.
+TEST(SharedLobes, TheLiveUpdateFollowsTheFullFit) {
+  const Capture c = RenderCapture([](const Eigen::Vector3f&) { return kShiny; }, 24, 0.005, 6);
+  Fitter live(c.mesh, c.camera, Options(ReflectanceModel::kShared));
+  for (int i = 0; i < 18; ++i) live.AddPhoto(c.photos[i], c.lights[i]);
+  live.Converge();  // a full fit: the materials chosen from 18 photos
+  ASSERT_EQ(live.SharedFit().materials_photos, 18);
+  const std::vector<VertexModel> before = live.Model();
+  for (int i = 18; i < 24; ++i) live.AddPhoto(c.photos[i], c.lights[i]);
+  EXPECT_EQ(live.SharedFit().num_photos, 24);
+  EXPECT_EQ(live.SharedFit().materials_photos, 18) << "the live update keeps the materials";
+  const Fitter full = FitAll(c, ReflectanceModel::kShared);
+  ASSERT_EQ(full.SharedFit().materials.size(), 1u);
+  int compared = 0, close = 0, moved = 0;
+  for (int v : Covered(full)) {
+    const VertexModel &a = live.Model()[v], &b = full.Model()[v];
+    EXPECT_EQ(a.num_usable, b.num_usable) << v;
+    if (!(b.determined & kKsDetermined)) continue;
+    ++compared;
+    close += std::abs(a.params.ks - b.params.ks) <= 0.05 * b.params.ks &&
+             (a.params.Albedo() - b.params.Albedo()).norm() < 0.01;
+    moved += a.num_usable != before[v].num_usable && !a.converged;
+  }
+  ASSERT_GT(compared, 50);
+  EXPECT_GE(close, 0.9 * compared);
+  EXPECT_GT(moved, 0) << "touched vertices wait for the background refinement";
+  live.Converge();
+  EXPECT_EQ(live.SharedFit().materials_photos, 24);
+  EXPECT_NEAR(live.SharedFit().materials[0].shininess, full.SharedFit().materials[0].shininess,
+              0.01 * full.SharedFit().materials[0].shininess);
+}
+
+TEST(SharedLobes, NamesAndOptions) {
+  for (ReflectanceModel m : {ReflectanceModel::kPerVertex, ReflectanceModel::kShared})
+    EXPECT_EQ(ParseReflectanceModel(ReflectanceModelName(m)), m);
+  EXPECT_FALSE(ParseReflectanceModel("shared-lobes").has_value());
+  SharedLobeOptions o;
+  EXPECT_NO_THROW(o.Check());
+  o.ladder_size = 2;
+  EXPECT_THROW(o.Check(), InputError);
+  o = SharedLobeOptions{};
+  o.ladder_min = 0.5;
+  EXPECT_THROW(o.Check(), InputError);
+  o = SharedLobeOptions{};
+  o.min_heldout_gain = std::nan("");
+  EXPECT_THROW(o.Check(), InputError);
+}
+
+}  // namespace
+}  // namespace glint
