@@ -24,7 +24,7 @@ Json RtiManifestToJson(const RtiMapsInfo& info) {
         {"type", "grey16"},
         {"decode", "alpha = exp(v / 65535 * log_shininess_scale)"},
         {"log_shininess_scale", info.log_shininess_scale}}},
-      {"determined", {{"file", "determined.png"}, {"type", "grey8"}, {"decode", "bits: 1 albedo, 2 ks, 4 shininess"}}},
+      {"determined", {{"file", "determined.png"}, {"type", "grey8"}, {"decode", "bits: 1 albedo, 2 ks, 4 shininess, 8 albedo inherited, 16 specular inherited, 32 lobe present"}}},
   };
   j["relight"] =
       "nl = dot(n, l); if nl <= 0: f = 0; else r = 2 nl n - l, re = r.z (view (0, 0, 1)), "

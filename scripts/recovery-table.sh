@@ -10,7 +10,7 @@ for scene in sphere32 bunny32; do
   "$glint" simulate "$root/scenes/$scene.json" --out "$dir" 2>/dev/null
   for method in robust seed; do
     "$glint" fit --mesh "$dir/mesh.ply" --camera "$dir/camera.json" --lights "$dir/lights.lp" \
-      --method "$method" --out "$dir/fit_$method.ply" 2>/dev/null > /dev/null
+      --method "$method" --model per-vertex --out "$dir/fit_$method.ply" 2>/dev/null > /dev/null
     echo "### $scene, --method $method"
     echo '```'
     echo "glint compare --truth $dir/truth.ply --fit $dir/fit_$method.ply"

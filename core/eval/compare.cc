@@ -21,7 +21,7 @@ CompareRow Row(const std::string& name, const std::vector<VertexModel>& truth, c
                const std::function<bool(const VertexModel&)>& in_group) {
   CompareRow r;
   r.group = name;
-  double sa = 0, skd = 0, bkd = 0, sks = 0, bks = 0, rks = 0, brks = 0;
+  double sa = 0, skd = 0, bkd = 0, sks = 0, bks = 0, rks = 0, brks = 0, within = 0;
   int ks_n = 0;
   std::vector<double> shin_abs, shin_signed;
   for (std::size_t i = 0; i < fit.size(); ++i) {
@@ -40,6 +40,7 @@ CompareRow Row(const std::string& name, const std::vector<VertexModel>& truth, c
     if (t.params.ks > 0) {
       ++r.specular_vertices;
       rks += std::abs(dks) / t.params.ks;
+      within += std::abs(dks) <= 0.1 * t.params.ks;
       brks += dks / t.params.ks;
       const double rel = (f.params.shininess - t.params.shininess) / t.params.shininess;
       shin_abs.push_back(std::abs(rel));
@@ -58,6 +59,7 @@ CompareRow Row(const std::string& name, const std::vector<VertexModel>& truth, c
   if (r.specular_vertices > 0) {
     r.ks_rel_error = rks / r.specular_vertices;
     r.ks_rel_bias = brks / r.specular_vertices;
+    r.ks_within_10pct = within / r.specular_vertices;
     r.shininess_rel_error = Median(shin_abs);
     r.shininess_rel_bias = Median(shin_signed);
   }
@@ -86,19 +88,22 @@ std::string FormatCompareTable(const CompareReport& rep) {
   char buf[512];
   std::snprintf(buf, sizeof buf, "fitted vertices: %d of %d\n", rep.fitted_vertices, rep.total_vertices);
   out << buf;
-  std::snprintf(buf, sizeof buf, "| %-16s | %8s | %11s | %8s | %8s | %8s | %8s | %6s | %10s | %11s | %10s | %10s |\n",
+  std::snprintf(buf, sizeof buf, "| %-16s | %8s | %11s | %8s | %8s | %8s | %8s | %6s | %10s | %11s | %8s | %10s | %10s |\n",
                 "group", "vertices", "albedo RMSE", "kd RMSE", "kd bias", "ks RMSE", "ks bias", "n spec",
-                "ks rel.err", "ks rel.bias", "shin |rel|", "shin rel");
+                "ks rel.err", "ks rel.bias", "ks <=10%", "shin |rel|", "shin rel");
   out << buf;
   out << "|" << std::string(18, '-') << "|" << std::string(10, '-') << "|" << std::string(13, '-') << "|"
       << std::string(10, '-') << "|" << std::string(10, '-') << "|" << std::string(10, '-') << "|"
       << std::string(10, '-') << "|" << std::string(8, '-') << "|" << std::string(12, '-') << "|"
-      << std::string(13, '-') << "|" << std::string(12, '-') << "|" << std::string(12, '-') << "|\n";
+      << std::string(13, '-') << "|" << std::string(10, '-') << "|" << std::string(12, '-') << "|"
+      << std::string(12, '-') << "|\n";
   for (const auto& r : rep.rows) {
     std::snprintf(buf, sizeof buf,
-                  "| %-16s | %8d | %11.4f | %8.4f | %+8.4f | %8.4f | %+8.4f | %6d | %10.3f | %+11.3f | %10.3f | %+10.3f |\n",
+                  "| %-16s | %8d | %11.4f | %8.4f | %+8.4f | %8.4f | %+8.4f | %6d | %10.3f | %+11.3f | %7.1f%% | %10.3f | "
+                  "%+10.3f |\n",
                   r.group.c_str(), r.vertices, r.albedo_rmse, r.kd_rmse, r.kd_bias, r.ks_rmse, r.ks_bias,
-                  r.specular_vertices, r.ks_rel_error, r.ks_rel_bias, r.shininess_rel_error, r.shininess_rel_bias);
+                  r.specular_vertices, r.ks_rel_error, r.ks_rel_bias, 100 * r.ks_within_10pct, r.shininess_rel_error,
+                  r.shininess_rel_bias);
     out << buf;
   }
   return out.str();

@@ -19,6 +19,7 @@ struct CompareRow {
   int specular_vertices = 0;   // vertices entering the relative errors
   double ks_rel_error = 0;     // mean |rel|
   double ks_rel_bias = 0;      // mean signed rel
+  double ks_within_10pct = 0;  // share of them with |rel| <= 10%
   double shininess_rel_error = 0;   // median |rel|
   double shininess_rel_bias = 0;    // median signed rel
 };

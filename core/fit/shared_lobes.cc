@@ -837,7 +837,8 @@ void ClassifyShared(const FitOptions& fit, const SharedMaterial* mat, bool own_e
       (m->albedo_sigma.array() < rel * m->params.Albedo().array().max(floor)).all())
     m->determined |= kAlbedoDetermined;
   const bool sigma_ok = mat && m->ks_sigma < rel * std::max(m->params.ks, floor);
-  const bool own = sigma_ok && informative;
+  // (Under an untrusted label the lobe's shape is open, so its ks is too.)
+  const bool own = sigma_ok && informative && label_trusted;
   const bool through = sigma_ok && !informative && mat->determined && label_trusted;
   const bool ks_det = own || through;
   if (ks_det) m->determined |= kKsDetermined;
@@ -975,12 +976,16 @@ std::vector<VertexModel> FitSharedLobes(const Mesh& mesh, const VertexGeometry& 
     }
   }
 
-  // Every vertex's label: its own (evidence), else its nearest evidence vertex's.
+  // Every vertex's label: its own where it is confident, else that of the nearest
+  // confident vertex along the mesh (through similar albedo), trusted where the albedo
+  // matches; where no vertex is confident, the nearest evidence vertex's (untrusted).
   fitres.material.assign(n, -1);
   fitres.label_trusted.assign(n, 0);
   if (!fitres.materials.empty()) {
     std::vector<uint8_t> source(n, 0);
-    for (std::size_t i = 0; i < ne; ++i) source[ev.vertices[i]] = 1;
+    bool any_confident = false;
+    for (std::size_t i = 0; i < ne; ++i) any_confident = any_confident || confident[i];
+    for (std::size_t i = 0; i < ne; ++i) source[ev.vertices[i]] = any_confident ? confident[i] : 1;
     const std::vector<int> from = NearestSource(mesh, nb, source, albedo, albedo_known, o.albedo_similarity);
     for (int v = 0; v < n; ++v) {
       if (!mesh.valid[v]) continue;

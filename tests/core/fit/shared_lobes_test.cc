@@ -9,6 +9,7 @@
 #include <opencv2/core.hpp>
 
 #include "core/fit/fitter.h"
+#include "core/fit/simd_fitter.h"
 #include "core/render/renderer.h"
 #include "tests/core/fit/rendered_capture.h"
 #include "tests/core/test_helpers.h"
@@ -275,6 +276,96 @@ TEST(SharedLobes, TheLiveUpdateFollowsTheFullFit) {
   EXPECT_EQ(live.SharedFit().materials_photos, 24);
   EXPECT_NEAR(live.SharedFit().materials[0].shininess, full.SharedFit().materials[0].shininess,
               0.01 * full.SharedFit().materials[0].shininess);
+}
+
+// Every vertex of a shared model is finite, bounded and flagged consistently.
+void ExpectSaneShared(const Fitter& f) {
+  for (int v = 0; v < f.GetMesh().NumVertices(); ++v) {
+    const VertexModel& m = f.Model()[v];
+    ASSERT_TRUE(std::isfinite(m.params.kd) && m.params.kd >= 0) << v;
+    ASSERT_TRUE(m.params.color.allFinite()) << v;
+    ASSERT_TRUE(std::isfinite(m.params.ks) && m.params.ks >= 0 && m.params.ks <= kMaxKs) << v;
+    ASSERT_TRUE(m.params.shininess >= kMinShininess && m.params.shininess <= kMaxShininess) << v;
+    ASSERT_TRUE(m.albedo_sigma.allFinite() && std::isfinite(m.ks_sigma) && std::isfinite(m.log_shininess_sigma)) << v;
+    ASSERT_TRUE(std::isfinite(m.rms)) << v;
+    EXPECT_EQ(m.coverage != Coverage::kNone, (m.determined & kAlbedoDetermined) != 0) << v;
+    if (m.coverage == Coverage::kWellDetermined) EXPECT_TRUE(m.determined & kKsDetermined) << v;
+    if (m.determined & kShininessDetermined) EXPECT_TRUE(m.determined & kKsDetermined) << v;
+    if (m.determined & kAlbedoInherited) EXPECT_EQ(m.num_usable, 0) << v;
+  }
+  for (const auto& mat : f.SharedFit().materials) {
+    EXPECT_TRUE(mat.shininess >= kMinShininess && mat.shininess <= kMaxShininess);
+    EXPECT_TRUE(std::isfinite(mat.ks) && std::isfinite(mat.ks_sigma) && std::isfinite(mat.log_shininess_sigma));
+  }
+}
+
+// A lobe at the shininess bound (alpha 9000: a mirror that no lamp of 24 hits exactly):
+// finite and bounded, and the material's shininess is not claimed beyond what the pool shows.
+TEST(SharedLobes, ALobeAtTheShininessBoundIsFiniteAndBounded) {
+  const PhongParams mirror = PhongParams::FromAlbedo({0.2, 0.2, 0.2}, 0.6, 9000.0);
+  const Capture c = RenderCapture([&](const Eigen::Vector3f&) { return mirror; }, 24, 0.005, 7);
+  const Fitter f = FitAll(c, ReflectanceModel::kShared);
+  Dump(f);
+  ExpectSaneShared(f);
+  for (int v : Covered(f)) EXPECT_LT((f.Model()[v].params.Albedo() - mirror.Albedo()).norm(), 0.03) << v;
+}
+
+// A material seen only at grazing angles (the sphere's rim band, 65-90 degrees from the
+// view): finite, bounded, flagged; the rest of the sphere keeps its own material.
+TEST(SharedLobes, AMaterialSeenOnlyAtGrazingAnglesIsFiniteAndFlagged) {
+  const PhongParams rim = PhongParams::FromAlbedo({0.5, 0.3, 0.1}, 0.3, 40.0);
+  const Capture c = RenderCapture(
+      [&](const Eigen::Vector3f& p) { return p.z() < std::cos(65 * M_PI / 180) ? rim : kShiny; }, 24, 0.005, 8);
+  const Fitter f = FitAll(c, ReflectanceModel::kShared);
+  Dump(f);
+  ExpectSaneShared(f);
+  int centre = 0, centre_right = 0;
+  for (int v : Covered(f)) {
+    if (c.mesh.positions[v].z() < 0.7f) continue;
+    ++centre;
+    centre_right += std::abs(f.Model()[v].params.ks - kShiny.ks) <= 0.1 * kShiny.ks;
+  }
+  ASSERT_GT(centre, 100);
+  EXPECT_GE(centre_right, 0.9 * centre);
+  // The rim's own lobe is not claimed where the photos do not show it: a rim vertex
+  // called well determined has its own lobe within the determination threshold.
+  int rim_claimed = 0, rim_wrong = 0;
+  for (int v : Covered(f)) {
+    if (c.mesh.positions[v].z() >= std::cos(65 * M_PI / 180)) continue;
+    if (f.Model()[v].coverage != Coverage::kWellDetermined) continue;
+    ++rim_claimed;
+    rim_wrong += std::abs(f.Model()[v].params.ks - rim.ks) > 0.25 * rim.ks;
+  }
+  std::printf("rim vertices called well determined: %d, of them with ks off by > 25%%: %d\n", rim_claimed, rim_wrong);
+  EXPECT_LE(rim_wrong, rim_claimed / 10);
+}
+
+// The shared stage reads whichever backend fitted the per-vertex model and the samples
+// it keeps: over the vectorised float backend (its half-float sample store) it agrees with
+// the double CPU reference within the store's rounding.
+TEST(SharedLobes, TheVectorisedBackendAgreesWithTheReference) {
+  const PhongParams broad = PhongParams::FromAlbedo({0.3, 0.3, 0.3}, 0.3, 25.0);
+  const Capture c = RenderCapture([&](const Eigen::Vector3f& p) { return p.y() > 0 ? kShiny : broad; }, 24, 0.005, 9);
+  const Fitter ref = FitAll(c, ReflectanceModel::kShared);
+  auto simd = CreateCpuSimdBackend();
+  Fitter fast(c.mesh, c.camera, Options(ReflectanceModel::kShared));
+  fast.SetBackend(simd.get());
+  for (std::size_t i = 0; i < c.photos.size(); ++i) fast.AddSamples(fast.SamplePhotoOnly(c.photos[i], c.lights[i]));
+  fast.FitAll();
+  ASSERT_EQ(fast.SharedFit().materials.size(), ref.SharedFit().materials.size());
+  for (std::size_t k = 0; k < ref.SharedFit().materials.size(); ++k) {
+    EXPECT_NEAR(std::log(fast.SharedFit().materials[k].shininess), std::log(ref.SharedFit().materials[k].shininess), 0.02);
+    EXPECT_NEAR(fast.SharedFit().materials[k].ks, ref.SharedFit().materials[k].ks, 0.01);
+  }
+  int compared = 0, agree = 0;
+  for (int v : Covered(ref)) {
+    const VertexModel &a = fast.Model()[v], &b = ref.Model()[v];
+    ++compared;
+    agree += a.coverage == b.coverage && std::abs(a.params.ks - b.params.ks) <= 0.01 + 0.02 * b.params.ks &&
+             (a.params.Albedo() - b.params.Albedo()).norm() < 0.01;
+  }
+  ASSERT_GT(compared, 500);
+  EXPECT_GE(agree, 0.97 * compared);
 }
 
 TEST(SharedLobes, NamesAndOptions) {

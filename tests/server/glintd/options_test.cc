@@ -18,6 +18,21 @@ TEST(GlintdOptions, DefaultsAreSafe) {
   EXPECT_EQ(o.camera.driver, CameraDriver::kSimulated);
   EXPECT_TRUE(o.auth.tokens.empty());
   EXPECT_FALSE(o.auth.read_requires_token);
+  EXPECT_EQ(o.model, ReflectanceModel::kShared) << "sessions publish the shared model";
+}
+
+TEST(GlintdOptions, TheModelFromTheFileAndTheFlag) {
+  bool help = false;
+  EXPECT_EQ(OptionsFromJson(proto::Json{{"model", "per-vertex"}}, "glintd.json").model, ReflectanceModel::kPerVertex);
+  EXPECT_EQ(ParseGlintdArgs({"--model", "per-vertex"}, nullptr, &help).model, ReflectanceModel::kPerVertex);
+  try {
+    ParseGlintdArgs({"--model", "lobes"}, nullptr, &help);
+    ADD_FAILURE() << "no error for --model lobes";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--model"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(OptionsFromJson(proto::Json{{"model", 3}}, "glintd.json"), InputError);
+  EXPECT_THROW(OptionsFromJson(proto::Json{{"model", "lobes"}}, "glintd.json"), InputError);
 }
 
 TEST(GlintdOptions, FileThenFlagsThenEnvironment) {

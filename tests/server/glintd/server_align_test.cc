@@ -116,12 +116,14 @@ class GlintdAlignTest : public GlintdHttpTest<::testing::TestWithParam<Backend>>
     }
   }
 
-  bool WaitReady(const std::string& session, int photos) {
+  // `converged`: also wait for the background refit to finish (the fit's figures, such as
+  // its residual, then no longer depend on how far it got).
+  bool WaitReady(const std::string& session, int photos, bool converged = false) {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
     while (std::chrono::steady_clock::now() < deadline) {
       const Json s = Get("/api/v1/sessions/" + session);
       if (s.value("state", "") == "ready" && !s["fit"].is_null() && s["fit"]["num_photos"] == photos &&
-          s["fit"]["queue_depth"] == 0)
+          s["fit"]["queue_depth"] == 0 && (!converged || s["fit"].value("stage", "") == "converged"))
         return true;
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
@@ -153,7 +155,7 @@ TEST_P(GlintdAlignTest, AlignAdoptRefitAndRestart) {
                       Bearer(kOperatorToken), png, "image/png");
     ASSERT_EQ(r->status, 201) << r->body;
   }
-  ASSERT_TRUE(WaitReady("u1", n_photos));
+  ASSERT_TRUE(WaitReady("u1", n_photos, /*converged=*/true));
   const double rms_wrong = Get("/api/v1/sessions/u1")["fit"]["rms_residual"].get<double>();
   EXPECT_EQ(Client().Get("/api/v1/sessions/u1/align", Bearer(kViewerToken))->status, 404);
 
@@ -251,7 +253,7 @@ TEST_P(GlintdAlignTest, AlignAdoptRefitAndRestart) {
   r = Post("/api/v1/sessions/u1/align/adopt?wait=fit", Json{{"id", 1}});
   ASSERT_EQ(r->status, 200) << r->body;
   EXPECT_EQ(JsonOf(r)["adopted"]["alignment_id"], 1);
-  ASSERT_TRUE(WaitReady("u1", n_photos));
+  ASSERT_TRUE(WaitReady("u1", n_photos, /*converged=*/true));
   const Json cam_json = Get("/api/v1/sessions/u1/camera");
   EXPECT_EQ(cam_json, job["camera"]);
   const double rms_aligned = Get("/api/v1/sessions/u1")["fit"]["rms_residual"].get<double>();
@@ -264,7 +266,7 @@ TEST_P(GlintdAlignTest, AlignAdoptRefitAndRestart) {
   // A restart keeps the adopted camera and refits the photos with it.
   server_.reset();
   StartServer();
-  ASSERT_TRUE(WaitReady("u1", n_photos));
+  ASSERT_TRUE(WaitReady("u1", n_photos, /*converged=*/true));
   const Json s = Get("/api/v1/sessions/u1");
   EXPECT_EQ(s["camera"], job["camera"]);
   EXPECT_EQ(s["alignment"]["alignment_id"], 1);

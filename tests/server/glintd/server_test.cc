@@ -140,6 +140,19 @@ TEST_F(GlintdServerTest, FullSessionWithTheSimulatedCamera) {
   EXPECT_EQ(model["format"], "glint-model");
   EXPECT_EQ(model["num_vertices"], 642);
   EXPECT_EQ(model["kd"].size(), 642u);
+  // The shared model by default: its materials, each vertex's, and display values for
+  // every vertex (what the photos leave open inherited and flagged, never black).
+  EXPECT_EQ(model["model"], "shared");
+  ASSERT_FALSE(model["materials"].empty()) << model["materials"].dump();
+  EXPECT_EQ(model["material"].size(), 642u);
+  EXPECT_EQ(model["determined_bits"]["albedo_inherited"], 8);
+  int black = 0, inherited = 0;
+  for (std::size_t v = 0; v < 642; ++v) {
+    black += model["display"]["kd"][v].get<double>() <= 0;
+    inherited += (model["determined"][v].get<int>() & 8) != 0;
+  }
+  EXPECT_EQ(black, 0) << "every vertex of the connected mesh gets an albedo to show";
+  EXPECT_GT(inherited, 100) << "the far side is inherited, and says so";
 
   // Images: the coverage map, a relit preview, a stored photo.
   for (const std::string path : {"/api/v1/sessions/demo-1/coverage.png", "/api/v1/sessions/demo-1/coverage.png?kind=uncertainty",
