@@ -2,7 +2,7 @@
 # Installs the Debian 12 packages Glint builds and tests with. Safe to run twice:
 # apt-get only installs what is missing. Needs root (or sudo).
 set -euo pipefail
-packages=(build-essential cmake pkg-config
+packages=(build-essential cmake pkg-config ccache
   libopencv-dev libopencv-contrib-dev libopenmesh-dev libglm-dev nlohmann-json3-dev
   libgtest-dev libeigen3-dev libepoxy-dev libegl-dev libegl-mesa0 libgl1-mesa-dri
   libcpp-httplib-dev libceres-dev zlib1g-dev

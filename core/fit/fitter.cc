@@ -283,6 +283,14 @@ void Fitter::UpdateShared(RefineScope scope) {
     }
     return;
   }
+  // A background round after the full fit of these very photos: the shared model reads
+  // the samples (the per-vertex models only seed its smoothing weights and label checks),
+  // so it stands; only whether each vertex converged follows the per-vertex fit.
+  if (scope == RefineScope::kUnconverged && shared_fit_.num_photos == np && shared_fit_.materials_photos == np) {
+    for (std::size_t v = 0; v < shared_model_.size(); ++v)
+      shared_model_[v].converged = model_[v].converged || model_[v].num_usable == 0;
+    return;
+  }
   // A full fit; the materials are chosen again only when photos came since they were.
   const SharedLobeFit* reuse = shared_fit_.materials_photos == np && shared_fit_.num_photos > 0 ? &shared_fit_ : nullptr;
   SharedLobeFit fit;

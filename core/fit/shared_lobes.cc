@@ -336,26 +336,30 @@ std::vector<int> NearestSource(const Mesh& mesh, const std::vector<std::vector<i
 // neighbours' (Jacobi sweeps from the nearest-source start).
 void HarmonicFill(const std::vector<std::vector<int>>& nb, const std::vector<uint8_t>& fixed,
                   const std::vector<uint8_t>& active, const std::vector<Eigen::Vector3d>& albedo,
-                  const std::vector<uint8_t>& albedo_known, double s, int sweeps, std::vector<double>* values) {
+                  const std::vector<uint8_t>& albedo_known, double s, int sweeps,
+                  std::vector<Eigen::Vector3d>* values) {
   const int n = static_cast<int>(nb.size());
-  std::vector<double> next = *values;
+  std::vector<int> open;  // the vertices the sweeps move
+  for (int v = 0; v < n; ++v)
+    if (active[v] && !fixed[v]) open.push_back(v);
+  if (open.empty()) return;
+  std::vector<Eigen::Vector3d> next(open.size());
   for (int it = 0; it < sweeps; ++it) {
-    ParallelFor(n, [&](std::size_t b, std::size_t e) {
-      for (std::size_t v = b; v < e; ++v) {
-        if (fixed[v] || !active[v]) continue;
-        double num = 0, den = 0;
+    ParallelFor(open.size(), [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) {
+        const int v = open[i];
+        Eigen::Vector3d num = Eigen::Vector3d::Zero();
+        double den = 0;
         for (int u : nb[v]) {
           if (!active[u]) continue;
           const double w = albedo_known[u] && albedo_known[v] ? EdgeWeight(albedo[u], albedo[v], s) + 1e-6 : 1.0;
           num += w * (*values)[u];
           den += w;
         }
-        next[v] = den > 0 ? num / den : (*values)[v];
+        next[i] = den > 0 ? Eigen::Vector3d(num / den) : (*values)[v];
       }
     }, 4096);
-    values->swap(next);
-    for (int v = 0; v < n; ++v)
-      if (fixed[v] || !active[v]) next[v] = (*values)[v];
+    for (std::size_t i = 0; i < open.size(); ++i) (*values)[open[i]] = next[i];
   }
 }
 
@@ -1027,25 +1031,23 @@ std::vector<VertexModel> FitSharedLobes(const Mesh& mesh, const VertexGeometry& 
   }
   std::vector<Eigen::Vector3d> own_albedo(n);
   for (int v = 0; v < n; ++v) own_albedo[v] = model[v].params.Albedo();
-  auto fill = [&](const std::vector<uint8_t>& fixed, const std::function<double(int)>& get,
-                  const std::function<void(int, double)>& set) {
-    if (std::none_of(fixed.begin(), fixed.end(), [](uint8_t f) { return f != 0; })) return;
-    const std::vector<int> from = NearestSource(mesh, nb, fixed, own_albedo, fixed_albedo, o.albedo_similarity);
-    std::vector<double> values(n, 0.0);
+  // The albedo where there is no usable sample: the nearest sampled vertex's, then the
+  // harmonic fill from there (one pass for the three channels).
+  std::vector<Eigen::Vector3d> inherited_albedo = own_albedo;
+  if (std::any_of(fixed_albedo.begin(), fixed_albedo.end(), [](uint8_t f) { return f != 0; })) {
+    const std::vector<int> from = NearestSource(mesh, nb, fixed_albedo, own_albedo, fixed_albedo, o.albedo_similarity);
     std::vector<uint8_t> reach(n, 0);
     for (int v = 0; v < n; ++v) {
       if (!active[v] || from[v] < 0) continue;
       reach[v] = 1;
-      values[v] = get(from[v]);
+      inherited_albedo[v] = own_albedo[from[v]];
     }
-    HarmonicFill(nb, fixed, reach, own_albedo, fixed_albedo, o.albedo_similarity, o.inherit_sweeps, &values);
+    HarmonicFill(nb, fixed_albedo, reach, own_albedo, fixed_albedo, o.albedo_similarity, o.inherit_sweeps,
+                 &inherited_albedo);
     for (int v = 0; v < n; ++v)
-      if (reach[v] && !fixed[v]) set(v, values[v]);
-  };
-  std::vector<Eigen::Vector3d> inherited_albedo = own_albedo;
-  for (int c = 0; c < 3; ++c)
-    fill(fixed_albedo, [&](int v) { return own_albedo[v][c]; },
-         [&](int v, double x) { inherited_albedo[v][c] = std::max(0.0, x); });
+      if (!reach[v]) inherited_albedo[v] = own_albedo[v];
+      else inherited_albedo[v] = inherited_albedo[v].cwiseMax(0.0);
+  }
   for (int v = 0; v < n; ++v) {
     if (!active[v] || fixed_albedo[v] || inherited_albedo[v] == own_albedo[v]) continue;
     model[v].params = PhongParams::FromAlbedo(inherited_albedo[v], model[v].params.ks, model[v].params.shininess);
