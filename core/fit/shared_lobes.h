@@ -1,32 +1,36 @@
 #pragma once
 // Specular lobes shared across the surface (after Lensch et al. 2003's material
-// clusters): a few materials, each one shininess alpha_k found from every vertex that
-// uses it, and per vertex its own albedo a_v (RGB) and lobe weight w_v:
+// clusters): a few materials, each a shininess alpha_k and a specular strength ks_k found
+// from every vertex that uses it, and per vertex its own albedo a_v (RGB) and lobe weight
+// w_v, with a prior w_v ~ N(ks_k, (tau_k ks_k)^2):
 //
 //   f_vp = S_p * ( a_v (N.L_p) + w_v (R_vp.E_v)^alpha_k(v) )    (the one Phong formula)
 //
 // With one fixed camera a vertex's mirror direction is fixed, so a sharp lobe is seen by
 // a vertex only when a lamp happens to sit within a few degrees of it: alone, its ks and
 // alpha are rarely both determined. Neighbours of the same material see other points of
-// the same lobe; pooled, they determine alpha_k, and given alpha_k every vertex's
+// the same lobe; pooled, they determine it, and given the material every vertex's
 // (a_v, w_v) is a linear (non-negative, robustly reweighted) least-squares problem.
 //
-// The fit, from the photos' samples:
-//  1. per vertex with lobe evidence (a usable sample in the specular cone), the robust
-//     cost of the best (a, w) at every shininess of a log-spaced ladder, on two folds of
-//     the photos (even and odd);
-//  2. materials chosen greedily from the ladder (each one the shininess that lowers the
-//     summed per-vertex minimum most), one more kept only while it lowers the held-out
-//     cost (labels and shininesses chosen on one fold, scored on the other, both ways);
-//  3. vertex labels smoothed over the mesh graph (a Potts prior, edges weighted by albedo
-//     similarity), each material's shininess refined continuously (golden section on the
-//     pooled cost) with its 1-sigma from the pooled curvature;
-//  4. every vertex's (a, w) at its material's shininess, with sigmas from its own normal
-//     equations; vertices without lobe evidence take the label of their nearest
-//     evidence (along the mesh, through similar albedo);
-//  5. what the photos do not determine (a vertex with no usable sample: its albedo; a
-//     weight its own samples leave undetermined: w) is inherited from the neighbours
-//     (harmonic fill over the mesh graph) for display and export, flagged in `determined`.
+// The fit, from the photos' samples (docs/shared-model.md has the figures):
+//  1. evidence: the vertices with a usable sample in the specular cone; the materials are
+//     chosen from at most max_pool_vertices of them, per albedo group: the robust cost of
+//     each vertex's best (a, w) at every shininess of a log-spaced ladder (under the
+//     group's ks pooled there), on two folds of the photos (even and odd); materials
+//     chosen greedily from the ladder, one more kept only while it lowers the held-out
+//     cost (chosen on one fold, scored on the other, both ways); each material's
+//     shininess refined by golden section on the pooled cost (its 1-sigma from the
+//     pooled curvature), its ks the information-weighted median of its vertices' own,
+//     its spread tau_k from the vertices whose samples pin their weight;
+//  2. labels: every evidence vertex the material that costs it least, smoothed over the
+//     mesh graph (a Potts prior, edges weighted by albedo similarity), confident where
+//     the others cost clearly more and its own per-vertex fit is not clearly better;
+//     every other vertex the label of the nearest confident one (along the mesh, through
+//     similar albedo), trusted where its albedo matches;
+//  3. every vertex's (a, w) at its material, with sigmas from its own normal equations;
+//  4. what the photos do not determine (a vertex with no usable sample: its albedo; a
+//     weight its own samples leave open: the material's ks) is inherited for display
+//     and export, flagged in `determined` (kAlbedoInherited, kSpecularInherited).
 #include <cstdint>
 #include <vector>
 
