@@ -17,7 +17,7 @@ const char* kUsage = R"(usage: glint COMMAND [options]
       render a synthetic capture: photos/, lights.lp, lights.json, camera.json,
       mesh.ply, truth.ply, scene_truth.json
   fit --mesh M --camera C.json --lights L.lp|L.json --out R.ply [--json R.json]
-      [--method seed|robust] [--cycles N] [--encoding auto|linear|srgb]
+      [--model shared|per-vertex] [--method seed|robust] [--cycles N] [--encoding auto|linear|srgb]
       [--loss cauchy|huber|none] [--loss-scale S] [--incremental] [--backend cpu|cpu-simd|gl|auto]
       [--skip-bad-photos] [--no-shadows] [--color COLOR.json]
   calibrate-lights --photos P1,P2,...|DIR [PHOTO...] --out L.lp [--camera C.json] [--view perspective|orthographic]
@@ -32,17 +32,17 @@ const char* kUsage = R"(usage: glint COMMAND [options]
   compare --truth T.ply --fit R.ply
   suggest --mesh M --camera C.json --lights L.lp [--k 3] [--planner uncertainty|seed-bins]
       [--min-elevation DEG] [--max-elevation DEG] [--block "az,el,half;..."] [--reachable DOME.lp]
-      [--coverage-map PNG] [--uncertainty-map PNG] [--view CAMERA.json]
+      [--coverage-map PNG] [--uncertainty-map PNG] [--view CAMERA.json] [--model shared|per-vertex]
       fit incrementally, print the coverage summary and the next lights (azimuth/elevation)
-  plan-eval [--scenes sphere,bunny,concave] [--strategies seed-bins,uncertainty,spiral,random]
-      [--max-photos 64] [--out DIR] [rig limits as for suggest]
+  plan-eval [--scenes demo,sphere,bunny,concave] [--strategies seed-bins,uncertainty,spiral,random]
+      [--max-photos 64] [--out DIR] [--model shared|per-vertex] [rig limits as for suggest]
       simulated capture loops: photos to 95% well_determined, errors at 16/32/64, plot
   bench [--vertices 10000,100000,1000000] [--photos 16,64,256] [--backends cpu,cpu-simd,gl] [--cycles 4]
       fit throughput per optimisation cycle, CPU and GL, beside the memory bandwidth
   bench-latency [--resolution 500] [--photos 64] [--image 640] [--planner both|bins|uncertainty]
       [--backend cpu|cpu-simd|gl|auto] [--candidates 160] [--planner-evaluation incremental|reference|both]
       [--steps 1] [--refine touched|all] [--incremental linearised|verified] [--past-bounds provisional|verify]
-      [--background converge|none] [--per-photo]
+      [--background converge|none] [--model shared|per-vertex] [--per-photo]
       photo-to-suggestion latency on a relief of resolution^2 vertices (500: 250k), and the foreground
       model's distance to the converged one
   bench-memory [--vertices 1000000] [--photos 256] [--ram-budget-mb 1024] [--chunk-mb 64] [--spill-dir DIR]
