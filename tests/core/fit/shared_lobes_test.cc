@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <opencv2/core.hpp>
 
 #include "core/fit/fitter.h"
@@ -31,7 +30,8 @@ struct Capture {
   std::vector<PhongParams> truth;
 };
 
-int kImageSize = std::getenv("IMG") ? std::atoi(std::getenv("IMG")) : 512;
+// Fine enough that a shininess-500 lobe spans several pixels (the sampler reads 2x2).
+constexpr int kImageSize = 512;
 
 void Dump(const Fitter& f) {
   const auto& r = f.SharedFit();
