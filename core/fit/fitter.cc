@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cassert>
+#include <chrono>
 
 #include "core/fit/robust_fit.h"
 #include "core/fit/seed_fit.h"
@@ -177,6 +178,15 @@ void Fitter::Update(bool warm, int max_steps, const char* stage, RefineScope sco
     keeps_linearisations_ = true;
   }
   if (all_stale_ || options_.fit.method == FitMethod::kSeed) scope = RefineScope::kAll;
+  // The shared model's live update reads only the new photos' samples and the shared
+  // model itself: the per-vertex refit of the vertices they touch waits for the next
+  // round (touched_ keeps them), off the photo-to-suggestion path.
+  if (scope == RefineScope::kTouched && SharedLiveUpdate()) {
+    last_refined_ = touched_;
+    UpdateShared(scope);
+    ++version_;
+    return;
+  }
   last_refined_.assign(n, 1);
   if (scope != RefineScope::kAll) {
     for (int v = 0; v < n; ++v)
@@ -265,14 +275,25 @@ void Fitter::Update(bool warm, int max_steps, const char* stage, RefineScope sco
   ++version_;
 }
 
+bool Fitter::SharedLiveUpdate() const {
+  const int np = NumPhotos();
+  return options_.model == ReflectanceModel::kShared && shared_fit_.num_photos > 0 && shared_fit_.num_photos < np &&
+         np - shared_fit_.materials_photos <= options_.shared.max_live_photos;
+}
+
 void Fitter::UpdateShared(RefineScope scope) {
+  last_shared_s_ = 0;
   if (options_.model != ReflectanceModel::kShared) return;
+  const auto start = std::chrono::steady_clock::now();
+  struct Timer {
+    std::chrono::steady_clock::time_point start;
+    double* out;
+    ~Timer() { *out = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); }
+  } timer{start, &last_shared_s_};
   const int np = NumPhotos();
   // After a photo: the live update (the materials kept, only the new photos' samples
   // read), until max_live_photos photos have come since the materials were chosen.
-  const bool live = scope == RefineScope::kTouched && shared_fit_.num_photos > 0 && shared_fit_.num_photos < np &&
-                    np - shared_fit_.materials_photos <= options_.shared.max_live_photos;
-  if (live) {
+  if (scope == RefineScope::kTouched && SharedLiveUpdate()) {
     for (int p = shared_fit_.num_photos; p < np; ++p) {
       if (store_) {
         const PhotoSamples photo = store_->Decode(p);

@@ -92,6 +92,8 @@ class Fitter {
   // Of those, the vertices the last update moved by the linearised step (the rest got
   // the verified fit).
   int LastLinearised() const { return last_linearised_; }
+  // Seconds the last update spent in the shared-lobe stage (0 with the per-vertex model).
+  double LastSharedSeconds() const { return last_shared_s_; }
   // Warm-started refinement until every vertex converged (or max_cycles).
   void Converge();
   // A full fit from scratch over every photo.
@@ -143,6 +145,10 @@ class Fitter {
   std::vector<VertexModel> shared_model_;  // with ReflectanceModel::kShared: the shared model
   SharedLobeFit shared_fit_;               // its materials
   void UpdateShared(RefineScope scope);
+  // True when the shared model can take the photos since its last fit by the live
+  // update (UpdateSharedLobes): the shared model, fitted before, at most
+  // options.shared.max_live_photos photos since its materials were chosen.
+  bool SharedLiveUpdate() const;
   uint64_t version_ = 0;
   Progress progress_;
   FitBackend* backend_ = nullptr;
@@ -151,6 +157,7 @@ class Fitter {
   bool all_stale_ = true;            // the next update refits every vertex
   std::vector<uint8_t> last_refined_;
   int last_linearised_ = 0;
+  double last_shared_s_ = 0;
   bool keeps_linearisations_ = false;  // the backend was asked to keep them (first incremental update)
 };
 

@@ -107,7 +107,7 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
   po.num_candidates = args.GetInt("candidates", po.num_candidates);
   std::vector<double> linearised_share, t_background;
   ModelGap gap_early, gap_late;  // photos 1-8, 9 on
-  std::vector<double> t_sample, t_fit, t_cov, t_bins, t_unc, t_total_bins, t_total_unc, t_own, refined_share;
+  std::vector<double> t_sample, t_fit, t_shared, t_cov, t_bins, t_unc, t_total_bins, t_total_unc, t_own, refined_share;
   // Planner evaluations timed: the incremental one (the default everywhere), the
   // reference (the direct evaluation the planner had before), or both on the same photos.
   const std::string evaluation = args.Get("planner-evaluation", "incremental");
@@ -139,6 +139,7 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
     const auto t1 = std::chrono::steady_clock::now();
     fitter.Refine(fo.incremental_steps, scope);
     const auto t2 = std::chrono::steady_clock::now();
+    t_shared.push_back(fitter.LastSharedSeconds());
     const std::vector<uint8_t>& refined = fitter.LastRefined();
     refined_share.push_back(std::count(refined.begin(), refined.end(), 1) / static_cast<double>(refined.size()));
     linearised_share.push_back(fitter.LastLinearised() / static_cast<double>(refined.size()));
@@ -226,6 +227,7 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
            : ", <= ") +
       std::to_string(fo.incremental_steps) + " LM steps each, warm; finishing included)";
   row(fit_row.c_str(), t_fit);
+  if (fo.model == ReflectanceModel::kShared) row("... of which the shared-lobe stage (live update or full fit)", t_shared);
   row("coverage summary", t_cov);
   row("sample + refine + coverage (before the suggestion)", t_own);
   const std::string tag = run_new ? "" : " (reference evaluation)";
@@ -270,11 +272,11 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
     out << buf;
   }
   if (args.Has("per-photo")) {
-    out << "\n| photo | sample ms | refine ms | coverage ms | planner ms | total ms | refitted | linearised |\n"
-           "|---|---|---|---|---|---|---|---|\n";
+    out << "\n| photo | sample ms | refine ms | of which shared ms | coverage ms | planner ms | total ms | refitted | linearised |\n"
+           "|---|---|---|---|---|---|---|---|---|\n";
     for (std::size_t i = 0; i < t_fit.size(); ++i) {
-      std::snprintf(buf, sizeof buf, "| %zu | %.0f | %.0f | %.0f | %.0f | %.0f | %.0f%% | %.0f%% |\n", i + 1,
-                    1e3 * t_sample[i], 1e3 * t_fit[i], 1e3 * t_cov[i], 1e3 * (t_unc.empty() ? t_bins[i] : t_unc[i]),
+      std::snprintf(buf, sizeof buf, "| %zu | %.0f | %.0f | %.0f | %.0f | %.0f | %.0f | %.0f%% | %.0f%% |\n", i + 1,
+                    1e3 * t_sample[i], 1e3 * t_fit[i], 1e3 * t_shared[i], 1e3 * t_cov[i], 1e3 * (t_unc.empty() ? t_bins[i] : t_unc[i]),
                     1e3 * (t_total_unc.empty() ? t_total_bins[i] : t_total_unc[i]), 100 * refined_share[i],
                     100 * linearised_share[i]);
       out << buf;

@@ -278,6 +278,36 @@ TEST(SharedLobes, TheLiveUpdateFollowsTheFullFit) {
               0.01 * full.SharedFit().materials[0].shininess);
 }
 
+// The live update reads only the new photo and the shared model: the per-vertex refit
+// of the vertices the photo touched waits for the next round, which does it.
+TEST(SharedLobes, ThePerVertexRefitWaitsForTheNextRound) {
+  const Capture c = RenderCapture([](const Eigen::Vector3f&) { return kShiny; }, 12, 0.005, 6);
+  Fitter f(c.mesh, c.camera, Options(ReflectanceModel::kShared));
+  for (int i = 0; i < 10; ++i) f.AddPhoto(c.photos[i], c.lights[i]);
+  f.Converge();
+  ASSERT_EQ(f.SharedFit().materials_photos, 10);
+  const std::vector<VertexModel> per_vertex = f.PerVertexModel();
+  for (int i = 10; i < 12; ++i) f.AddPhoto(c.photos[i], c.lights[i]);
+  ASSERT_EQ(f.SharedFit().num_photos, 12) << "both photos went through the live update";
+  int touched = 0;
+  for (int v = 0; v < f.GetMesh().NumVertices(); ++v) {
+    touched += f.LastRefined()[v];
+    ASSERT_EQ(f.PerVertexModel()[v].num_usable, per_vertex[v].num_usable) << "vertex " << v << " refitted in the foreground";
+    ASSERT_EQ(f.PerVertexModel()[v].params.ks, per_vertex[v].params.ks) << v;
+  }
+  ASSERT_GT(touched, 100);
+  f.Refine(1, RefineScope::kUnconverged);  // a background round
+  int refitted = 0, with_both = 0;
+  for (int v = 0; v < f.GetMesh().NumVertices(); ++v) {
+    const VertexModel& m = f.PerVertexModel()[v];
+    refitted += m.num_usable > per_vertex[v].num_usable;
+    with_both += m.num_usable == f.Model()[v].num_usable;
+  }
+  EXPECT_EQ(refitted, touched) << "every vertex the two photos touched is refitted in the round";
+  EXPECT_EQ(with_both, f.GetMesh().NumVertices()) << "both models count the same samples after the round";
+  EXPECT_EQ(f.SharedFit().materials_photos, 12) << "and the round fits the shared model in full";
+}
+
 // Every vertex of a shared model is finite, bounded and flagged consistently.
 void ExpectSaneShared(const Fitter& f) {
   for (int v = 0; v < f.GetMesh().NumVertices(); ++v) {
