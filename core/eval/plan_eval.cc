@@ -83,6 +83,7 @@ CaptureLoopResult RunCaptureLoop(const Scene& scene, LightStrategy strategy, con
   fo.model = opts.model;
   Fitter fitter(cap.mesh, cap.camera, fo);
   PlannerOptions po = opts.planner;
+  po.shared_materials = fo.model == ReflectanceModel::kShared;
   if (scene.effects.sensor_noise) po.noise_sigma = std::max(1e-4, scene.effects.sensor_noise->read_sigma);
   const std::vector<Eigen::Vector3d> cands = CandidateDirections(po);
   GLINT_CHECK_INPUT(!cands.empty(), "loop: the rig limits allow no direction");

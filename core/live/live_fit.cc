@@ -40,6 +40,8 @@ struct LiveFit::Impl {
   Impl(Mesh mesh, Camera camera, LiveFitOptions options, BackendFactory factory)
       : options(std::move(options)), make_backend(std::move(factory)) {
     this->options.Check();
+    // The planner values light as the model the fitter keeps does.
+    this->options.planner.shared_materials = this->options.fitter.model == ReflectanceModel::kShared;
     fitter = std::make_unique<Fitter>(std::move(mesh), std::move(camera), this->options.fitter);
     areas = VertexAreas(fitter->GetMesh());
     auto first = std::make_shared<FitSnapshot>();

@@ -37,6 +37,9 @@ struct PlanParams {
   bool shininess_matters;
   Eigen::Vector3d tau;  // thresholds: albedo (worst channel), ks, ln alpha
   Eigen::Vector3d albedo_tau;
+  // Information on ks and ln alpha from outside the vertex's own samples (1 / sigma^2):
+  // the shared model's material, where the vertex's specular is determined through it.
+  double prior_info_ks = 0, prior_info_log_shininess = 0;
 };
 
 PlanParams MakePlanParams(const VertexModel& m, const FitOptions& fo, const PlannerOptions& po) {
@@ -50,6 +53,19 @@ PlanParams MakePlanParams(const VertexModel& m, const FitOptions& fo, const Plan
   p.shininess_matters = !(ks_known && m.params.ks == 0);
   for (int c = 0; c < 3; ++c) p.albedo_tau[c] = fo.determined_rel_sigma * std::max(p.albedo[c], fo.determined_floor);
   p.tau = Eigen::Vector3d(0, fo.determined_rel_sigma * std::max(p.ks, fo.determined_floor), fo.determined_log_sigma);
+  if (!po.shared_materials) return p;
+  // Specular determined through a shared material (not by the vertex's own samples):
+  // what the material knows is information the planner need not ask the photos for, so
+  // its light goes where a material or a label is still open.
+  const uint8_t through_material = kSpecularInherited | kKsDetermined | kShininessDetermined;
+  if ((m.determined & through_material) == through_material && m.ks_sigma > 0 && m.log_shininess_sigma > 0) {
+    p.prior_info_ks = 1.0 / (m.ks_sigma * m.ks_sigma);
+    p.prior_info_log_shininess = 1.0 / (m.log_shininess_sigma * m.log_shininess_sigma);
+  } else {
+    // The shininess is the material's: held at a tenth of its threshold, out of the score.
+    p.prior_info_log_shininess = 1.0 / (0.01 * p.tau[2] * p.tau[2]);
+  }
+  p.shininess_matters = false;
   return p;
 }
 
@@ -379,7 +395,8 @@ bool SameShadowOptions(const ShadowMapOptions& a, const ShadowMapOptions& b) {
 
 bool SameParams(const PlanParams& a, const PlanParams& b) {
   return a.albedo == b.albedo && a.ks == b.ks && a.alpha == b.alpha && a.shininess_matters == b.shininess_matters &&
-         a.tau == b.tau && a.albedo_tau == b.albedo_tau;
+         a.tau == b.tau && a.albedo_tau == b.albedo_tau && a.prior_info_ks == b.prior_info_ks &&
+         a.prior_info_log_shininess == b.prior_info_log_shininess;
 }
 
 // Binds the state to the mesh (areas), recomputing only when the mesh differs.
@@ -495,6 +512,8 @@ std::vector<LightSuggestion> EvaluateReference(const VertexGeometry& geom, const
   photos.ForEachVertex(geom, &verts, [&](std::size_t i, const std::vector<VertexSample>& samples) {
     pp[i] = MakePlanParams(model[verts[i]], fo, po);
     Mat5 h = Mat5::Zero();
+    h(3, 3) = pp[i].prior_info_ks;
+    h(4, 4) = pp[i].prior_info_log_shininess;
     for (const auto& s : samples)
       if (IsUsable(s) && s.n_dot_l > 0) AddSampleInfo(pp[i], s.n_dot_l, s.r_dot_e, s.light, inv_var, cos_cone, &h);
     info[i] = h;
@@ -818,12 +837,18 @@ std::vector<LightSuggestion> EvaluateIncremental(const VertexGeometry& geom, con
     for (std::size_t i = b; i < e; ++i) {
       const int v = st->vertices[i];
       const PlanParams pp = MakePlanParams(model[v], fo, po);
-      // The information depends on ks and alpha only (not on the albedo or thresholds).
-      const bool refold = !st->info_valid[i] || pp.ks != st->params[i].ks || pp.alpha != st->params[i].alpha;
+      // The information depends on ks, alpha and the prior only (not on the albedo or thresholds).
+      const bool refold = !st->info_valid[i] || pp.ks != st->params[i].ks || pp.alpha != st->params[i].alpha ||
+                          pp.prior_info_ks != st->params[i].prior_info_ks ||
+                          pp.prior_info_log_shininess != st->params[i].prior_info_log_shininess;
       bool changed = refold || !SameParams(pp, st->params[i]);
       const std::size_t from = refold ? 0 : first_new;
       st->params[i] = pp;
-      if (refold) st->info[i] = Info5{};
+      if (refold) {
+        st->info[i] = Info5{};
+        st->info[i].e[0] = pp.prior_info_ks;
+        st->info[i].e[2] = pp.prior_info_log_shininess;
+      }
       const Eigen::Vector3d& nrm = geom.normal_world[v];
       const Eigen::Vector3d& ev = geom.view_dir_world[v];
       for (std::size_t p = from; p < photos.size(); ++p) {

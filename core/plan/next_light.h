@@ -71,6 +71,12 @@ struct PlannerOptions {
   // Prior parameters where the fit does not determine them yet (the information a new
   // photo would bring is evaluated at these).
   double prior_albedo = 0.5, prior_ks = 0.3, prior_shininess = 30;
+  // The shared model (FitterOptions::model): a vertex's shininess comes from its
+  // material, pooled over the vertices that take it, so the expected gain counts what a
+  // light tells each vertex about its lobe weight with the shininess held (a few lobe
+  // samples over a material pin its shininess), not the shininess per vertex; and a
+  // vertex whose specular is determined through its material wants no lobe sample.
+  bool shared_materials = false;
   void Check() const;
 };
 

@@ -105,6 +105,7 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
   if (backend) fitter.SetBackend(backend.get());
   PlannerOptions po;
   po.num_candidates = args.GetInt("candidates", po.num_candidates);
+  po.shared_materials = fo.model == ReflectanceModel::kShared;
   std::vector<double> linearised_share, t_background;
   ModelGap gap_early, gap_late;  // photos 1-8, 9 on
   std::vector<double> t_sample, t_fit, t_shared, t_cov, t_bins, t_unc, t_total_bins, t_total_unc, t_own, refined_share;

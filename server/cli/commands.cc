@@ -254,6 +254,7 @@ int RunSuggest(const std::vector<std::string>& argv, std::ostream& out, std::ost
   po.Check();
   FitterOptions options;
   options.model = ParseModelFlag(args);
+  po.shared_materials = options.model == ReflectanceModel::kShared;
   PhotoOptions photo_options;
   photo_options.encoding = ParseEncoding(args.Get("encoding", "auto"));
   const FitRun run = FitFromFiles(args.Get("mesh"), args.Get("camera"), args.Get("lights"), options, photo_options,

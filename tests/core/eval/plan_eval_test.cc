@@ -46,6 +46,37 @@ TEST(CaptureLoop, RecordsEveryPhotoAndRespectsTheRig) {
   }
 }
 
+// Three bands of different materials on a sphere (plan-eval's "sphere" scene). With the
+// shared model a vertex's lobe comes from its material: the uncertainty planner asks for
+// the lights that show each material a highlight, and does not chase per-vertex lobes
+// its materials already settle (valuing light per vertex, it left the third band without
+// a highlight and a third of the sphere undetermined at 16 photos).
+TEST(CaptureLoop, WithTheSharedModelThePlannerFindsEveryMaterial) {
+  Scene s;
+  s.seed = 21;
+  s.mesh.subdivisions = 4;
+  s.material.kind = MaterialKind::kPatches;
+  s.material.axis = 0;
+  s.material.bands = 3;
+  s.material.patches = {PhongParams::FromAlbedo({0.7, 0.385, 0.245}, 0.35, 40),
+                        PhongParams::FromAlbedo({0.2, 0.35, 0.5}, 0.25, 15),
+                        PhongParams::FromAlbedo({0.54, 0.54, 0.51}, 0.4, 80)};
+  s.camera.width = s.camera.height = 320;
+  s.effects.cast_shadows = CastShadowsEffect{};
+  s.effects.specular = SpecularEffect{};
+  s.effects.sensor_noise = SensorNoiseEffect{};
+  s.effects.sensor_noise->read_sigma = 0.01;
+  CaptureLoopOptions o;
+  o.max_photos = 16;
+  o.checkpoints = {16};
+  o.model = ReflectanceModel::kShared;
+  const CaptureLoopResult unc = RunCaptureLoop(s, LightStrategy::kUncertainty, o);
+  const CaptureLoopResult spiral = RunCaptureLoop(s, LightStrategy::kSpiral, o);
+  const double a = unc.well_determined_visible_fraction.back(), b = spiral.well_determined_visible_fraction.back();
+  EXPECT_GE(a, 0.9) << "of the visible area well determined after 16 photos (spiral: " << b << ")";
+  EXPECT_GE(a, b - 0.02);
+}
+
 TEST(CaptureLoop, RejectsBadOptions) {
   CaptureLoopOptions o;
   o.initial_photos = 0;

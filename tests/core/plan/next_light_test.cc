@@ -207,10 +207,13 @@ TEST(SuggestLights, IncrementalEvaluationMatchesTheReference) {
   const IncrementalCase cases[] = {{"sphere", BuiltinMesh::kSphere, 3, 96, 8192},
                                    {"relief (cast shadows)", BuiltinMesh::kConcave, 3, 128, 8192},
                                    {"bumpy sphere, a vertex subset", BuiltinMesh::kBumpySphere, 3, 128, 300}};
+  // Both models: the shared one adds its materials' information (PlannerOptions::shared_materials).
+  for (const ReflectanceModel model : {ReflectanceModel::kPerVertex, ReflectanceModel::kShared})
   for (const auto& c : cases) {
-    SCOPED_TRACE(c.name);
+    SCOPED_TRACE(std::string(c.name) + ", " + ReflectanceModelName(model) + " model");
     const CaptureRenderer r(SmallScene(c.mesh, c.subdivisions, c.image));
-    const FitterOptions fo;
+    FitterOptions fo;
+    fo.model = model;
     Fitter fitter(r.Capture().mesh, r.Capture().camera, fo);
     PlannerOptions po;
     po.num_candidates = 96;
@@ -218,6 +221,7 @@ TEST(SuggestLights, IncrementalEvaluationMatchesTheReference) {
     po.min_separation_deg = 0;
     PlannerOptions top3;  // and the default three, 10 degrees apart
     top3.num_candidates = 96;
+    po.shared_materials = top3.shared_materials = model == ReflectanceModel::kShared;
     for (PlannerOptions* o : {&po, &top3}) o->max_plan_vertices = c.max_plan_vertices;
     PlannerCache inc_cache, ref_cache;
     // Both plans; returns how many vertices the first incremental call evaluated.
