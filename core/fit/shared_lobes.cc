@@ -611,37 +611,77 @@ void RefineMaterial(const Evidence& ev, const std::vector<std::size_t>& members,
 // tau^2 = median(r^2) / 0.455 - median(s^2) (0.455: the median of chi^2(1)), kept in
 // [ks_spread_min, ks_spread_max]; and the 1-sigma of the material's ks, 1.2533 tau ks / sqrt(n)
 // (a median's).
+// The robust cost of `samples` in `fold` at (a, w) and shininess alpha.
+double FoldCost(const std::vector<LobeSample>& samples, double alpha, Fold fold, const LinearSolve& x,
+                const FitOptions& fit) {
+  double cost = 0;
+  for (const LobeSample& s : samples) {
+    if (!InFold(s, fold)) continue;
+    const double l = Lobe(s, alpha);
+    for (int c = 0; c < 3; ++c)
+      cost += LossValue(fit.loss, s.y[c] - s.light[c] * (x.a[c] * s.n_dot_l + x.w * l), fit.loss_scale);
+  }
+  return cost;
+}
+
+// The spread that predicts the photos best: each of `pinned` (evidence indices) fitted
+// on one fold of the photos under the prior at a spread, scored on the other fold, both
+// ways; the least total over a log ladder within [ks_spread_min, ks_spread_max]. What
+// the vertices' own weights hold beyond the material's ks counts only where it
+// predicts photos they were not fitted to (sub-pixel sampling errors across a sharp
+// highlight do not; a real variation of ks does).
+double HeldOutSpread(const Evidence& ev, const std::vector<std::size_t>& pinned, const SharedMaterial& mat,
+                     double sigma2, const FitOptions& fit, const SharedLobeOptions& o) {
+  constexpr int kSteps = 9;
+  std::vector<double> spread(kSteps), total(kSteps, 0.0);
+  for (int j = 0; j < kSteps; ++j)
+    spread[j] = o.ks_spread_min * std::pow(o.ks_spread_max / o.ks_spread_min, j / (kSteps - 1.0));
+  std::vector<double> cost(pinned.size() * kSteps, 0.0);
+  ParallelFor(pinned.size(), [&](std::size_t b, std::size_t e) {
+    for (std::size_t m = b; m < e; ++m) {
+      const std::vector<LobeSample>& samples = ev.samples[pinned[m]];
+      for (int j = 0; j < kSteps; ++j) {
+        const LobePrior prior = PriorFor(mat.ks, sigma2, o, spread[j]);
+        for (const auto [fit_on, score_on] : {std::pair{Fold::kEven, Fold::kOdd}, std::pair{Fold::kOdd, Fold::kEven}}) {
+          const LinearSolve x = SolveAtShininess(samples, mat.shininess, fit_on, true, fit, o.irls_iterations, prior);
+          cost[m * kSteps + j] += FoldCost(samples, mat.shininess, score_on, x, fit);
+        }
+      }
+    }
+  }, 16);
+  for (std::size_t m = 0; m < pinned.size(); ++m)
+    for (int j = 0; j < kSteps; ++j) total[j] += cost[m * kSteps + j];
+  return spread[std::min_element(total.begin(), total.end()) - total.begin()];
+}
+
 void EstimateKsSpread(const Evidence& ev, const std::vector<std::size_t>& members, double sigma2,
                       const FitOptions& fit, const SharedLobeOptions& o, SharedMaterial* mat) {
   mat->ks_spread = o.ks_spread;
   mat->ks_sigma = kSigmaCap;
   if (!(mat->ks > 0)) return;
   const LobePrior prior = PriorFor(mat->ks, sigma2, o);
-  std::vector<double> r2(members.size(), -1), s2(members.size(), -1);
+  std::vector<double> r2(members.size(), -1);
   ParallelFor(members.size(), [&](std::size_t b, std::size_t e) {
     for (std::size_t m = b; m < e; ++m) {
       const LinearSolve x = SolveAtShininess(ev.samples[members[m]], mat->shininess, Fold::kAll, true, fit,
                                              o.irls_iterations);
       if (!(x.info >= 4 * prior.lambda)) continue;
-      const double r = (x.w - mat->ks) / mat->ks, sd = std::sqrt(sigma2 / x.info) / mat->ks;
+      const double r = (x.w - mat->ks) / mat->ks;
       r2[m] = r * r;
-      s2[m] = sd * sd;
     }
   }, 16);
-  std::vector<double> rr, ss;
+  std::vector<double> rr;
+  std::vector<std::size_t> pinned;  // the members whose samples pin their own weight
   for (std::size_t m = 0; m < members.size(); ++m)
     if (r2[m] >= 0) {
       rr.push_back(r2[m]);
-      ss.push_back(s2[m]);
+      pinned.push_back(members[m]);
     }
   if (rr.size() < 8) return;
-  auto median = [](std::vector<double> v) {
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    return v[v.size() / 2];
-  };
-  const double tau2 = median(rr) / 0.455 - median(ss);
-  mat->ks_spread = std::clamp(std::sqrt(std::max(tau2, 0.0)), o.ks_spread_min, o.ks_spread_max);
-  mat->ks_sigma = 1.2533 * std::sqrt(median(rr) / 0.455) * mat->ks / std::sqrt(static_cast<double>(rr.size()));
+  std::nth_element(rr.begin(), rr.begin() + rr.size() / 2, rr.end());
+  const double median_r2 = rr[rr.size() / 2];
+  mat->ks_spread = HeldOutSpread(ev, pinned, *mat, sigma2, fit, o);
+  mat->ks_sigma = 1.2533 * std::sqrt(median_r2 / 0.455) * mat->ks / std::sqrt(static_cast<double>(rr.size()));
 }
 
 // The materials from the pool: their number by the held-out cost, their shininess

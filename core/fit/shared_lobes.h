@@ -59,9 +59,10 @@ struct SharedLobeOptions {
   int refine_iterations = 12;      // golden-section steps of each material's shininess
   // Each vertex's lobe weight w_v scatters around its material's ks (a Gaussian prior,
   // relative; the floor is absolute): one highlight sample then pins the lobe's shape,
-  // and a vertex with none takes its material's ks. The spread is estimated per material
-  // from the vertices whose samples pin their own weight, within [ks_spread_min,
-  // ks_spread_max] (ks_spread while the materials are chosen). A material whose weights
+  // and a vertex with none takes its material's ks. The spread is chosen per material,
+  // within [ks_spread_min, ks_spread_max] (ks_spread while the materials are chosen), by
+  // held-out cost: the vertices whose samples pin their own weight fitted on one fold of
+  // the photos under each spread of a ladder and scored on the other. A material whose weights
   // scatter more than determined_rel_sigma determines no vertex's ks through it.
   double ks_spread = 0.25;
   double ks_spread_min = 0.03;
