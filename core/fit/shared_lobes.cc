@@ -660,27 +660,37 @@ void EstimateKsSpread(const Evidence& ev, const std::vector<std::size_t>& member
   mat->ks_sigma = kSigmaCap;
   if (!(mat->ks > 0)) return;
   const LobePrior prior = PriorFor(mat->ks, sigma2, o);
-  std::vector<double> r2(members.size(), -1);
+  std::vector<double> r2(members.size(), -1), s2(members.size(), -1);
   ParallelFor(members.size(), [&](std::size_t b, std::size_t e) {
     for (std::size_t m = b; m < e; ++m) {
       const LinearSolve x = SolveAtShininess(ev.samples[members[m]], mat->shininess, Fold::kAll, true, fit,
                                              o.irls_iterations);
       if (!(x.info >= 4 * prior.lambda)) continue;
-      const double r = (x.w - mat->ks) / mat->ks;
+      const double r = (x.w - mat->ks) / mat->ks, sd = std::sqrt(sigma2 / x.info) / mat->ks;
       r2[m] = r * r;
+      s2[m] = sd * sd;
     }
   }, 16);
-  std::vector<double> rr;
+  std::vector<double> rr, ss;
   std::vector<std::size_t> pinned;  // the members whose samples pin their own weight
   for (std::size_t m = 0; m < members.size(); ++m)
     if (r2[m] >= 0) {
       rr.push_back(r2[m]);
+      ss.push_back(s2[m]);
       pinned.push_back(members[m]);
     }
   if (rr.size() < 8) return;
-  std::nth_element(rr.begin(), rr.begin() + rr.size() / 2, rr.end());
-  const double median_r2 = rr[rr.size() / 2];
-  mat->ks_spread = HeldOutSpread(ev, pinned, *mat, sigma2, fit, o);
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  const double median_r2 = median(rr);
+  // The weights' scatter beyond what the noise explains bounds the spread from above
+  // (it also holds sampling errors and what the weights absorb of a slightly wrong
+  // shininess); within it, the spread that predicts held-out photos best.
+  const double scatter = std::sqrt(std::max(median_r2 / 0.455 - median(ss), 0.0));
+  mat->ks_spread =
+      std::clamp(std::min(scatter, HeldOutSpread(ev, pinned, *mat, sigma2, fit, o)), o.ks_spread_min, o.ks_spread_max);
   mat->ks_sigma = 1.2533 * std::sqrt(median_r2 / 0.455) * mat->ks / std::sqrt(static_cast<double>(rr.size()));
 }
 

@@ -62,7 +62,8 @@ struct SharedLobeOptions {
   // and a vertex with none takes its material's ks. The spread is chosen per material,
   // within [ks_spread_min, ks_spread_max] (ks_spread while the materials are chosen), by
   // held-out cost: the vertices whose samples pin their own weight fitted on one fold of
-  // the photos under each spread of a ladder and scored on the other. A material whose weights
+  // the photos under each spread of a ladder and scored on the other (at most their
+  // weights' scatter beyond what the noise explains). A material whose weights
   // scatter more than determined_rel_sigma determines no vertex's ks through it.
   double ks_spread = 0.25;
   double ks_spread_min = 0.03;
