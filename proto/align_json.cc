@@ -120,7 +120,7 @@ AlignRequest AlignRequestFromJson(const Json& j, const std::string& what) {
   }
   const std::string focal = r.String("focal", "estimate");
   if (focal != "estimate" && focal != "fixed")
-    throw CodedInputError("invalid_input", r.Path("focal") + ": must be \"estimate\" or \"fixed\" (got \"" + focal + "\")");
+    throw CodedInputError("invalid_input", r.Path("focal") + ": must be \"estimate\" or \"fixed\" (got " + Quoted(focal) + ")");
   req.fix_focal = focal == "fixed";
   if (req.fix_focal && req.initial == AlignInitialCamera::kNone)
     throw CodedInputError("invalid_input", r.Path("focal") + ": \"fixed\" needs an initial camera (its focal length is kept)");
@@ -128,7 +128,7 @@ AlignRequest AlignRequestFromJson(const Json& j, const std::string& what) {
   if (refine == "mc") req.refine = AlignRefinement::kMutualCorrespondences;
   else if (refine == "mi") req.refine = AlignRefinement::kMutualInformation;
   else if (refine == "none") req.refine = AlignRefinement::kNone;
-  else throw CodedInputError("invalid_input", r.Path("refine") + ": must be \"mc\", \"mi\" or \"none\" (got \"" + refine + "\")");
+  else throw CodedInputError("invalid_input", r.Path("refine") + ": must be \"mc\", \"mi\" or \"none\" (got " + Quoted(refine) + ")");
   r.Finish();
   return req;
 }

@@ -146,8 +146,8 @@ LightOrigin ParseLightOrigin(const std::string& s, const std::string& what) {
 std::string CheckedSessionId(const std::string& id, const std::string& what) {
   if (!IsValidSessionId(id))
     throw CodedInputError("invalid_session_id",
-                          what + ": \"" + id.substr(0, 80) +
-                              "\" is not a session id (1-64 of A-Z a-z 0-9 _ -, starting with a letter or digit)");
+                          what + ": " + Quoted(id) +
+                              " is not a session id (1-64 of A-Z a-z 0-9 _ -, starting with a letter or digit)");
   return id;
 }
 
@@ -346,11 +346,11 @@ Eigen::Vector3d ParseLightDirText(const std::string& text, const std::string& wh
       used = 0;
     }
     if (used == 0 || used != part.size())
-      throw CodedInputError("invalid_light_direction", what + ": \"" + part + "\" is not a number (expected x,y,z)");
+      throw CodedInputError("invalid_light_direction", what + ": " + Quoted(part) + " is not a number (expected x,y,z)");
     v.push_back(x);
   }
   if (v.size() != 3)
-    throw CodedInputError("invalid_light_direction", what + ": expected three numbers x,y,z (got \"" + text + "\")");
+    throw CodedInputError("invalid_light_direction", what + ": expected three numbers x,y,z (got " + Quoted(text) + ")");
   return CheckedLightDir(Eigen::Vector3d(v[0], v[1], v[2]), what);
 }
 

@@ -1,5 +1,6 @@
 #include "proto/strict_json.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -10,11 +11,90 @@
 
 namespace glint::proto {
 
+namespace {
+
+// The length of the well-formed UTF-8 sequence at text[i], 0 when there is none.
+std::size_t Utf8SequenceLength(std::string_view text, std::size_t i) {
+  const auto b = [&](std::size_t k) { return static_cast<unsigned char>(text[k]); };
+  const unsigned char c = b(i);
+  if (c < 0x80) return 1;
+  std::size_t n = 0;
+  unsigned char lo = 0x80, hi = 0xBF;  // the allowed range of the second byte
+  if (c >= 0xC2 && c <= 0xDF) n = 2;
+  else if (c >= 0xE0 && c <= 0xEF) {
+    n = 3;
+    if (c == 0xE0) lo = 0xA0;       // no overlongs
+    else if (c == 0xED) hi = 0x9F;  // no surrogates
+  } else if (c >= 0xF0 && c <= 0xF4) {
+    n = 4;
+    if (c == 0xF0) lo = 0x90;       // no overlongs
+    else if (c == 0xF4) hi = 0x8F;  // <= U+10FFFF
+  } else {
+    return 0;
+  }
+  if (i + n > text.size()) return 0;
+  if (b(i + 1) < lo || b(i + 1) > hi) return 0;
+  for (std::size_t k = 2; k < n; ++k)
+    if (b(i + k) < 0x80 || b(i + k) > 0xBF) return 0;
+  return n;
+}
+
+// nlohmann's message without its "[json.exception.parse_error.101] " prefix.
+std::string WithoutExceptionId(const std::string& what) {
+  if (what.rfind("[json.exception.", 0) == 0) {
+    const std::size_t end = what.find("] ");
+    if (end != std::string::npos) return what.substr(end + 2);
+  }
+  return what;
+}
+
+}  // namespace
+
+bool IsValidUtf8(std::string_view text) {
+  for (std::size_t i = 0; i < text.size();) {
+    const std::size_t n = Utf8SequenceLength(text, i);
+    if (n == 0) return false;
+    i += n;
+  }
+  return true;
+}
+
+std::string EscapeForMessage(std::string_view text, std::size_t max_bytes) {
+  static const char* kHex = "0123456789ABCDEF";
+  std::string out;
+  const std::size_t end = std::min(text.size(), max_bytes);
+  for (std::size_t i = 0; i < end;) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    const std::size_t n = Utf8SequenceLength(text, i);
+    if (n == 0 || c < 0x20 || c == 0x7F) {
+      out += "\\x";
+      out += kHex[c >> 4];
+      out += kHex[c & 15];
+      ++i;
+    } else if (i + n > end) {
+      break;  // a sequence cut by max_bytes
+    } else {
+      out.append(text.substr(i, n));
+      i += n;
+    }
+  }
+  if (end < text.size()) out += "...";
+  return out;
+}
+
+std::string Quoted(std::string_view value) { return "\"" + EscapeForMessage(value, 80) + "\""; }
+
+std::string DumpJson(const Json& j, int indent) { return j.dump(indent, ' ', false, Json::error_handler_t::replace); }
+
 Json ParseJson(const std::string& text, const std::string& what) {
   try {
     return Json::parse(text);
-  } catch (const Json::exception& e) {  // parse_error, and out_of_range for numbers like 1e999
-    throw CodedInputError("malformed_json", what + ": malformed JSON: " + e.what());
+  } catch (const Json::parse_error& e) {
+    // e.what() quotes the bytes last read, which may be anything: escaped.
+    throw CodedInputError("malformed_json", what + ": malformed JSON at byte " + std::to_string(e.byte) + ": " +
+                                                EscapeForMessage(WithoutExceptionId(e.what()), 400));
+  } catch (const Json::exception& e) {  // out_of_range for numbers like 1e999
+    throw CodedInputError("malformed_json", what + ": malformed JSON: " + EscapeForMessage(WithoutExceptionId(e.what()), 400));
   }
 }
 
@@ -31,7 +111,7 @@ void WriteJsonFile(const std::string& path, const Json& j) {
   {
     std::ofstream out(tmp, std::ios::binary);
     GLINT_CHECK_INPUT(out, path << ": cannot write");
-    out << j.dump(2) << "\n";
+    out << DumpJson(j, 2) << "\n";
     GLINT_CHECK_INPUT(out.good(), path << ": write failed");
   }
   std::filesystem::rename(tmp, path);

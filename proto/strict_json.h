@@ -7,6 +7,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/util/error.h"
@@ -27,8 +28,22 @@ class CodedInputError : public InputError {
   std::string code_;
 };
 
-// Parses text (CodedInputError "malformed_json" naming `what` and the parser's position on failure).
+// Parses text (CodedInputError "malformed_json" naming `what` and the parser's position
+// on failure: "request: malformed JSON at byte 12 (line 1, column 12): ..."). Strings and
+// keys must be well-formed UTF-8; the message itself always is (bytes escaped as \xNN).
 Json ParseJson(const std::string& text, const std::string& what);
+
+// `text` as well-formed UTF-8 for a message: every byte that is not part of a
+// well-formed UTF-8 sequence (RFC 3629: no overlongs, no surrogates, <= U+10FFFF) is
+// written as \xNN, control characters as \xNN too; at most `max_bytes` of `text`
+// are kept ("..." marks a cut).
+std::string EscapeForMessage(std::string_view text, std::size_t max_bytes = 200);
+// A value echoed in a message: "\"" + EscapeForMessage(value, 80) + "\"".
+std::string Quoted(std::string_view value);
+// Whether `text` is well-formed UTF-8.
+bool IsValidUtf8(std::string_view text);
+// j.dump(indent) that never throws for invalid UTF-8 in a string (replaced by U+FFFD).
+std::string DumpJson(const Json& j, int indent = -1);
 Json ReadJsonFile(const std::string& path);
 // Writes with a trailing newline via a temporary file and rename.
 void WriteJsonFile(const std::string& path, const Json& j);

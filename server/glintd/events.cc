@@ -11,7 +11,7 @@ uint64_t EventLog::Publish(const std::string& type, const proto::Json& data) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     id = next_id_++;
-    events_.push_back(Event{id, type, data.dump()});  // dump() never emits a newline
+    events_.push_back(Event{id, type, proto::DumpJson(data)});  // never emits a newline
     while (events_.size() > capacity_) events_.pop_front();
   }
   cv_.notify_all();

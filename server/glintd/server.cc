@@ -3,6 +3,7 @@
 #include "server/glintd/align_service.h"
 
 #include <atomic>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -59,7 +60,7 @@ int StatusForCode(const std::string& code) {
 
 void SendJson(httplib::Response& res, int status, const Json& j) {
   res.status = status;
-  res.set_content(j.dump(2) + "\n", "application/json");
+  res.set_content(proto::DumpJson(j, 2) + "\n", "application/json");
 }
 
 void SendError(httplib::Response& res, int status, const std::string& code, const std::string& message) {
@@ -191,8 +192,31 @@ double PixelParam(const httplib::Request& req, const char* name) {
   char* end = nullptr;
   const double d = std::strtod(v.c_str(), &end);
   if (end == v.c_str() || *end || !std::isfinite(d))
-    throw ApiError(400, "invalid_parameter", std::string(name) + ": must be a finite number (got \"" + v + "\")");
+    throw ApiError(400, "invalid_parameter", std::string(name) + ": must be a finite number (got " + proto::Quoted(v) + ")");
   return d;
+}
+
+// The {number} of a photo path (digits, by the route's pattern): a number above any
+// photo's (int) names no photo.
+int PhotoNumberParam(const httplib::Request& req, const std::string& session_id) {
+  const std::string text = req.matches[2];
+  int number = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), number);
+  if (ec != std::errc() || end != text.data() + text.size())
+    throw ApiError(404, "photo_not_found", "session " + session_id + " has no photo " + proto::Quoted(text) +
+                                               " (photo numbers are 0 to " +
+                                               std::to_string(std::numeric_limits<int>::max()) + ")");
+  return number;
+}
+
+// An event id in Last-Event-ID or ?since= (decimal, up to 2^64 - 1).
+uint64_t EventIdParam(const std::string& text, const std::string& what) {
+  uint64_t id = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), id);
+  if (ec != std::errc() || end != text.data() + text.size())
+    throw ApiError(400, "invalid_parameter", what + ": expected an event id (a non-negative integer, got " +
+                                                 proto::Quoted(text) + ")");
+  return id;
 }
 
 }  // namespace
@@ -221,10 +245,10 @@ struct GlintdServer::Impl {
 
   std::shared_ptr<Session> FindSession(const std::string& id) {
     if (!proto::IsValidSessionId(id))
-      throw ApiError(400, "invalid_session_id", "session id \"" + id.substr(0, 80) + "\" is not valid");
+      throw ApiError(400, "invalid_session_id", "session id " + proto::Quoted(id) + " is not valid");
     std::lock_guard<std::mutex> lock(sessions_mu);
     auto it = sessions.find(id);
-    if (it == sessions.end()) throw ApiError(404, "session_not_found", "no session \"" + id + "\"");
+    if (it == sessions.end()) throw ApiError(404, "session_not_found", "no session " + proto::Quoted(id));
     return it->second;
   }
 
@@ -253,7 +277,7 @@ struct GlintdServer::Impl {
     }
     if (which == "clicks") return RequireAlignment(s)->start.init.camera;
     if (which == "final") return RequireAlignment(s)->CurrentCamera();
-    throw ApiError(400, "invalid_parameter", "camera: must be session, clicks or final (got \"" + which + "\")");
+    throw ApiError(400, "invalid_parameter", "camera: must be session, clicks or final (got " + proto::Quoted(which) + ")");
   }
 
   Json ParseBody(const httplib::Request& req, const std::string& what) {
@@ -293,7 +317,7 @@ struct GlintdServer::Impl {
   bool WantsFitWait(const httplib::Request& req) {
     if (!req.has_param("wait")) return false;
     const std::string w = req.get_param_value("wait");
-    if (w != "fit") throw ApiError(400, "invalid_parameter", "wait: the only value is \"fit\" (got \"" + w + "\")");
+    if (w != "fit") throw ApiError(400, "invalid_parameter", "wait: the only value is \"fit\" (got " + proto::Quoted(w) + ")");
     return true;
   }
 
@@ -533,7 +557,7 @@ struct GlintdServer::Impl {
       std::string format = req.has_param("format") ? req.get_param_value("format") : "";
       if (format.empty()) format = req.body.compare(0, 3, "ply") == 0 ? "ply" : "obj";
       if (format != "ply" && format != "obj")
-        throw ApiError(400, "invalid_parameter", "format: must be ply or obj (got \"" + format + "\")");
+        throw ApiError(400, "invalid_parameter", "format: must be ply or obj (got " + proto::Quoted(format) + ")");
       const MeshReport report = s->SetMesh(req.body, format);
       Json j = s->ToJson();
       j["mesh_report"] = report.Messages();
@@ -575,7 +599,7 @@ struct GlintdServer::Impl {
       if (req.is_multipart_form_data()) {
         for (const auto& [name, part] : req.files)
           if (name != "image" && name != "meta")
-            throw proto::CodedInputError("unknown_key", "form part \"" + name + "\" is not known (image, meta)");
+            throw proto::CodedInputError("unknown_key", "form part " + proto::Quoted(name) + " is not known (image, meta)");
         if (!req.has_file("image")) throw ApiError(400, "missing_image", "image: the form has no \"image\" part");
         const bool sphere = s->Sphere().has_value();  // without a direction, it is detected from the sphere
         if (!req.has_file("meta") && !sphere)
@@ -611,14 +635,14 @@ struct GlintdServer::Impl {
 
     Route("GET", S + "/photos/{number}", Role::kViewer, [this](const auto& req, auto& res) {
       auto s = FindSession(req.matches[1]);
-      const auto p = s->FindPhoto(std::stoi(req.matches[2]));
+      const auto p = s->FindPhoto(PhotoNumberParam(req, s->Id()));
       if (!p) throw ApiError(404, "photo_not_found", "session " + s->Id() + " has no photo " + std::string(req.matches[2]));
       SendJson(res, 200, proto::PhotoRecordToJson(p->record));
     });
 
     Route("GET", S + "/photos/{number}/image", Role::kViewer, [this](const auto& req, auto& res) {
       auto s = FindSession(req.matches[1]);
-      const auto p = s->FindPhoto(std::stoi(req.matches[2]));
+      const auto p = s->FindPhoto(PhotoNumberParam(req, s->Id()));
       if (!p) throw ApiError(404, "photo_not_found", "session " + s->Id() + " has no photo " + std::string(req.matches[2]));
       const std::string ext = fs::path(p->image_path).extension().string();
       res.set_content(ReadFileBytes(p->image_path),
@@ -628,7 +652,7 @@ struct GlintdServer::Impl {
     Route("DELETE", S + "/photos/{number}", Role::kOperator, [this](const auto& req, auto& res) {
       auto s = FindSession(req.matches[1]);
       const bool wait = WantsFitWait(req);
-      const int number = std::stoi(req.matches[2]);
+      const int number = PhotoNumberParam(req, s->Id());
       if (!s->RemovePhoto(number))
         throw ApiError(404, "photo_not_found", "session " + s->Id() + " has no photo " + std::to_string(number));
       Json j{{"removed", number}, {"moved_to", "removed/"}};
@@ -687,7 +711,7 @@ struct GlintdServer::Impl {
     Route("PUT", S + "/photos/{number}/light", Role::kOperator, [this](const auto& req, auto& res) {
       auto s = FindSession(req.matches[1]);
       const bool wait = WantsFitWait(req);
-      const int number = std::stoi(req.matches[2]);
+      const int number = PhotoNumberParam(req, s->Id());
       const auto light = proto::LightRequestFromJson(ParseBody(req, "request"), "request", true);
       const auto rec = s->OverrideLight(number, *light.light_dir_rti);
       if (!rec) throw ApiError(404, "photo_not_found", "session " + s->Id() + " has no photo " + std::to_string(number));
@@ -794,7 +818,7 @@ struct GlintdServer::Impl {
       auto snap = RequireSnapshot(*s);
       const std::string kind = req.has_param("kind") ? req.get_param_value("kind") : "class";
       if (kind != "class" && kind != "uncertainty")
-        throw ApiError(400, "invalid_parameter", "kind: must be class or uncertainty (got \"" + kind + "\")");
+        throw ApiError(400, "invalid_parameter", "kind: must be class or uncertainty (got " + proto::Quoted(kind) + ")");
       const cv::Mat img = RenderCoverageMap(*s->GetMesh(), snap->model, *s->GetCamera(),
                                             kind == "class" ? CoverageMapKind::kClass : CoverageMapKind::kUncertainty,
                                             s->Config().live.fitter.fit);
@@ -818,7 +842,7 @@ struct GlintdServer::Impl {
       Json j = proto::ModelToJson(snap->model, snap->shared.get());
       j["fit_version"] = snap->version;
       j["num_photos"] = snap->num_photos;
-      res.set_content(j.dump() + "\n", "application/json");
+      res.set_content(proto::DumpJson(j) + "\n", "application/json");
     });
 
     Route("GET", S + "/model.ply", Role::kViewer, [this](const auto& req, auto& res) {
@@ -846,7 +870,7 @@ struct GlintdServer::Impl {
         char* end = nullptr;
         light.intensity = std::strtod(v.c_str(), &end);
         if (end == v.c_str() || *end || !std::isfinite(light.intensity) || light.intensity <= 0)
-          throw ApiError(400, "invalid_parameter", "intensity: must be a finite number > 0 (got \"" + v + "\")");
+          throw ApiError(400, "invalid_parameter", "intensity: must be a finite number > 0 (got " + proto::Quoted(v) + ")");
       }
       std::vector<PhongParams> params;
       params.reserve(snap->model.size());
@@ -861,8 +885,8 @@ struct GlintdServer::Impl {
       auto s = FindSession(req.matches[1]);
       uint64_t after = s->Events().LastId();
       const std::string last = req.get_header_value("Last-Event-ID");
-      if (!last.empty()) after = std::strtoull(last.c_str(), nullptr, 10);
-      if (req.has_param("since")) after = std::strtoull(req.get_param_value("since").c_str(), nullptr, 10);
+      if (!last.empty()) after = EventIdParam(last, "Last-Event-ID");
+      if (req.has_param("since")) after = EventIdParam(req.get_param_value("since"), "since");
       res.set_header("Cache-Control", "no-cache");
       res.set_header("X-Accel-Buffering", "no");
       auto state = std::make_shared<std::pair<uint64_t, std::chrono::steady_clock::time_point>>(
@@ -960,7 +984,7 @@ struct GlintdServer::Impl {
       auto job = RequireAlignment(*s);
       const std::string which = req.has_param("camera") ? req.get_param_value("camera") : "final";
       if (which != "final" && which != "clicks")
-        throw ApiError(400, "invalid_parameter", "camera: must be final or clicks (got \"" + which + "\")");
+        throw ApiError(400, "invalid_parameter", "camera: must be final or clicks (got " + proto::Quoted(which) + ")");
       const Camera cam = which == "final" ? job->CurrentCamera() : job->start.init.camera;
       const cv::Mat ov = AlignmentOverlay(*job->mesh, cam, job->photo.rgb, job->start.points_world, job->start.pixels,
                                           job->start.init.pairs);
@@ -1085,8 +1109,8 @@ struct GlintdServer::Impl {
         const std::string id = rest.substr(0, rest.find('/'));
         if (!proto::IsValidSessionId(id)) {
           SendError(res, 400, "invalid_session_id",
-                    "session id \"" + id.substr(0, 80) +
-                        "\" is not valid (1-64 of A-Z a-z 0-9 _ -, starting with a letter or digit)");
+                    "session id " + proto::Quoted(id) +
+                        " is not valid (1-64 of A-Z a-z 0-9 _ -, starting with a letter or digit)");
           return httplib::Server::HandlerResponse::Handled;
         }
       }
@@ -1112,7 +1136,7 @@ struct GlintdServer::Impl {
                                                                         httplib::Response& res) {
       if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
       switch (res.status) {
-        case 404: SendError(res, 404, "not_found", "no route " + req.method + " " + req.path); break;
+        case 404: SendError(res, 404, "not_found", "no route " + req.method + " " + proto::Quoted(req.path)); break;
         case 413:
           if (req.get_header_value("Content-Type") == "application/x-www-form-urlencoded") {
             SendError(res, 413, "payload_too_large",

@@ -145,5 +145,51 @@ TEST(AsNumberAndAsVec3, FiniteNumbersOnly) {
   EXPECT_TRUE(ThrowsInputError([] { AsVec3(Json{{"x", 1}}, "v"); }, {"v"}));
 }
 
+TEST(Utf8, WellFormedSequencesOnly) {
+  EXPECT_TRUE(IsValidUtf8(""));
+  EXPECT_TRUE(IsValidUtf8("caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x98\x80 \xf4\x8f\xbf\xbf"));  // é € 😀 U+10FFFF
+  for (const char* bad : {"\xff", "caf\xe9", "\xc0\xaf", "\xc1\xbf", "\xe0\x80\xaf", "\xed\xa0\x80",
+                          "\xf0\x80\x80\xaf", "\xf4\x90\x80\x80", "\xf5\x80\x80\x80", "\xe2\x82", "\x80"})
+    EXPECT_FALSE(IsValidUtf8(bad)) << EscapeForMessage(bad);
+}
+
+TEST(Utf8, EscapeForMessageKeepsTextAndEscapesBytes) {
+  EXPECT_EQ(EscapeForMessage("caf\xc3\xa9"), "caf\xc3\xa9");
+  EXPECT_EQ(EscapeForMessage("caf\xe9!"), "caf\\xE9!");
+  EXPECT_EQ(EscapeForMessage("a\nb\x7f"), "a\\x0Ab\\x7F");
+  EXPECT_EQ(EscapeForMessage("\xed\xa0\x80"), "\\xED\\xA0\\x80");
+  EXPECT_EQ(EscapeForMessage(std::string("a\0b", 3)), "a\\x00b");
+  // Cut at max_bytes, never inside a sequence.
+  EXPECT_EQ(EscapeForMessage("abcdef", 3), "abc...");
+  EXPECT_EQ(EscapeForMessage("ab\xc3\xa9", 3), "ab...");
+  EXPECT_EQ(Quoted("x\xff"), "\"x\\xFF\"");
+  for (const char* s : {"\xff\xfe", "caf\xe9", "\xe2\x82"}) EXPECT_TRUE(IsValidUtf8(EscapeForMessage(s)));
+}
+
+TEST(ParseJson, MalformedUtf8IsMalformedJsonWithAnEscapedMessage) {
+  try {
+    ParseJson("{\"name\": \"caf\xe9\"}", "request");
+    ADD_FAILURE() << "no exception";
+  } catch (const CodedInputError& e) {
+    EXPECT_EQ(e.code(), "malformed_json");
+    const std::string m = e.what();
+    EXPECT_TRUE(IsValidUtf8(m)) << m;
+    EXPECT_EQ(m.rfind("request: malformed JSON at byte 15: ", 0), 0u) << m;
+    EXPECT_NE(m.find("\\xE9"), std::string::npos) << m;
+    EXPECT_EQ(m.find("[json.exception"), std::string::npos) << m;
+    // The error answer built from it serialises.
+    EXPECT_NO_THROW((Json{{"message", m}}.dump()));
+  }
+  EXPECT_THROW(ParseJson("{\"\\ud800\": 1}", "request"), CodedInputError);
+  EXPECT_THROW(ParseJson("[1e999]", "request"), CodedInputError);
+}
+
+TEST(DumpJson, ReplacesInvalidUtf8InsteadOfThrowing) {
+  const Json j{{"message", std::string("bad \xff byte")}};
+  EXPECT_THROW(j.dump(), Json::type_error);
+  EXPECT_EQ(DumpJson(j), "{\"message\":\"bad \xef\xbf\xbd byte\"}");
+  EXPECT_TRUE(IsValidUtf8(DumpJson(j, 2)));
+}
+
 }  // namespace
 }  // namespace glint::proto

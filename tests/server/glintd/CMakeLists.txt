@@ -22,3 +22,5 @@ gtest_discover_tests(glintd_aravis_session_test DISCOVERY_TIMEOUT 60
 glint_add_test(glintd_server_sphere_test SRCS server_sphere_test.cc DEPS glint_glintd glint_sim glint_calib PkgConfig::HTTPLIB)
 # Mesh-to-photo alignment in the daemon: clicked pairs, the background job, overlay, adoption, restart.
 glint_add_test(glintd_server_align_test SRCS server_align_test.cc DEPS glint_glintd glint_align glint_sim glint_proto PkgConfig::HTTPLIB)
+# Bad input over HTTP: invalid UTF-8, numbers out of range, echoed values; 4xx, never 500.
+glint_add_test(glintd_server_bad_input_test SRCS server_bad_input_test.cc DEPS glint_glintd glint_sim PkgConfig::HTTPLIB)
