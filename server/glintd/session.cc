@@ -65,13 +65,15 @@ Session::Session(SessionStore* store, std::string id, SessionConfig config, Metr
   const std::string adoption_path = store_->SessionDir(id_) + "/alignment.json";
   if (fs::exists(adoption_path)) adoption_ = proto::ParseJson(ReadFileBytes(adoption_path), adoption_path);
   std::vector<SessionStore::StoredPhoto> stored = store_->ReadPhotos(id_, &replay_problems_);
+  std::sort(stored.begin(), stored.end(), [](const auto& a, const auto& b) { return a.record.number < b.record.number; });
   std::lock_guard<std::mutex> lock(mu_);
+  // Every stored photo is listed (record and bytes readable) from the start; the fit
+  // takes them in the background.
+  photos_ = stored;
   if (mesh_ && camera_) {
     StartFitLocked();
     replay_total_ = static_cast<int>(stored.size());
-    replay_thread_ = std::thread([this, stored] { Replay(stored, false); });
-  } else {
-    photos_ = stored;  // kept and listed, fitted once the session is complete
+    replay_thread_ = std::thread([this, stored] { Replay(stored); });
   }
 }
 
@@ -101,25 +103,23 @@ Photo Session::DecodeForFit(const cv::Mat& image, int bit_depth, const std::stri
   return PhotoFromImage(image, config_.photo, what);
 }
 
-void Session::Replay(std::vector<SessionStore::StoredPhoto> photos, bool listed) {
-  auto still_listed = [&](int number) {  // mu_ held
+void Session::Replay(std::vector<SessionStore::StoredPhoto> photos) {
+  auto listed = [&](int number) {  // mu_ held
     return std::any_of(photos_.begin(), photos_.end(), [&](const auto& p) { return p.record.number == number; });
   };
   for (auto& sp : photos) {
     if (stop_) return;
     const std::string what = sp.image_path;
-    if (listed && !sp.record.Fittable()) {
+    if (!sp.record.Fittable()) {  // flagged: listed, not fitted, until the user gives its direction
       ++replay_done_;
       continue;
     }
-    if (!sp.record.Fittable()) {  // flagged: listed, not fitted, until the user gives its direction
+    {
       std::lock_guard<std::mutex> lock(mu_);
-      photos_.push_back(sp);
-      std::sort(photos_.begin(), photos_.end(), [](const auto& a, const auto& b) {
-        return a.record.number < b.record.number;
-      });
-      ++replay_done_;
-      continue;
+      if (!listed(sp.record.number)) {  // removed meanwhile
+        ++replay_done_;
+        continue;
+      }
     }
     try {
       cv::Mat image = cv::imread(sp.image_path, cv::IMREAD_UNCHANGED);
@@ -136,22 +136,17 @@ void Session::Replay(std::vector<SessionStore::StoredPhoto> photos, bool listed)
       std::shared_future<int> f;
       {
         std::lock_guard<std::mutex> lock(mu_);
-        if (listed) {
-          // The record may have changed (a light override) or the photo gone since the copy.
-          auto cur = std::find_if(photos_.begin(), photos_.end(),
-                                  [&](const auto& p) { return p.record.number == sp.record.number; });
-          if (!still_listed(sp.record.number) || !cur->record.Fittable() ||
-              std::find(fit_order_.begin(), fit_order_.end(), sp.record.number) != fit_order_.end()) {
-            ++replay_done_;
-            continue;
-          }
-          light.dir_rti = cur->record.light_dir_rti;
+        // The photo may have gone (removed), or its record changed (a light override,
+        // which also fits it) since the copy.
+        auto cur = std::find_if(photos_.begin(), photos_.end(),
+                                [&](const auto& p) { return p.record.number == sp.record.number; });
+        if (cur == photos_.end() || !cur->record.Fittable() ||
+            std::find(fit_order_.begin(), fit_order_.end(), sp.record.number) != fit_order_.end()) {
+          ++replay_done_;
+          continue;
         }
+        light.dir_rti = cur->record.light_dir_rti;
         f = fit_->AddPhoto(std::move(photo), light).share();
-        if (!listed) photos_.push_back(sp);
-        std::sort(photos_.begin(), photos_.end(), [](const auto& a, const auto& b) {
-          return a.record.number < b.record.number;
-        });
         fit_order_.push_back(sp.record.number);
         pending_adds_.push_back(f);
       }
@@ -167,11 +162,8 @@ void Session::Replay(std::vector<SessionStore::StoredPhoto> photos, bool listed)
       }
     } catch (const std::exception& e) {
       std::lock_guard<std::mutex> lock(mu_);
-      replay_problems_.push_back(what + ": " + e.what() + " (kept on disk, not fitted)");
-      if (!listed) photos_.push_back(sp);
-      std::sort(photos_.begin(), photos_.end(), [](const auto& a, const auto& b) {
-        return a.record.number < b.record.number;
-      });
+      // A photo removed while it was read (its file moved to removed/) is no problem.
+      if (listed(sp.record.number)) replay_problems_.push_back(what + ": " + e.what() + " (kept on disk, not fitted)");
     }
     ++replay_done_;
   }
@@ -493,7 +485,7 @@ proto::Json Session::AdoptCamera(const Camera& camera, proto::Json provenance) {
   std::vector<SessionStore::StoredPhoto> photos = photos_;
   replay_done_ = 0;
   replay_total_ = static_cast<int>(photos.size());
-  replay_thread_ = std::thread([this, photos] { Replay(photos, true); });
+  replay_thread_ = std::thread([this, photos] { Replay(photos); });
   proto::Json ev = provenance;
   ev["session"] = id_;
   events_.Publish("camera_adopted", ev);

@@ -52,8 +52,9 @@ struct IncomingPhoto {
 
 class Session {
  public:
-  // Reads a stored session; when it has a mesh and a camera, starts its fit and
-  // replays its stored photos into it on a background thread (state kReplaying).
+  // Reads a stored session: every stored photo is listed (Photos, FindPhoto) at once;
+  // when it has a mesh and a camera, starts its fit and replays the photos into it on
+  // a background thread (state kReplaying; ToJson's "replay" says how far).
   Session(SessionStore* store, std::string id, SessionConfig config, Metrics* metrics);
   ~Session();  // stops the replay and the fit
   Session(const Session&) = delete;
@@ -137,9 +138,10 @@ class Session {
 
  private:
   void StartFitLocked();  // mu_ held; mesh_ and camera_ set
-  // Feeds stored photos into the fit. `listed`: they are in photos_ already (a refit
-  // after adoption): a photo removed meanwhile is skipped.
-  void Replay(std::vector<SessionStore::StoredPhoto> photos, bool listed);
+  // Feeds stored photos, listed in photos_ already, into the fit in number order: one
+  // removed meanwhile is skipped, one whose light was overridden meanwhile (and so
+  // fitted) too.
+  void Replay(std::vector<SessionStore::StoredPhoto> photos);
   void OnSnapshot(const FitSnapshot& s);
   void StoreSphereLocked(const proto::SphereRecord& rec);
   void DetectLightLocked(const Photo& photo, const std::string& name, proto::PhotoRecord* rec) const;

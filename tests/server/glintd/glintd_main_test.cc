@@ -167,6 +167,29 @@ TEST(GlintdMain, SigkillDuringUploadsLosesNothingAcknowledged) {
   ASSERT_GT(port, 0);
   httplib::Client c("127.0.0.1", port);
   c.set_read_timeout(60, 0);
+  // Straight after the restart, before the replay has fitted them: every acknowledged
+  // photo is listed, its record and its bytes readable, and the session says how far
+  // the replay is.
+  std::set<int> present;
+  {
+    const Json s = JsonOf(c.Get("/api/v1/sessions/dur", Bearer(kOperatorToken)));
+    const Json photos = JsonOf(c.Get("/api/v1/sessions/dur/photos", Bearer(kOperatorToken)));
+    for (const auto& p : photos["photos"]) present.insert(p["number"].get<int>());
+    for (const auto& [number, bytes] : acked) {
+      ASSERT_TRUE(present.count(number)) << "acknowledged photo " << number << " is not listed right after the restart";
+      auto img = c.Get(("/api/v1/sessions/dur/photos/" + std::to_string(number) + "/image").c_str());
+      ASSERT_TRUE(img);
+      ASSERT_EQ(img->status, 200) << "photo " << number << " right after the restart: " << img->body;
+      EXPECT_EQ(img->body, bytes) << "photo " << number << " is not byte-identical after the restart";
+      const Json rec = JsonOf(c.Get(("/api/v1/sessions/dur/photos/" + std::to_string(number)).c_str()));
+      EXPECT_EQ(rec["sha256"], Sha256Hex(bytes));
+    }
+    EXPECT_EQ(s["num_photos"], present.size()) << s.dump();
+    EXPECT_EQ(s["replay"]["total"], present.size()) << s.dump();
+    EXPECT_LE(s["replay"]["done"].get<std::size_t>(), present.size()) << s.dump();
+    std::cerr << "right after the restart: " << present.size() << " photos listed, replay " << s["replay"]["done"]
+              << " of " << s["replay"]["total"] << " (state " << s["state"] << ")\n";
+  }
   Json s;
   for (int i = 0; i < 1200; ++i) {
     s = JsonOf(c.Get("/api/v1/sessions/dur"));
@@ -175,8 +198,9 @@ TEST(GlintdMain, SigkillDuringUploadsLosesNothingAcknowledged) {
   }
   ASSERT_EQ(s["state"], "ready") << s.dump();
   const Json photos = JsonOf(c.Get("/api/v1/sessions/dur/photos"));
-  std::set<int> present;
-  for (const auto& p : photos["photos"]) present.insert(p["number"].get<int>());
+  std::set<int> after_replay;
+  for (const auto& p : photos["photos"]) after_replay.insert(p["number"].get<int>());
+  EXPECT_EQ(after_replay, present) << "the replay changed the photo list";
   for (const auto& [number, bytes] : acked) {
     ASSERT_TRUE(present.count(number)) << "acknowledged photo " << number << " is missing after SIGKILL";
     auto img = c.Get(("/api/v1/sessions/dur/photos/" + std::to_string(number) + "/image").c_str());

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 #include <opencv2/imgproc.hpp>
 
@@ -120,6 +121,43 @@ TEST_F(SessionTest, PhotosAreStoredFittedRemovedAndReplayed) {
   EXPECT_EQ(metrics_.photos_replayed.load(), 2u);
   // New photos continue the numbering past the removed one.
   EXPECT_EQ(again.AddPhoto(Photo({0, 0.5, 0.8}, 7)).number, 3);
+}
+
+// Reopened, every stored photo is listed and readable at once, while the fit takes
+// them in the background; one removed during the replay stays out of the fit.
+TEST_F(SessionTest, StoredPhotosAreListedBeforeTheReplayFitsThem) {
+  constexpr int kPhotos = 12;
+  std::map<int, std::string> bytes;
+  {
+    Session s(store_.get(), "s1", config_, &metrics_);
+    s.SetMesh(mesh_bytes_, "ply");
+    for (int i = 0; i < kPhotos; ++i) {
+      const IncomingPhoto p = Photo(Eigen::Vector3d(0.1 * (i - 6), 0.3, 0.9), i);
+      bytes[s.AddPhoto(p).number] = p.bytes;
+    }
+  }
+  Session again(store_.get(), "s1", config_, &metrics_);
+  // Straight after the constructor: nothing waits for the fit.
+  const auto listed = again.Photos();
+  ASSERT_EQ(listed.size(), std::size_t(kPhotos));
+  for (const auto& [number, b] : bytes) {
+    const auto p = again.FindPhoto(number);
+    ASSERT_TRUE(p) << "photo " << number << " is not listed before its replay";
+    EXPECT_EQ(ReadFileBytes(p->image_path), b) << "photo " << number;
+    EXPECT_EQ(p->record.sha256, Sha256Hex(b));
+  }
+  const proto::Json j = again.ToJson();
+  EXPECT_EQ(j["num_photos"], kPhotos);
+  EXPECT_EQ(j["replay"]["total"], kPhotos);
+  EXPECT_LE(j["replay"]["done"].get<int>(), kPhotos);
+  // Removed while the replay may still be running: never fitted, or fitted and removed.
+  EXPECT_TRUE(again.RemovePhoto(kPhotos - 1));
+  ASSERT_TRUE(again.WaitForFit(std::chrono::seconds(120)));
+  EXPECT_EQ(again.State(), SessionState::kReady);
+  EXPECT_EQ(again.Snapshot()->num_photos, kPhotos - 1);
+  EXPECT_EQ(again.Photos().size(), std::size_t(kPhotos - 1));
+  EXPECT_EQ(again.ToJson()["replay"]["done"], kPhotos);
+  EXPECT_TRUE(again.ReplayProblems().empty());
 }
 
 }  // namespace
