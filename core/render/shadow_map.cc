@@ -36,8 +36,10 @@ ShadowMapFrame MakeShadowMapFrame(const Mesh& mesh, const Eigen::Vector3d& light
   f.x0 = xmin - 1.0 / f.scale;
   f.y0 = ymin - 1.0 / f.scale;
   f.zmin = zmin;
-  f.width = std::max(4, static_cast<int>(std::ceil((xmax - f.x0) * f.scale)) + 2);
-  f.height = std::max(4, static_cast<int>(std::ceil((ymax - f.y0) * f.scale)) + 2);
+  // Every vertex lands within [1, resolution - 2] texels; rounding in the ceil can ask
+  // one texel more than the resolution, which the GL sampler's target does not have.
+  f.width = std::clamp(static_cast<int>(std::ceil((xmax - f.x0) * f.scale)) + 2, 4, std::max(4, options.resolution));
+  f.height = std::clamp(static_cast<int>(std::ceil((ymax - f.y0) * f.scale)) + 2, 4, std::max(4, options.resolution));
   return f;
 }
 

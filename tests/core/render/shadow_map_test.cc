@@ -105,6 +105,27 @@ TEST(ShadowMap, TexelSizeFollowsResolution) {
   EXPECT_NEAR(sm.TexelSize(), 0.1, 1e-9);
 }
 
+// The GL sampler rasterises the frame into a resolution x resolution target: the frame
+// never asks for more (rounding in its extent once asked one texel more).
+TEST(ShadowMap, FrameNeverExceedsTheResolution) {
+  const Mesh meshes[] = {MakeIcosphere(2), MakeGridPlane(0, 10, 0, 1), QuadAbovePlane()};
+  int checked = 0;
+  for (const Mesh& m : meshes)
+    for (int resolution : {16, 103, 512, 1024, 2048})
+      for (int i = 0; i < 200; ++i) {
+        const double az = 2 * M_PI * i / 200.0, el = 0.05 + 1.5 * ((i * 37) % 200) / 200.0;
+        const Eigen::Vector3d l(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+        ShadowMapOptions o;
+        o.resolution = resolution;
+        const ShadowMapFrame f = MakeShadowMapFrame(m, l, o);
+        ASSERT_LE(f.width, resolution) << "light " << l.transpose() << ", resolution " << resolution;
+        ASSERT_LE(f.height, resolution) << "light " << l.transpose() << ", resolution " << resolution;
+        ASSERT_GE(f.width, 4);
+        ++checked;
+      }
+  EXPECT_EQ(checked, 3 * 5 * 200);
+}
+
 TEST(ShadowMapOptions, Check) {
   EXPECT_NO_THROW(ShadowMapOptions().Check());
   ShadowMapOptions o;
