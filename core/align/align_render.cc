@@ -67,7 +67,7 @@ namespace {
 class CpuAlignRenderer : public AlignRenderer {
  public:
   CpuAlignRenderer(const Mesh& mesh, const std::vector<float>& occlusion) : mesh_(mesh), occlusion_(occlusion) {
-    assert(static_cast<int>(occlusion.size()) == mesh.NumVertices());
+    GLINT_CHECK(static_cast<int>(occlusion.size()) == mesh.NumVertices());
   }
   std::string Name() const override { return "cpu"; }
 

@@ -205,7 +205,7 @@ double RmsResidual(const std::vector<double>& residuals, const std::vector<uint8
 PoseInit InitialisePose(const std::vector<Eigen::Vector3d>& points_world, const std::vector<Eigen::Vector2d>& pixels,
                         int width, int height, const std::optional<Camera>& initial, const PoseInitOptions& options) {
   options.Check();
-  assert(points_world.size() == pixels.size());
+  GLINT_CHECK(points_world.size() == pixels.size());
   GLINT_CHECK_INPUT(width > 0 && height > 0, "pose init: photo size " << width << "x" << height << " is empty");
   if (initial) {
     initial->Check();

@@ -8,7 +8,7 @@
 namespace glint {
 
 JointHistogram::JointHistogram(int rows, int cols) : rows_(rows), cols_(cols), h_(static_cast<std::size_t>(rows) * cols, 0.0) {
-  assert(rows > 0 && cols > 0);
+  GLINT_CHECK(rows > 0 && cols > 0);
 }
 
 double JointHistogram::Total() const {
@@ -62,7 +62,7 @@ void MiOptions::Check() const {
 }
 
 cv::Mat PhotoGreyForMi(const cv::Mat& rgb_linear) {
-  assert(rgb_linear.type() == CV_32FC3);
+  GLINT_CHECK(rgb_linear.type() == CV_32FC3);
   cv::Mat grey(rgb_linear.size(), CV_32F);
   std::vector<float> values;
   values.reserve(rgb_linear.total());
@@ -90,8 +90,8 @@ double AlignmentMutualInformation(const AlignRender& render, const cv::Mat& grey
                                   const MiOptions& options) {
   options.Check();
   const int s = render.supersample;
-  assert(grey.type() == CV_32F && grey.cols * s == render.width && grey.rows * s == render.height);
-  assert(unusable.empty() || (unusable.type() == CV_8U && unusable.size() == grey.size()));
+  GLINT_CHECK(grey.type() == CV_32F && grey.cols * s == render.width && grey.rows * s == render.height);
+  GLINT_CHECK(unusable.empty() || (unusable.type() == CV_8U && unusable.size() == grey.size()));
   const int nb = options.normal_bins, ob = options.occlusion_bins;
   int classes = 0;
   switch (options.feature) {

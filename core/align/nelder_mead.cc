@@ -19,7 +19,7 @@ NelderMeadResult MinimiseNelderMead(const std::function<double(const Eigen::Vect
                                     const Eigen::VectorXd& step, const NelderMeadOptions& options) {
   options.Check();
   const int n = static_cast<int>(x0.size());
-  assert(step.size() == n && (step.array() != 0).all());
+  GLINT_CHECK(step.size() == n && (step.array() != 0).all());
   NelderMeadResult res;
   auto eval = [&](const Eigen::VectorXd& x) {
     ++res.evaluations;

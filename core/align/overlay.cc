@@ -76,7 +76,7 @@ cv::Mat AlignmentOverlay(const Mesh& mesh, const Camera& camera, const cv::Mat& 
                          const std::vector<Eigen::Vector3d>& pair_points_world,
                          const std::vector<Eigen::Vector2d>& pair_pixels, const std::vector<PairResidual>& pair_flags,
                          const OverlayOptions& options) {
-  assert(photo_rgb_linear.type() == CV_32FC3 && photo_rgb_linear.cols == camera.width &&
+  GLINT_CHECK(photo_rgb_linear.type() == CV_32FC3 && photo_rgb_linear.cols == camera.width &&
          photo_rgb_linear.rows == camera.height);
   cv::Mat out(photo_rgb_linear.size(), CV_8UC3);
   for (int y = 0; y < out.rows; ++y) {

@@ -164,7 +164,7 @@ void RefineOptions::Check() const {
 }
 
 void SampleShapePoints(const Mesh& mesh, int max_points, RefineInput* input) {
-  assert(max_points > 0);
+  GLINT_CHECK(max_points > 0);
   input->shape_points_world.clear();
   input->shape_normals_world.clear();
   std::vector<int> usable;
@@ -211,7 +211,7 @@ RefineResult RefineCamera(AlignRenderer& renderer, const Camera& initial, const 
                         input.photo_rgb.rows == initial.height,
                     "align: photo " << input.photo_rgb.cols << "x" << input.photo_rgb.rows << " differs from the camera's "
                                     << initial.width << "x" << initial.height);
-  assert(input.pair_points_world.size() == input.pair_pixels.size());
+  GLINT_CHECK(input.pair_points_world.size() == input.pair_pixels.size());
   RefineResult res;
   res.camera = initial;
   const cv::Mat grey = PhotoGreyForMi(input.photo_rgb);

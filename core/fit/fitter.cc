@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <cassert>
 
 #include "core/fit/robust_fit.h"
 #include "core/fit/seed_fit.h"
@@ -25,7 +24,7 @@ constexpr ReflectanceModelEntry kReflectanceModels[] = {
 const char* ReflectanceModelName(ReflectanceModel m) {
   for (const auto& e : kReflectanceModels)
     if (e.model == m) return e.name;
-  assert(false && "unknown ReflectanceModel");
+  GLINT_CHECK(false, "unknown ReflectanceModel");
   return "";
 }
 

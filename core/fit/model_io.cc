@@ -9,7 +9,7 @@
 namespace glint {
 
 void WriteModelPly(const std::string& path, const Mesh& mesh, const std::vector<VertexModel>& model) {
-  assert(static_cast<int>(model.size()) == mesh.NumVertices());
+  GLINT_CHECK(static_cast<int>(model.size()) == mesh.NumVertices());
   const std::size_t n = model.size();
   PlyVertexProperties props;
   auto column = [&](const char* name, auto get) {

@@ -84,7 +84,7 @@ void SampleStore::CloseSpillFile() {
 }
 
 void SampleStore::Reset(int num_vertices) {
-  assert(num_vertices >= 0);
+  GLINT_CHECK(num_vertices >= 0);
   num_vertices_ = num_vertices;
   // Blocks of W vertices, padded to simd::kMaxLanes so that every kernel's batches
   // (one block, or two for the 16-lane AVX-512 kernel) tile the store and its chunks.
@@ -156,7 +156,7 @@ std::size_t SampleStore::AppendFrom(const std::vector<PhotoSamples>& photos, std
     Reset(num_vertices_);
     first = 0;
   }
-  assert(first == static_cast<std::size_t>(NumPhotos()));
+  GLINT_CHECK(first == static_cast<std::size_t>(NumPhotos()));
   for (std::size_t p = first; p < photos.size(); ++p) Append(photos[p]);
   return first;
 }
@@ -203,7 +203,7 @@ int SampleStore::Append(const PhotoSamples& ps) {
 }
 
 void SampleStore::Remove(int p) {
-  assert(p >= 0 && p < NumPhotos());
+  GLINT_CHECK(p >= 0 && p < NumPhotos());
   if (file_offset_[p] < 0) ram_bytes_ -= PhotoBytes();
   info_.erase(info_.begin() + p);
   ram_.erase(ram_.begin() + p);
@@ -222,7 +222,7 @@ std::size_t SampleStore::ChunkBatches() const {
 
 void SampleStore::ForEachChunk(std::size_t batch_begin, std::size_t batch_end,
                                const std::function<void(const StoreChunk&)>& fn) const {
-  assert(batch_end <= num_batches_);
+  GLINT_CHECK(batch_end <= num_batches_);
   const std::size_t step = ChunkBatches();
   std::vector<int> spilled;
   for (int p = 0; p < NumPhotos(); ++p)
@@ -268,7 +268,7 @@ void SampleStore::ForEachChunk(std::size_t batch_begin, std::size_t batch_end,
 
 void SampleStore::GatherVertex(const VertexGeometry& geom, const StoreChunk& chunk, int v,
                                std::vector<VertexSample>* out) const {
-  assert(static_cast<std::size_t>(v) >= chunk.batch_begin * W && static_cast<std::size_t>(v) < chunk.batch_end * W);
+  GLINT_CHECK(static_cast<std::size_t>(v) >= chunk.batch_begin * W && static_cast<std::size_t>(v) < chunk.batch_end * W);
   out->clear();
   out->reserve(info_.size());
   const Eigen::Vector3d& n = geom.normal_world[v];
@@ -290,7 +290,7 @@ void SampleStore::GatherVertex(const VertexGeometry& geom, const StoreChunk& chu
 }
 
 void SampleStore::ReadBlocks(int p, std::size_t batch_begin, std::size_t batch_end, simd::SampleBlock* dst) const {
-  assert(p >= 0 && p < NumPhotos() && batch_begin <= batch_end && batch_end <= num_batches_);
+  GLINT_CHECK(p >= 0 && p < NumPhotos() && batch_begin <= batch_end && batch_end <= num_batches_);
   const std::size_t bytes = (batch_end - batch_begin) * kBlockBytes;
   if (file_offset_[p] < 0) {
     std::memcpy(dst, ram_[p].data() + batch_begin, bytes);
@@ -304,7 +304,7 @@ void SampleStore::ReadBlocks(int p, std::size_t batch_begin, std::size_t batch_e
 }
 
 PhotoSamples SampleStore::Decode(int p) const {
-  assert(p >= 0 && p < NumPhotos());
+  GLINT_CHECK(p >= 0 && p < NumPhotos());
   std::vector<simd::SampleBlock> read;
   const simd::SampleBlock* blocks = ram_[p].data();
   if (file_offset_[p] >= 0) {
@@ -328,7 +328,7 @@ PhotoSamples SampleStore::Decode(int p) const {
 }
 
 void SampleStore::Flags(int p, const std::vector<int>& vertices, std::vector<uint8_t>* out) const {
-  assert(p >= 0 && p < NumPhotos());
+  GLINT_CHECK(p >= 0 && p < NumPhotos());
   out->resize(vertices.size());
   const simd::SampleBlock* blocks = ram_[p].empty() ? nullptr : ram_[p].data();
   std::vector<simd::SampleBlock> read;
@@ -339,7 +339,7 @@ void SampleStore::Flags(int p, const std::vector<int>& vertices, std::vector<uin
   }
   for (std::size_t i = 0; i < vertices.size(); ++i) {
     const int v = vertices[i];
-    assert(v >= 0 && v < num_vertices_);
+    GLINT_CHECK(v >= 0 && v < num_vertices_);
     (*out)[i] = static_cast<uint8_t>(blocks[v / W].flags[v % W]);
   }
 }
@@ -386,7 +386,7 @@ void SampleSet::ForEachVertex(const VertexGeometry& geom, const std::vector<int>
     return;
   }
   const SampleStore& st = *store_;
-  assert(st.NumVertices() == geom.NumVertices());
+  GLINT_CHECK(st.NumVertices() == geom.NumVertices());
   if (!vertices) {
     st.ForEachChunk(0, st.NumBatches(), [&](const StoreChunk& c) {
       const std::size_t v0 = c.batch_begin * W, v1 = std::min(c.batch_end * W, count);

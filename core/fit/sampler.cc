@@ -1,6 +1,5 @@
 #include "core/fit/sampler.h"
 
-#include <cassert>
 #include <cmath>
 #include <optional>
 
@@ -26,7 +25,7 @@ VertexGeometry ProjectVertexGeometry(const Mesh& mesh, const Camera& camera, con
                                      const SamplerOptions& options, std::vector<DepthProbe>* probes) {
   options.Check();
   const int n = mesh.NumVertices();
-  assert(static_cast<int>(sv.size()) == n);
+  GLINT_CHECK(static_cast<int>(sv.size()) == n);
   VertexGeometry g;
   g.normal_world.resize(n);
   g.view_dir_world.resize(n);

@@ -1,7 +1,6 @@
 #include "core/fit/shared_lobes.h"
 
 #include <algorithm>
-#include <cassert>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -863,8 +862,8 @@ void UpdateSharedLobes(const Mesh& mesh, const VertexGeometry& geom, const Photo
                        const FitOptions& fit, const SharedLobeOptions& o, SharedLobeFit* result,
                        std::vector<VertexModel>* model) {
   const int n = mesh.NumVertices();
-  assert(static_cast<int>(result->sums.size()) == n && static_cast<int>(model->size()) == n);
-  assert(static_cast<int>(photo.flags.size()) == n);
+  GLINT_CHECK(static_cast<int>(result->sums.size()) == n && static_cast<int>(model->size()) == n);
+  GLINT_CHECK(static_cast<int>(photo.flags.size()) == n);
   const double sigma2 = result->noise_sigma * result->noise_sigma;
   const double cos_cone = std::cos(fit.specular_cone_deg * M_PI / 180.0);
   const int index = result->num_photos;
@@ -911,8 +910,8 @@ std::vector<VertexModel> FitSharedLobes(const Mesh& mesh, const VertexGeometry& 
                                         const SharedLobeFit* reuse) {
   o.Check();
   const int n = mesh.NumVertices();
-  assert(static_cast<int>(per_vertex.size()) == n && geom.NumVertices() == n);
-  assert(mesh.valid.size() == static_cast<std::size_t>(n));
+  GLINT_CHECK(static_cast<int>(per_vertex.size()) == n && geom.NumVertices() == n);
+  GLINT_CHECK(mesh.valid.size() == static_cast<std::size_t>(n));
   SharedLobeFit fitres;
   std::vector<int> num_usable, num_specular;
   Evidence ev = GatherEvidence(mesh, geom, photos, fit, &num_usable, &num_specular);

@@ -107,7 +107,7 @@ void SimdFitter::AddPhotos(const std::vector<PhotoSamples>& photos, std::size_t 
 }
 
 void SimdFitter::AddPhotos(const SampleStore& store, std::size_t first) {
-  assert(store.NumVertices() == num_vertices_);
+  GLINT_CHECK(store.NumVertices() == num_vertices_);
   if (&store != store_) {
     first = 0;
     for (auto& st : status_) st &= static_cast<uint8_t>(~4);  // linearisations over the other store's photos
@@ -151,7 +151,7 @@ double SimdFitter::Run(const FitOptions& o, bool warm, int max_iterations, int f
                        const std::function<void(const StoreChunk&)>& per_chunk) {
   const double t0 = Now();
   if (num_batches_ == 0) return 0;
-  assert(store_->NumPhotos() == NumPhotos() && store_->NumBatches() == num_batches_);
+  GLINT_CHECK(store_->NumPhotos() == NumPhotos() && store_->NumBatches() == num_batches_);
   simd::KernelArgs a = BaseArgs(o);
   a.tolerance = static_cast<float>(std::max(o.tolerance, 1e-6));  // float cannot resolve less
   a.init_shininess = static_cast<float>(o.seed_initial_shininess);
@@ -167,7 +167,7 @@ double SimdFitter::Run(const FitOptions& o, bool warm, int max_iterations, int f
   // chunk as batches 0.. of arrays offset to its first vertex.
   store_->ForEachChunk(0, num_batches_, [&](const StoreChunk& chunk) {
     const std::size_t v0 = chunk.batch_begin * simd::kSimdLanes;
-    assert(chunk.batch_begin % blocks_per_batch == 0 && (chunk.batch_end - chunk.batch_begin) % blocks_per_batch == 0);
+    GLINT_CHECK(chunk.batch_begin % blocks_per_batch == 0 && (chunk.batch_end - chunk.batch_begin) % blocks_per_batch == 0);
     simd::KernelArgs c = a;
     c.photos = chunk.photos.data();
     for (int k = 0; k < 3; ++k) {
@@ -223,7 +223,7 @@ double SimdFitter::RunMinimizer(const FitOptions& o, int max_iterations) { retur
 
 std::vector<VertexModel> SimdFitter::Fit(const VertexGeometry& geom, const std::vector<PhotoSamples>& samples,
                                          const FitOptions& o, bool warm, int max_iterations) {
-  assert(samples.size() == static_cast<std::size_t>(NumPhotos()));
+  GLINT_CHECK(samples.size() == static_cast<std::size_t>(NumPhotos()));
   (void)samples;  // the store holds the same photos, quantised
   return Fit(geom, o, warm, max_iterations);
 }
@@ -238,17 +238,17 @@ std::vector<VertexModel> SimdFitter::Fit(const VertexGeometry& geom, const FitOp
 void SimdFitter::FitInto(const VertexGeometry& geom, const std::vector<PhotoSamples>& samples, const FitOptions& o,
                          bool warm, int max_iterations, const std::vector<uint8_t>* refine,
                          std::vector<VertexModel>* model) {
-  assert(samples.size() == static_cast<std::size_t>(NumPhotos()));
+  GLINT_CHECK(samples.size() == static_cast<std::size_t>(NumPhotos()));
   (void)samples;  // the store holds the same photos, quantised
   FitInto(geom, o, warm, max_iterations, refine, model);
 }
 
 void SimdFitter::FitInto(const VertexGeometry& geom, const FitOptions& o, bool warm, int max_iterations,
                          const std::vector<uint8_t>* refine, std::vector<VertexModel>* model) {
-  assert(static_cast<int>(model->size()) == num_vertices_);
+  GLINT_CHECK(static_cast<int>(model->size()) == num_vertices_);
   std::vector<uint8_t> padded;
   if (refine) {
-    assert(static_cast<int>(refine->size()) == num_vertices_);
+    GLINT_CHECK(static_cast<int>(refine->size()) == num_vertices_);
     padded.assign(theta_[0].size(), 0);
     std::copy(refine->begin(), refine->end(), padded.begin());
   }
@@ -456,7 +456,7 @@ SimdFitter::FinishStep SimdFitter::FinishEnd(const FitOptions& o, int v, bool li
   SetParameterSigmasFromVariances(var, sigma2, &m);
   const bool zero_insignificant_ks = (status_[v] & 2) != 0;
   const bool ks_present = m.params.ks > o.ks_significance * m.ks_sigma;
-  assert(!provisional || (linearised && zero_insignificant_ks));
+  GLINT_CHECK(!provisional || (linearised && zero_insignificant_ks));
   // The lobe goes: the albedo is re-solved from the samples; after a linearised update
   // by one IRLS step on its linearisation instead (the model is linear in the albedo
   // and ks: with ks = 0, a_c = sum w j_a r / sum w j_a^2 = a_lin + (g_c + ks_lin h_c3) / h_cc
@@ -545,7 +545,7 @@ void SimdFitter::KeepLinearisations() {
 void SimdFitter::UpdateLinearised(const VertexGeometry& geom, const FitOptions& o, const LinearisedUpdateOptions& lin,
                                   const std::vector<uint8_t>& refine, std::vector<uint8_t>* verify,
                                   std::vector<VertexModel>* model) {
-  assert(static_cast<int>(refine.size()) == num_vertices_ && static_cast<int>(model->size()) == num_vertices_);
+  GLINT_CHECK(static_cast<int>(refine.size()) == num_vertices_ && static_cast<int>(model->size()) == num_vertices_);
   lin.Check();
   verify->assign(num_vertices_, 0);
   const bool supported = cycle_ == SimdCycle::kFused && finish_mode_ == SimdFinish::kFloatSums &&
@@ -620,7 +620,7 @@ void SimdFitter::UpdateLinearised(const VertexGeometry& geom, const FitOptions& 
 }
 
 void SimdFitter::SetStates(const std::vector<VertexModel>& models) {
-  assert(static_cast<int>(models.size()) == num_vertices_);
+  GLINT_CHECK(static_cast<int>(models.size()) == num_vertices_);
   for (int v = 0; v < num_vertices_; ++v) {
     const RobustTheta t = RobustParamsFromPhong(models[v].params);
     for (int k = 0; k < 5; ++k) theta_[k][v] = static_cast<float>(t[k]);

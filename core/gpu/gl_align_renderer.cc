@@ -154,7 +154,7 @@ class GlAlignRenderer : public AlignRenderer {
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_);
     const GLenum draw = GL_COLOR_ATTACHMENT0;
     glDrawBuffers(1, &draw);
-    assert(glCheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE);
+    GLINT_CHECK(glCheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE);
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
     width_ = w;
     height_ = h;
@@ -174,7 +174,7 @@ class GlAlignRenderer : public AlignRenderer {
 
 std::unique_ptr<AlignRenderer> CreateGlAlignRenderer(const Mesh& mesh, const std::vector<float>& vertex_occlusion,
                                                      std::string* why) {
-  assert(static_cast<int>(vertex_occlusion.size()) == mesh.NumVertices());
+  GLINT_CHECK(static_cast<int>(vertex_occlusion.size()) == mesh.NumVertices());
   std::string local;
   return GlAlignRenderer::Create(mesh, vertex_occlusion, why ? why : &local);
 }

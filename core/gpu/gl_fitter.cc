@@ -10,6 +10,7 @@
 #include "core/fit/robust_fit.h"
 #include "core/gpu/gl_program.h"
 #include "core/gpu/shaders.h"
+#include "core/util/error.h"
 #include "core/util/parallel.h"
 
 namespace glint::gpu {
@@ -128,7 +129,7 @@ int GlFitter::ChunkVertices() const {
 
 void GlFitter::Pack(int p, int v0, int v1, std::vector<simd::SampleBlock>* blocks, uint32_t* out) const {
   constexpr int W = simd::kSimdLanes;
-  assert(v0 % W == 0);
+  GLINT_CHECK(v0 % W == 0);
   const std::size_t b0 = v0 / W, b1 = (static_cast<std::size_t>(v1) + W - 1) / W;
   blocks->resize(b1 - b0);
   store_->ReadBlocks(p, b0, b1, blocks->data());
@@ -143,7 +144,7 @@ void GlFitter::Pack(int p, int v0, int v1, std::vector<simd::SampleBlock>* block
 }
 
 void GlFitter::AddPhotos(const SampleStore& store, std::size_t first) {
-  assert(store.NumVertices() == num_vertices_);
+  GLINT_CHECK(store.NumVertices() == num_vertices_);
   if (&store != store_) first = 0;
   store_ = &store;
   const std::size_t n = static_cast<std::size_t>(num_vertices_);
@@ -262,7 +263,7 @@ double GlFitter::DispatchOnly(const FitOptions& o, bool warm, int max_iterations
 
 std::vector<VertexModel> GlFitter::Fit(const VertexGeometry& geom, const std::vector<PhotoSamples>& samples,
                                        const FitOptions& o, bool warm, int max_iterations) {
-  assert(samples.size() == static_cast<std::size_t>(num_photos_));
+  GLINT_CHECK(samples.size() == static_cast<std::size_t>(num_photos_));
   (void)samples;  // the store holds the same photos, quantised
   return Fit(geom, o, warm, max_iterations);
 }

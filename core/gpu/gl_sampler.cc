@@ -3,7 +3,6 @@
 #include <epoxy/gl.h>
 
 #include <algorithm>
-#include <cassert>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -207,7 +206,7 @@ void GlSampler::EnsureShadowTarget(int resolution) {
   glNamedFramebufferTexture(shadow_fbo_, GL_DEPTH_ATTACHMENT, shadow_depth_, 0);
   glNamedFramebufferDrawBuffer(shadow_fbo_, GL_NONE);
   glNamedFramebufferReadBuffer(shadow_fbo_, GL_NONE);
-  assert(glCheckNamedFramebufferStatus(shadow_fbo_, GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE);
+  GLINT_CHECK(glCheckNamedFramebufferStatus(shadow_fbo_, GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE);
   shadow_resolution_ = resolution;
 }
 
@@ -227,7 +226,7 @@ void GlSampler::EnsureCameraTarget(int width, int height) {
   glNamedFramebufferTexture(camera_fbo_, GL_COLOR_ATTACHMENT0, camera_color_, 0);
   glNamedFramebufferTexture(camera_fbo_, GL_DEPTH_ATTACHMENT, camera_depth_, 0);
   glNamedFramebufferDrawBuffer(camera_fbo_, GL_COLOR_ATTACHMENT0);
-  assert(glCheckNamedFramebufferStatus(camera_fbo_, GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE);
+  GLINT_CHECK(glCheckNamedFramebufferStatus(camera_fbo_, GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE);
   camera_width_ = width;
   camera_height_ = height;
 }
@@ -249,7 +248,7 @@ void GlSampler::EnsurePhotoTextures(int width, int height) {
 }
 
 VertexGeometry GlSampler::ComputeVertexGeometry(const SamplerOptions& options) {
-  assert(has_mesh_);
+  GLINT_CHECK(has_mesh_);
   options.Check();
   MakeCurrent();
   // The projection, normals, view directions and tolerances are the CPU's own
@@ -352,7 +351,7 @@ VertexGeometry GlSampler::ComputeVertexGeometry(const SamplerOptions& options) {
 }
 
 void GlSampler::SetGeometry(const VertexGeometry& geom) {
-  assert(has_mesh_ && geom.NumVertices() == num_vertices_);
+  GLINT_CHECK(has_mesh_ && geom.NumVertices() == num_vertices_);
   MakeCurrent();
   std::vector<VertexRecord> rec(num_vertices_);
   ParallelFor(num_vertices_, [&](std::size_t b, std::size_t e) {
@@ -392,13 +391,13 @@ void GlSampler::SetGeometry(const VertexGeometry& geom) {
 }
 
 PhotoSamples GlSampler::SamplePhoto(const Photo& photo, const LightSpec& light, const SamplerOptions& options) {
-  assert(has_geometry_);
+  GLINT_CHECK(has_geometry_);
   options.Check();
   PhotoSamples ps = BeginPhotoSamples(camera_, photo, light, num_vertices_);
   if (!Fits(photo.width(), photo.height(), options))
     throw std::runtime_error("gl sampler: " + ps.name + " or its shadow map exceeds GL_MAX_TEXTURE_SIZE " +
                              std::to_string(max_texture_size_));
-  assert(photo.rgb.type() == CV_32FC3 && photo.unusable.type() == CV_8U && photo.unusable.size() == photo.rgb.size());
+  GLINT_CHECK(photo.rgb.type() == CV_32FC3 && photo.unusable.type() == CV_8U && photo.unusable.size() == photo.rgb.size());
   MakeCurrent();
   timing_s_ = GlSampleTiming{};
   auto finish_part = [&](double* slot, Clock::time_point t0) {
@@ -433,7 +432,7 @@ PhotoSamples GlSampler::SamplePhoto(const Photo& photo, const LightSpec& light, 
   t0 = Clock::now();
   if (options.cast_shadows) {
     EnsureShadowTarget(options.shadow.resolution);
-    assert(frame.width <= shadow_resolution_ && frame.height <= shadow_resolution_);
+    GLINT_CHECK(frame.width <= shadow_resolution_ && frame.height <= shadow_resolution_);
     glBindFramebuffer(GL_FRAMEBUFFER, shadow_fbo_);
     glViewport(0, 0, frame.width, frame.height);
     glDisable(GL_SCISSOR_TEST);

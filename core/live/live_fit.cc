@@ -1,6 +1,5 @@
 #include "core/live/live_fit.h"
 
-#include <cassert>
 #include <condition_variable>
 #include <deque>
 #include <mutex>

@@ -562,7 +562,7 @@ int WritePly(const std::string& path, const Mesh& mesh, const PlyVertexPropertie
   }
   std::vector<OpenMesh::VPropHandleT<float>> fh(props.floats.size());
   for (std::size_t k = 0; k < props.floats.size(); ++k) {
-    assert(static_cast<int>(props.floats[k].second.size()) == mesh.NumVertices());
+    GLINT_CHECK(static_cast<int>(props.floats[k].second.size()) == mesh.NumVertices());
     om.add_property(fh[k], props.floats[k].first);
     om.property(fh[k]).set_persistent(true);
     for (int i = 0; i < mesh.NumVertices(); ++i)
@@ -573,7 +573,7 @@ int WritePly(const std::string& path, const Mesh& mesh, const PlyVertexPropertie
   std::vector<OpenMesh::VPropHandleT<unsigned char>> uh(props.uchars.size());
   std::vector<OpenMesh::VPropHandleT<int>> ih(props.uchars.size());
   for (std::size_t k = 0; k < props.uchars.size(); ++k) {
-    assert(static_cast<int>(props.uchars[k].second.size()) == mesh.NumVertices());
+    GLINT_CHECK(static_cast<int>(props.uchars[k].second.size()) == mesh.NumVertices());
     if (binary) {
       om.add_property(uh[k], props.uchars[k].first);
       om.property(uh[k]).set_persistent(true);

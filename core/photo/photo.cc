@@ -123,7 +123,7 @@ bool SampleBilinear(const Photo& photo, const Eigen::Vector2d& px, Eigen::Vector
 }
 
 void WriteLinearImage(const std::string& path, const cv::Mat& rgb_linear, bool srgb8) {
-  assert(rgb_linear.type() == CV_32FC3);
+  GLINT_CHECK(rgb_linear.type() == CV_32FC3);
   cv::Mat out(rgb_linear.rows, rgb_linear.cols, srgb8 ? CV_8UC3 : CV_16UC3);
   for (int y = 0; y < rgb_linear.rows; ++y) {
     const auto* in = rgb_linear.ptr<cv::Vec3f>(y);

@@ -2,10 +2,10 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <cassert>
 #include <cmath>
 
 #include "core/render/renderer.h"
+#include "core/util/error.h"
 #include "core/util/parallel.h"
 
 namespace glint {
@@ -45,7 +45,7 @@ CoverageSummary SummarizeCoverage(const Mesh& mesh, const VertexGeometry& geom, 
   std::vector<double> own;
   if (!vertex_areas) own = VertexAreas(mesh);
   const std::vector<double>& area = vertex_areas ? *vertex_areas : own;
-  assert(static_cast<int>(area.size()) == mesh.NumVertices());
+  GLINT_CHECK(static_cast<int>(area.size()) == mesh.NumVertices());
   // In fixed blocks summed in order, so the result does not depend on the thread count.
   constexpr std::size_t kBlock = 8192;
   const std::size_t n = static_cast<std::size_t>(mesh.NumVertices()), blocks = (n + kBlock - 1) / kBlock;

@@ -34,7 +34,7 @@ GBuffer RenderCameraGBuffer(const Mesh& mesh, const Camera& camera) {
 cv::Mat RenderPhong(const Mesh& mesh, const std::vector<PhongParams>& params, const Camera& camera,
                     const LightSpec& light, const RenderOptions& options, GBuffer* gbuffer_out) {
   options.Check();
-  assert(static_cast<int>(params.size()) == mesh.NumVertices());
+  GLINT_CHECK(static_cast<int>(params.size()) == mesh.NumVertices());
   GBuffer g = RenderCameraGBuffer(mesh, camera);
   const Eigen::Vector3d light_dir_world = camera.LightDirWorldFromRti(light.dir_rti);
   std::optional<ShadowMap> shadow;

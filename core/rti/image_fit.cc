@@ -1,6 +1,5 @@
 #include "core/rti/image_fit.h"
 
-#include <cassert>
 #include <cmath>
 
 #include "core/model/phong.h"
@@ -21,7 +20,7 @@ void ImageFitOptions::Check() const {
 VertexGeometry ImageGridGeometry(const Mesh& mesh, const ImageGrid& grid, const SamplerOptions& options) {
   options.Check();
   const int n = mesh.NumVertices();
-  assert(n == grid.NumVertices());
+  GLINT_CHECK(n == grid.NumVertices());
   VertexGeometry g;
   g.normal_world.resize(n);
   g.view_dir_world.assign(n, Eigen::Vector3d::UnitZ());

@@ -1,6 +1,5 @@
 #include "core/rti/image_grid.h"
 
-#include <cassert>
 
 #include "core/photo/photo.h"
 #include "core/util/error.h"
@@ -63,8 +62,8 @@ Camera ImageGridCamera(const ImageGrid& grid) {
 Mesh MakeGridMesh(const ImageGrid& grid, const std::vector<Eigen::Vector3d>& normal_world,
                   const std::vector<float>& height) {
   const int n = grid.NumVertices();
-  assert(static_cast<int>(normal_world.size()) == n);
-  assert(height.empty() || static_cast<int>(height.size()) == n);
+  GLINT_CHECK(static_cast<int>(normal_world.size()) == n);
+  GLINT_CHECK(height.empty() || static_cast<int>(height.size()) == n);
   Mesh m;
   m.positions.resize(n);
   m.normals.resize(n);
@@ -92,7 +91,7 @@ Mesh MakeGridMesh(const ImageGrid& grid, const std::vector<Eigen::Vector3d>& nor
 }
 
 cv::Mat GridImage(const ImageGrid& grid, const std::vector<float>& value, float fill) {
-  assert(static_cast<int>(value.size()) == grid.NumVertices());
+  GLINT_CHECK(static_cast<int>(value.size()) == grid.NumVertices());
   cv::Mat img(grid.rows, grid.cols, CV_32F, cv::Scalar(fill));
   for (int v = 0; v < grid.NumVertices(); ++v) img.at<float>(grid.Row(v), grid.Col(v)) = value[v];
   return img;

@@ -1,7 +1,6 @@
 #include "core/rti/normal_maps.h"
 
 #include <algorithm>
-#include <cassert>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
@@ -74,7 +73,7 @@ cv::Mat ReadUwNormalsDat(const std::string& path) {
 }
 
 std::vector<Eigen::Vector3d> NormalsFromImage(const cv::Mat& normals, const ImageGrid& grid, int block) {
-  assert(normals.type() == CV_32FC3);
+  GLINT_CHECK(normals.type() == CV_32FC3);
   std::vector<Eigen::Vector3d> out(grid.NumVertices(), Eigen::Vector3d::Zero());
   for (int v = 0; v < grid.NumVertices(); ++v) {
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
@@ -107,7 +106,7 @@ cv::Mat ReadDepthImage(const std::string& path, int width, int height) {
 void NormalsFromDepth(const cv::Mat& depth, const ImageGrid& grid, int block, const DepthNormalsOptions& options,
                       std::vector<Eigen::Vector3d>* normals, std::vector<float>* heights) {
   options.Check();
-  assert(depth.type() == CV_64F);
+  GLINT_CHECK(depth.type() == CV_64F);
   const int n = grid.NumVertices();
   // Cell heights in cell units: mean depth * height_per_unit (photo pixels) / block.
   std::vector<double> h(n, NAN);
@@ -148,7 +147,7 @@ void NormalsFromDepth(const cv::Mat& depth, const ImageGrid& grid, int block, co
 }
 
 void WriteNormalMap(const std::string& path, const ImageGrid& grid, const std::vector<Eigen::Vector3d>& normals) {
-  assert(static_cast<int>(normals.size()) == grid.NumVertices());
+  GLINT_CHECK(static_cast<int>(normals.size()) == grid.NumVertices());
   cv::Mat img(grid.rows, grid.cols, CV_16UC3, cv::Scalar(0, 0, 0));
   for (int v = 0; v < grid.NumVertices(); ++v) {
     const Eigen::Vector3d& n = normals[v];
@@ -161,7 +160,7 @@ void WriteNormalMap(const std::string& path, const ImageGrid& grid, const std::v
 
 AngularErrorStats AngularError(const std::vector<Eigen::Vector3d>& estimated,
                                const std::vector<Eigen::Vector3d>& reference) {
-  assert(estimated.size() == reference.size());
+  GLINT_CHECK(estimated.size() == reference.size());
   std::vector<double> deg;
   for (std::size_t i = 0; i < estimated.size(); ++i) {
     if (!(estimated[i].norm() > 0.5) || !(reference[i].norm() > 0.5)) continue;

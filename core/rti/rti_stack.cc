@@ -1,7 +1,6 @@
 #include "core/rti/rti_stack.h"
 
 #include <algorithm>
-#include <cassert>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -22,7 +21,7 @@ void RtiStackOptions::Check() const {
 }
 
 RtiStack RtiStack::WithoutPhoto(int k) const {
-  assert(k >= 0 && k < NumPhotos());
+  GLINT_CHECK(k >= 0 && k < NumPhotos());
   RtiStack s;
   s.image_width = image_width;
   s.image_height = image_height;

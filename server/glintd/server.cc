@@ -445,7 +445,7 @@ struct GlintdServer::Impl {
     else if (method == "POST") http.Post(pattern, wrapped);
     else if (method == "PUT") http.Put(pattern, wrapped);
     else if (method == "DELETE") http.Delete(pattern, wrapped);
-    else assert(false);
+    else GLINT_CHECK(false, "Route: unknown method " << method);
   }
 
   void InstallRoutes() {

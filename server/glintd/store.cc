@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <cassert>
 #include <cerrno>
 #include <cstring>
 #include <ctime>
@@ -140,7 +139,7 @@ SessionStore::SessionStore(StoreOptions options) : options_(std::move(options)) 
 }
 
 std::string SessionStore::SessionDir(const std::string& id) const {
-  assert(proto::IsValidSessionId(id));
+  GLINT_CHECK(proto::IsValidSessionId(id));
   return (fs::path(options_.data_dir) / "sessions" / id).string();
 }
 
@@ -194,7 +193,7 @@ std::optional<Camera> SessionStore::ReadCamera(const std::string& id) const {
 }
 
 std::string SessionStore::WriteSessionFile(const std::string& id, const std::string& name, const std::string& bytes) {
-  assert(name.find('/') == std::string::npos);
+  GLINT_CHECK(name.find('/') == std::string::npos);
   const std::string path = SessionDir(id) + "/" + name;
   WriteFileDurably(path, bytes, options_.write);
   return path;
@@ -235,7 +234,7 @@ uint64_t SessionStore::FreeBytes() const {
 
 std::string SessionStore::StorePhoto(const std::string& id, const std::string& image_bytes, const std::string& ext,
                                      proto::PhotoRecord* record) {
-  assert(ext == "png" || ext == "tif" || ext == "jpg");
+  GLINT_CHECK(ext == "png" || ext == "tif" || ext == "jpg");
   const uint64_t free_bytes = FreeBytes();
   if (free_bytes < options_.min_free_bytes + image_bytes.size() + 4096) {
     std::ostringstream ss;
