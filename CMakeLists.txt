@@ -9,13 +9,36 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(GLINT_BUILD_TESTS "Build the test suite" ON)
-option(GLINT_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+# Sanitizers (scripts/sanitize.sh builds with them into build-asan/ and build-tsan/):
+# "address,undefined" (ON means this too) or "thread"; empty or OFF: none.
+set(GLINT_SANITIZE "" CACHE STRING "Sanitizers to build with: address,undefined or thread (empty: none)")
 # Where ../shared/data lives; tests that need it skip with a message when it is absent.
 set(GLINT_SHARED_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Shared real test data")
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(GLINT_SANITIZE STREQUAL "ON")
+  set(GLINT_SANITIZE "address,undefined")
+elseif(GLINT_SANITIZE STREQUAL "OFF")
+  set(GLINT_SANITIZE "")
+endif()
 if(GLINT_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  if(NOT GLINT_SANITIZE MATCHES "^(address|undefined|address,undefined|undefined,address|thread)$")
+    message(FATAL_ERROR "GLINT_SANITIZE=${GLINT_SANITIZE}: use address,undefined or thread")
+  endif()
+  # Every finding fails the test that hit it (UBSan would otherwise print and go on).
+  add_compile_options(-fsanitize=${GLINT_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${GLINT_SANITIZE})
+  add_compile_definitions(GLINT_SANITIZE_BUILD)
+endif()
+
+# libFuzzer targets (tests/fuzz, scripts/fuzz.sh): clang only; every library is built with
+# coverage instrumentation, ASan and UBSan, the fuzz targets link libFuzzer.
+option(GLINT_FUZZ "Build tests/fuzz's targets with libFuzzer (clang)" OFF)
+if(GLINT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "GLINT_FUZZ needs clang (CXX=clang++-14)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

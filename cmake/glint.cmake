@@ -8,11 +8,12 @@ function(glint_add_library name)
   target_link_libraries(${name} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
 endfunction()
 
-# glint_add_test(NAME SRCS ... DEPS ...): one gtest executable, registered with ctest.
+# glint_add_test(NAME SRCS ... DEPS ...): one gtest executable, registered with ctest;
+# its tests carry the executable's name as a label (ctest -L '^mesh_io_test$').
 function(glint_add_test name)
   cmake_parse_arguments(ARG "" "TIMEOUT" "SRCS;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SRCS})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} glint_test_support GTest::gtest GTest::gtest_main)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES ENVIRONMENT "GLINT_SHARED_DATA_DIR=${GLINT_SHARED_DATA_DIR}")
+    PROPERTIES ENVIRONMENT "GLINT_SHARED_DATA_DIR=${GLINT_SHARED_DATA_DIR}" LABELS "${name}")
 endfunction()

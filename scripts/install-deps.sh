@@ -8,6 +8,9 @@ packages=(build-essential cmake pkg-config ccache
   libcpp-httplib-dev libceres-dev zlib1g-dev
   libaravis-dev aravis-tools aravis-tools-cli libusb-1.0-0-dev
   libssl-dev curl)
+# scripts/fuzz.sh and scripts/sanitize.sh: libFuzzer comes with clang's runtime libraries; Ninja builds
+# their target lists in parallel.
+packages+=(clang-14 libclang-rt-14-dev ninja-build)
 # The web console's end-to-end tests (tests/web): node runs them, Debian's chromium is the browser
 # (nodejs and npm from Debian unless a node with its npm is already installed).
 packages+=(chromium)

@@ -12,4 +12,4 @@ target_link_libraries(glint_fake_gige INTERFACE PkgConfig::ARAVIS ${OpenCV_LIBS}
 add_executable(aravis_camera_test aravis_camera_test.cc)
 target_link_libraries(aravis_camera_test PRIVATE glint_cameras glint_fake_gige GTest::gtest GTest::gtest_main)
 gtest_discover_tests(aravis_camera_test DISCOVERY_TIMEOUT 60
-  PROPERTIES RESOURCE_LOCK gige_fake_camera TIMEOUT 120)
+  PROPERTIES LABELS aravis_camera_test RESOURCE_LOCK gige_fake_camera TIMEOUT 120)

@@ -17,7 +17,7 @@ add_executable(glintd_aravis_session_test aravis_session_test.cc)
 target_link_libraries(glintd_aravis_session_test PRIVATE glint_glintd glint_cameras glint_sim PkgConfig::ARAVIS
                       PkgConfig::HTTPLIB glint_test_support GTest::gtest GTest::gtest_main)
 gtest_discover_tests(glintd_aravis_session_test DISCOVERY_TIMEOUT 60
-  PROPERTIES RESOURCE_LOCK gige_fake_camera TIMEOUT 180)
+  PROPERTIES LABELS glintd_aravis_session_test RESOURCE_LOCK gige_fake_camera TIMEOUT 180)
 # The chrome sphere in the daemon: lights detected from captures, flagged photos, overrides.
 glint_add_test(glintd_server_sphere_test SRCS server_sphere_test.cc DEPS glint_glintd glint_sim glint_calib PkgConfig::HTTPLIB)
 # Mesh-to-photo alignment in the daemon: clicked pairs, the background job, overlay, adoption, restart.
