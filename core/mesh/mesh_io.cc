@@ -483,6 +483,25 @@ Mesh ReadMesh(const std::string& path, MeshReport* report) {
         }
     }
   }
+  // An OBJ face whose vertex reference does not start with an index ("f /1", "f 1 //2")
+  // trips an assertion in OpenMesh's OBJ reader (an abort, in Debian's build): such
+  // files go straight to the strict reader too, which names the line.
+  if (ext == ".obj") {
+    std::ifstream body(path, std::ios::binary);
+    std::string line;
+    while (!letters && std::getline(body, line)) {
+      if (line.size() < 2 || line[0] != 'f' || !std::isspace(static_cast<unsigned char>(line[1]))) continue;
+      std::istringstream refs(line.substr(1));
+      std::string ref;
+      int n = 0;
+      while (refs >> ref) {
+        ++n;
+        const std::size_t digit = ref[0] == '-' ? 1 : 0;
+        if (digit >= ref.size() || !std::isdigit(static_cast<unsigned char>(ref[digit]))) letters = true;
+      }
+      if (n < 3) letters = true;
+    }
+  }
   {
     SoupImporter importer(&mesh, &polygons);
     OpenMesh::IO::Options opt = OpenMesh::IO::Options::VertexNormal;

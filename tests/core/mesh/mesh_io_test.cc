@@ -347,6 +347,24 @@ TEST(ReadMeshErrors, RandomBytesAsPly) {
   ExpectReadMeshInputError(path);
 }
 
+// Faces whose vertex reference has no index abort inside OpenMesh's OBJ reader (its
+// assertion, on in Debian's build): the strict reader answers instead (found by fuzz_mesh_obj).
+TEST(ReadMeshErrors, ObjFaceWithoutAVertexIndex) {
+  TempDir dir;
+  const char* kBodies[] = {"v 0 0 0\nv 1 0 0\nv 0 1 0\nf /1\n", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 //3\n",
+                           "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -\n"};
+  int k = 0;
+  for (const char* body : kBodies) {
+    const std::string path = dir.File("noindex" + std::to_string(k++) + ".obj");
+    WriteTextFile(path, body);
+    ExpectReadMeshInputError(path);
+  }
+  // A good face after such a line is still read by the strict reader's rules.
+  const std::string ok = dir.File("ok.obj");
+  WriteTextFile(ok, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1 2/2 3/3\n");
+  EXPECT_EQ(ReadMesh(ok).NumFaces(), 1);
+}
+
 TEST(ReadMeshErrors, CorruptPlyHeader) {
   TempDir dir;
   const std::string path = dir.File("badheader.ply");
