@@ -1,10 +1,20 @@
 #include "server/camera/aravis_camera.h"
 
+#include <arpa/inet.h>
 #include <arv.h>
+#include <ifaddrs.h>
+#include <net/if.h>
+#include <netinet/in.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -106,6 +116,79 @@ const char* StatusName(ArvBufferStatus s) {
   }
 }
 
+bool IsIpv4Address(const std::string& s) {
+  in_addr a{};
+  return inet_pton(AF_INET, s.c_str(), &a) == 1;
+}
+
+// The IPv4 address of a GigE Vision camera Aravis' discovery lists under `id`
+// ("Vendor-Model-Serial", or its serial or MAC as arv_open_device accepts), "" when
+// it lists none or the device is not GigE Vision.
+std::string GigeAddressOf(const std::string& id) {
+  arv_update_device_list();
+  const unsigned n = arv_get_n_devices();
+  for (unsigned i = 0; i < n; ++i) {
+    const char* protocol = arv_get_device_protocol(i);
+    if (!protocol || std::string(protocol) != "GigEVision") continue;
+    const char* ids[] = {arv_get_device_id(i), arv_get_device_serial_nbr(i), arv_get_device_physical_id(i)};
+    bool match = false;
+    for (const char* v : ids) match |= v && id == v;
+    if (!match) continue;
+    const char* address = arv_get_device_address(i);
+    return address ? address : "";
+  }
+  return "";
+}
+
+// The MTU of the local interface that holds `local` (an IPv4 address), nullopt when
+// none does.
+std::optional<int> InterfaceMtu(const in_addr& local) {
+  ifaddrs* list = nullptr;
+  if (getifaddrs(&list) != 0) return std::nullopt;
+  std::optional<int> mtu;
+  for (ifaddrs* i = list; i && !mtu; i = i->ifa_next) {
+    if (!i->ifa_addr || i->ifa_addr->sa_family != AF_INET) continue;
+    if (reinterpret_cast<const sockaddr_in*>(i->ifa_addr)->sin_addr.s_addr != local.s_addr) continue;
+    const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+    if (fd < 0) break;
+    ifreq req{};
+    std::snprintf(req.ifr_name, sizeof(req.ifr_name), "%s", i->ifa_name);
+    if (ioctl(fd, SIOCGIFMTU, &req) == 0) mtu = req.ifr_mtu;
+    close(fd);
+  }
+  freeifaddrs(list);
+  return mtu;
+}
+
+// The MTU of the path to a GigE Vision camera: of the interface the kernel sends its
+// packets through (a UDP socket connected to it is bound to that interface's address).
+std::optional<int> PathMtuTo(const std::string& device_ip) {
+  sockaddr_in peer{};
+  peer.sin_family = AF_INET;
+  peer.sin_port = htons(3956);  // GVCP
+  if (inet_pton(AF_INET, device_ip.c_str(), &peer.sin_addr) != 1) return std::nullopt;
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  if (fd < 0) return std::nullopt;
+  sockaddr_in local{};
+  socklen_t len = sizeof(local);
+  const bool ok = connect(fd, reinterpret_cast<const sockaddr*>(&peer), sizeof(peer)) == 0 &&
+                  getsockname(fd, reinterpret_cast<sockaddr*>(&local), &len) == 0;
+  close(fd);
+  if (!ok) return std::nullopt;
+  return InterfaceMtu(local.sin_addr);
+}
+
+// The IPv4 address of an open GigE Vision device ("" for other devices).
+std::string DeviceIp(ArvCamera* camera) {
+  if (!arv_camera_is_gv_device(camera)) return "";
+  GSocketAddress* a = arv_gv_device_get_device_address(ARV_GV_DEVICE(arv_camera_get_device(camera)));
+  if (!a || !G_IS_INET_SOCKET_ADDRESS(a)) return "";
+  gchar* text = g_inet_address_to_string(g_inet_socket_address_get_address(G_INET_SOCKET_ADDRESS(a)));
+  std::string out = text ? text : "";
+  g_free(text);
+  return out;
+}
+
 CameraInfo InfoOf(ArvCamera* camera, const std::string& id) {
   CameraInfo info;
   info.driver = CameraDriver::kAravis;
@@ -174,14 +257,19 @@ class AravisCamera : public CameraDevice {
       if (const std::string m = Take(e); !m.empty()) Fail("starting a SingleFrame acquisition failed: " + m, true);
       acquiring_ = true;
     }
-    ArvBuffer* buffer = arv_stream_timeout_pop_buffer(stream_, static_cast<guint64>(options_.frame_timeout_ms) * 1000);
+    int dropped = 0;
+    ArvBuffer* buffer = PopFrame(&dropped);
     UpdateStreamStats();
     if (mode_ == AcquisitionMode::kSingleFrame) {  // the camera stops by itself; make sure of it
       arv_camera_stop_acquisition(camera_, &e);
       Take(e);
       acquiring_ = false;
     }
-    if (!buffer) Fail("no frame within frame_timeout_ms = " + std::to_string(options_.frame_timeout_ms), true);
+    if (!buffer)
+      Fail("no " + std::string(dropped ? "complete " : "") + "frame within frame_timeout_ms = " +
+               std::to_string(options_.frame_timeout_ms) +
+               (dropped ? " (" + std::to_string(dropped) + " incomplete frames dropped: packets lost)" : ""),
+           true);
     const ArvBufferStatus status = arv_buffer_get_status(buffer);
     if (status != ARV_BUFFER_STATUS_SUCCESS) {
       arv_stream_push_buffer(stream_, buffer);
@@ -215,6 +303,23 @@ class AravisCamera : public CameraDevice {
     frame.gain_db = gain_;
     ++stats_.frames;
     return frame;
+  }
+
+  // The next frame within frame_timeout_ms, nullptr when none came. Free running, an
+  // incomplete frame is dropped (counted) and the next one taken, until the deadline;
+  // a triggered or single frame is the one the request made, complete or not.
+  ArvBuffer* PopFrame(int* dropped) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(options_.frame_timeout_ms);
+    for (;;) {
+      const auto left = std::chrono::duration_cast<std::chrono::microseconds>(deadline - std::chrono::steady_clock::now());
+      if (left.count() <= 0) return nullptr;
+      ArvBuffer* buffer = arv_stream_timeout_pop_buffer(stream_, static_cast<guint64>(left.count()));
+      if (!buffer || mode_ != AcquisitionMode::kStreaming || arv_buffer_get_status(buffer) == ARV_BUFFER_STATUS_SUCCESS)
+        return buffer;
+      ++stats_.incomplete_frames;
+      ++*dropped;
+      arv_stream_push_buffer(stream_, buffer);
+    }
   }
 
   void Reconnect() override {
@@ -290,7 +395,20 @@ class AravisCamera : public CameraDevice {
 
   void Open() {
     GError* e = nullptr;
-    camera_ = arv_camera_new(options_.device_id.empty() ? nullptr : options_.device_id.c_str(), &e);
+    // A GigE camera named by its id is opened by its address: Aravis then talks to it
+    // from the interface that routes to it. Opened by id, Aravis uses the interface its
+    // discovery answer came in on, which for a camera on the loopback (or reachable
+    // through another interface than it answered on) is not where its stream packets
+    // arrive: the stream's destination and the packet socket were on eth0 while the
+    // camera's packets went through lo, and no frame ever arrived.
+    std::string target = options_.device_id;
+    if (!target.empty() && !IsIpv4Address(target))
+      if (const std::string ip = GigeAddressOf(target); !ip.empty()) target = ip;
+    camera_ = arv_camera_new(target.empty() ? nullptr : target.c_str(), &e);
+    if (!camera_ && target != options_.device_id) {  // the address did not answer: as named
+      Take(e);
+      camera_ = arv_camera_new(options_.device_id.c_str(), &e);
+    }
     if (!camera_) throw CameraError(name_ + ": cannot open: " + (e ? Take(e) : std::string("not found")));
     Take(e);
     control_lost_.store(false);
@@ -404,10 +522,14 @@ class AravisCamera : public CameraDevice {
 
     // GigE transport.
     if (arv_camera_is_gv_device(camera_)) {
-      if (options_.packet_size > 0) {
-        arv_camera_gv_set_packet_size(camera_, options_.packet_size, &e);
-        if (e) ConfigError("setting packet_size " + std::to_string(options_.packet_size), e);
+      const int packet_size = options_.packet_size > 0 ? options_.packet_size : NegotiatePacketSize();
+      arv_camera_gv_set_packet_size_adjustment(camera_, ARV_GV_PACKET_SIZE_ADJUSTMENT_NEVER);  // decided here
+      if (packet_size > 0) {
+        arv_camera_gv_set_packet_size(camera_, packet_size, &e);
+        if (e) ConfigError("setting packet_size " + std::to_string(packet_size), e);
       }
+      packet_size_ = static_cast<int>(arv_camera_gv_get_packet_size(camera_, &e));
+      Take(e);
       if (options_.packet_delay_ns > 0) {
         arv_camera_gv_set_packet_delay(camera_, options_.packet_delay_ns, &e);
         if (e) ConfigError("setting packet_delay_ns " + std::to_string(options_.packet_delay_ns), e);
@@ -423,6 +545,9 @@ class AravisCamera : public CameraDevice {
                      options_.packet_resend ? ARV_GV_STREAM_PACKET_RESEND_ALWAYS : ARV_GV_STREAM_PACKET_RESEND_NEVER, nullptr);
       if (HasProperty(stream_, "packet-timeout"))
         g_object_set(stream_, "packet-timeout", static_cast<guint>(options_.packet_timeout_ms * 1000), nullptr);
+      // Without a packet socket (no CAP_NET_RAW), a frame's packets queue in the UDP
+      // socket: size its buffer to the payload (the kernel caps it at net.core.rmem_max).
+      if (HasProperty(stream_, "socket-buffer")) g_object_set(stream_, "socket-buffer", ARV_GV_STREAM_SOCKET_BUFFER_AUTO, nullptr);
       if (HasProperty(stream_, "frame-retention"))
         g_object_set(stream_, "frame-retention", static_cast<guint>(options_.frame_retention_ms * 1000), nullptr);
     }
@@ -435,6 +560,32 @@ class AravisCamera : public CameraDevice {
       acquiring_ = true;
     }
     stream_resent_ = stream_missing_ = stream_requests_ = 0;
+    info_.address = DeviceIp(camera_);
+    info_.packet_size = packet_size_;
+    info_.acquisition = mode_;
+  }
+
+  // The largest stream packet the path to the camera carries: Aravis' test-packet
+  // search where the camera can fire test packets, else the MTU of the interface that
+  // routes to it less the IP and UDP headers, within the camera's GevSCPSPacketSize
+  // range and increment. 0: leave the camera's value.
+  int NegotiatePacketSize() {
+    GError* e = nullptr;
+    if (arv_camera_is_feature_available(camera_, "GevSCPSFireTestPacket", nullptr)) {
+      const guint size = arv_camera_gv_auto_packet_size(camera_, &e);
+      if (Take(e).empty() && size > 0) return static_cast<int>(size);
+    }
+    const std::optional<int> mtu = PathMtuTo(DeviceIp(camera_));
+    if (!mtu) return 0;
+    gint64 lo = 0, hi = 0;
+    arv_camera_get_integer_bounds(camera_, "GevSCPSPacketSize", &lo, &hi, &e);
+    if (!Take(e).empty()) return 0;
+    const gint64 inc = std::max<gint64>(1, arv_camera_get_integer_increment(camera_, "GevSCPSPacketSize", &e));
+    Take(e);
+    constexpr int kIpUdpHeaders = 20 + 8;
+    gint64 size = std::min<gint64>(hi, *mtu - kIpUdpHeaders);
+    size = lo + (size - lo) / inc * inc;
+    return size >= lo ? static_cast<int>(size) : 0;
   }
 
   void SetExposure(double us) {
@@ -478,6 +629,7 @@ class AravisCamera : public CameraDevice {
   CameraInfo info_;
   double exposure_min_ = 0, exposure_max_ = 0, gain_min_ = 0, gain_max_ = 0;
   double exposure_us_ = 0, gain_ = 0;  // as read back from the camera
+  int packet_size_ = 0;                // GigE: the stream packet size in effect
   guint64 stream_resent_ = 0, stream_missing_ = 0, stream_requests_ = 0;  // this stream's counters at the last update
   CameraStats stats_;
 };

@@ -50,8 +50,8 @@ void CameraOptions::Check() const {
                     "camera options: frame_retention_ms must be in [1, 600000], got " << frame_retention_ms);
   GLINT_CHECK_INPUT(reconnect_attempts >= 0 && reconnect_attempts <= 100,
                     "camera options: reconnect_attempts must be in [0, 100], got " << reconnect_attempts);
-  GLINT_CHECK_INPUT(packet_size == 0 || (packet_size >= 576 && packet_size <= 16384),
-                    "camera options: packet_size must be 0 (negotiate) or in [576, 16384] bytes, got " << packet_size);
+  GLINT_CHECK_INPUT(packet_size == 0 || (packet_size >= 576 && packet_size <= 65535),
+                    "camera options: packet_size must be 0 (negotiate) or in [576, 65535] bytes, got " << packet_size);
   GLINT_CHECK_INPUT(packet_delay_ns >= 0, "camera options: packet_delay_ns must be >= 0, got " << packet_delay_ns);
   GLINT_CHECK_INPUT(stream_buffers >= 1 && stream_buffers <= 64,
                     "camera options: stream_buffers must be in [1, 64], got " << stream_buffers);

@@ -70,7 +70,8 @@ struct CameraOptions {
   int packet_timeout_ms = 40;            // GigE: wait this long for a missing packet before asking again
   int frame_retention_ms = 200;          // GigE: give up on an incomplete frame after this long
   int reconnect_attempts = 3;            // re-open attempts after the device disappears
-  int packet_size = 0;                   // GigE: stream packet size in bytes; 0: negotiated with the camera
+  int packet_size = 0;                   // GigE: stream packet size in bytes; 0: negotiated for the path (the
+                                         // camera's test packets, else the route's MTU within the camera's range)
   int packet_delay_ns = 0;               // GigE: inter-packet delay (GevSCPD) when the camera has it; 0: none
   int stream_buffers = 4;                // Aravis: buffers in the stream's pool
   AcquisitionMode acquisition = AcquisitionMode::kTriggered;  // Aravis: how each frame is acquired
@@ -87,6 +88,9 @@ struct CameraInfo {
   PixelFormat pixel_format = PixelFormat::kAuto;  // what the device delivers
   bool connected = false;
   std::string gain_unit = "dB";          // "dB", or "raw" where the device only has a raw gain register
+  AcquisitionMode acquisition = AcquisitionMode::kTriggered;  // Aravis: the mode in effect
+  std::string address;                   // GigE: the camera's IPv4 address ("" otherwise)
+  int packet_size = 0;                   // GigE: the stream packet size in effect, bytes (0 otherwise)
 };
 
 struct CameraStats {

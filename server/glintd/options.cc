@@ -118,6 +118,18 @@ PixelFormat Format(const std::string& s, const std::string& what) {
   return *f;
 }
 
+AcquisitionMode Acquisition(const std::string& s, const std::string& what) {
+  const auto m = ParseAcquisitionMode(s);
+  GLINT_CHECK_INPUT(m, what << ": must be triggered, single-frame or streaming (got \"" << s << "\")");
+  return *m;
+}
+
+PhotoFileFormat StoreFormat(const std::string& s, const std::string& what) {
+  const auto f = ParsePhotoFileFormat(s);
+  GLINT_CHECK_INPUT(f, what << ": must be tiff, tiff-deflate or png (got \"" << s << "\")");
+  return *f;
+}
+
 }  // namespace
 
 void AlignServiceOptions::Check() const {
@@ -169,6 +181,11 @@ GlintdOptions OptionsFromJson(const proto::Json& j, const std::string& what, Gli
     o.camera.gain_db = c.Number("gain_db", o.camera.gain_db);
     o.camera.frame_timeout_ms = c.Int("frame_timeout_ms", o.camera.frame_timeout_ms);
     o.camera.packet_resend = c.Bool("packet_resend", o.camera.packet_resend);
+    if (c.Has("acquisition")) o.camera.acquisition = Acquisition(c.String("acquisition"), c.Path("acquisition"));
+    o.camera.packet_size = c.Int("packet_size", o.camera.packet_size);
+    o.camera.packet_delay_ns = c.Int("packet_delay_ns", o.camera.packet_delay_ns);
+    o.camera.stream_buffers = c.Int("stream_buffers", o.camera.stream_buffers);
+    if (c.Has("store_format")) o.store_format = StoreFormat(c.String("store_format"), c.Path("store_format"));
     o.camera.reconnect_attempts = c.Int("reconnect_attempts", o.camera.reconnect_attempts);
     if (c.Has("roi")) {
       const std::vector<double> v = c.Numbers("roi");
@@ -218,6 +235,11 @@ The Glint capture daemon: sessions, photos, the live fit and the camera over HTT
   --camera-id ID         Aravis device id or V4L2 path (default: the first found)
   --pixel-format F       auto, Mono8, Mono16, RGB8, BayerRG8, ... (default auto)
   --roi X,Y,W,H          sensor region (default: the full sensor)
+  --acquisition triggered|single-frame|streaming   how each Aravis frame is taken (default triggered:
+                         a software trigger per capture; single-frame where the camera has none)
+  --packet-size BYTES    GigE stream packet size (default 0: negotiated for the path to the camera)
+  --store-format tiff|tiff-deflate|png   how captured frames are stored, always lossless (default tiff:
+                         uncompressed, no encode wait; the others take hundreds of ms per 12 MP frame)
   --exposure-us US       initial exposure (default 20000)
   --gain-db DB           initial gain (default 0)
   --max-photo-mb MB      largest photo upload (default 256)
@@ -245,6 +267,7 @@ Without any token the daemon is read-only: no token, no change.
 GlintdOptions ParseGlintdArgs(const std::vector<std::string>& argv, const char* env_tokens, bool* help) {
   cli::Args args(argv,
                  {"config", "bind", "port", "data-dir", "demo-scene", "web-dir", "camera", "camera-id", "pixel-format", "roi",
+                  "acquisition", "packet-size", "store-format",
                   "exposure-us", "gain-db", "max-photo-mb", "max-mesh-mb", "min-free-mb", "planner",
                   "planner-candidates", "http-threads", "tokens", "backend", "sample-ram-mb", "align-renderer", "model"},
                  {"help", "no-background-converge", "read-requires-token"});
@@ -263,6 +286,9 @@ GlintdOptions ParseGlintdArgs(const std::vector<std::string>& argv, const char* 
   o.camera.device_id = args.Get("camera-id", o.camera.device_id);
   if (args.Has("pixel-format")) o.camera.pixel_format = Format(args.Get("pixel-format"), "--pixel-format");
   if (args.Has("roi")) o.camera.roi = ParseRoi(args.Get("roi"), "--roi");
+  if (args.Has("acquisition")) o.camera.acquisition = Acquisition(args.Get("acquisition"), "--acquisition");
+  o.camera.packet_size = args.GetInt("packet-size", o.camera.packet_size);
+  if (args.Has("store-format")) o.store_format = StoreFormat(args.Get("store-format"), "--store-format");
   o.camera.exposure_us = args.GetDouble("exposure-us", o.camera.exposure_us);
   o.camera.gain_db = args.GetDouble("gain-db", o.camera.gain_db);
   if (args.Has("max-photo-mb")) o.max_photo_bytes = Megabytes(args.GetDouble("max-photo-mb", 0), "--max-photo-mb");

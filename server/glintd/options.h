@@ -11,6 +11,7 @@
 #include "core/plan/next_light.h"
 #include "proto/strict_json.h"
 #include "server/camera/camera_device.h"
+#include "server/glintd/photo_file.h"
 
 namespace glint::glintd {
 
@@ -53,6 +54,8 @@ struct GlintdOptions {
   std::string demo_scene_file;             // scene JSON for "source": "demo" and the simulated camera; empty: built-in
   std::string web_dir;                     // static files served at / (the web page); empty: none
   CameraOptions camera;                    // camera.sim_scene is filled from the demo scene
+  PhotoFileFormat store_format = PhotoFileFormat::kTiff;  // how captured frames are stored (lossless;
+                                           // uncompressed TIFF: no encode wait, see server/glintd/photo_file.h)
   uint64_t max_photo_bytes = 256ull << 20; // largest photo upload
   uint64_t max_mesh_bytes = 1024ull << 20; // largest mesh upload
   uint64_t min_free_bytes = 64ull << 20;   // photos are refused (507) when less would stay free

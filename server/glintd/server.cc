@@ -126,7 +126,7 @@ std::string NewSessionId() {
 }
 
 Json CameraStatusJson(const CameraStatus& s) {
-  return Json{{"driver", CameraDriverName(s.info.driver)},
+  Json j{{"driver", CameraDriverName(s.info.driver)},
               {"open", s.open},
               {"connected", s.info.connected},
               {"id", s.info.id},
@@ -142,6 +142,10 @@ Json CameraStatusJson(const CameraStatus& s) {
               {"errors", s.stats.errors},
               {"reconnects", s.stats.reconnects},
               {"last_error", s.last_error.empty() ? s.stats.last_error : s.last_error}};
+  if (s.info.driver == CameraDriver::kAravis) j["acquisition"] = AcquisitionModeName(s.info.acquisition);
+  if (!s.info.address.empty()) j["address"] = s.info.address;
+  if (s.info.packet_size > 0) j["packet_size"] = s.info.packet_size;
+  return j;
 }
 
 CameraSettings CameraSettingsFromJson(const Json& j) {
@@ -670,8 +674,7 @@ struct GlintdServer::Impl {
       IncomingPhoto in;
       in.image = NormaliseFrame(frame);
       in.bit_depth = in.image.depth() == CV_16U ? 16 : 8;
-      in.bytes = EncodePng(in.image);
-      in.ext = "png";
+      in.encode = options.store_format;  // encoded and stored while the fit samples the frame
       in.light = light;
       if (source == "sphere") in.light.light_dir_rti.reset();
       in.source = proto::PhotoSource::kCamera;

@@ -417,7 +417,20 @@ proto::PhotoRecord Session::AddPhoto(const IncomingPhoto& in, std::shared_future
   // Decode for the fit before storing, so a photo the fit cannot read is refused whole.
   Photo photo = DecodeForFit(in.image, in.bit_depth, "image");
   if (!in.light.light_dir_rti) DetectLightLocked(photo, "photo " + std::to_string(rec.number), &rec);
-  const std::string image_path = store_->StorePhoto(id_, in.bytes, in.ext, &rec);
+  const std::string ext = in.encode ? PhotoFileExt(*in.encode) : in.ext;
+  const std::string image_path = store_->PhotoPath(id_, rec.number, ext);
+  // A frame to encode enters the fit first, from memory, and is encoded and stored
+  // meanwhile; the photo is acknowledged (returned) only once it is durable. A photo
+  // that cannot be stored leaves the fit again: nothing unacknowledged stays in it.
+  std::shared_future<int> f;
+  const bool fit_first = in.encode && rec.Fittable();
+  if (fit_first) f = fit_->AddPhoto(std::move(photo), FitLight(rec, image_path)).share();
+  try {
+    store_->StorePhoto(id_, in.encode ? EncodePhotoFile(in.image, *in.encode) : in.bytes, ext, &rec);
+  } catch (...) {
+    if (fit_first) WithdrawFromFitLocked(f);
+    throw;
+  }
   ++next_number_;
   photos_.push_back(SessionStore::StoredPhoto{rec, image_path});
   ++metrics_->photos_stored;
@@ -425,16 +438,33 @@ proto::PhotoRecord Session::AddPhoto(const IncomingPhoto& in, std::shared_future
   ev["session"] = id_;
   events_.Publish("photo_stored", ev);
   if (!rec.Fittable()) return rec;  // flagged: stored, not fitted until its direction is given
+  if (!fit_first) f = fit_->AddPhoto(std::move(photo), FitLight(rec, image_path)).share();
+  fit_order_.push_back(rec.number);
+  pending_adds_.push_back(f);
+  if (fit_future) *fit_future = f;
+  return rec;
+}
+
+LightSpec Session::FitLight(const proto::PhotoRecord& rec, const std::string& image_path) {
   LightSpec light;
   light.photo_path = image_path;
   light.dir_rti = rec.light_dir_rti;
   light.intensity = rec.intensity;
   light.color = rec.color;
-  std::shared_future<int> f = fit_->AddPhoto(std::move(photo), light).share();
-  fit_order_.push_back(rec.number);
-  pending_adds_.push_back(f);
-  if (fit_future) *fit_future = f;
-  return rec;
+  return light;
+}
+
+void Session::WithdrawFromFitLocked(const std::shared_future<int>& added) {
+  // The fit takes jobs in order, and nothing else is queued meanwhile (mu_ is held): the
+  // index it gave the photo is the one to remove.
+  added.wait();
+  int index = -1;
+  try {
+    index = added.get();
+  } catch (const std::exception&) {
+    return;  // the fit refused it: nothing was added
+  }
+  pending_removes_.push_back(fit_->RemovePhoto(index).share());
 }
 
 bool Session::RemovePhoto(int number, std::shared_future<void>* fit_future) {

@@ -19,6 +19,7 @@
 #include "proto/api_json.h"
 #include "server/glintd/events.h"
 #include "server/glintd/metrics.h"
+#include "server/glintd/photo_file.h"
 #include "server/glintd/store.h"
 
 namespace glint::glintd {
@@ -41,8 +42,10 @@ const char* SessionStateName(SessionState s);  // "awaiting_camera", "awaiting_m
 
 // A photo ready to be stored: the exact bytes to keep and the decoded image.
 struct IncomingPhoto {
-  std::string bytes;            // the file as it will be stored (lossless)
-  std::string ext;              // "png", "tif" or "jpg"
+  std::string bytes;            // the file as it will be stored (lossless); empty with `encode`
+  std::string ext;              // "png", "tif" or "jpg"; unused with `encode`
+  std::optional<PhotoFileFormat> encode;  // set (camera frames): `image` is stored in this format,
+                                // encoded while the fit already samples it
   cv::Mat image;                // decoded (as cv::imdecode returns it)
   proto::LightRequest light;    // light_dir_rti unset: detected from the session's chrome sphere
   proto::PhotoSource source = proto::PhotoSource::kUpload;
@@ -76,7 +79,9 @@ class Session {
   // Validates the photo against the camera (CodedInputError "image_size_mismatch",
   // "session_not_ready"), stores it durably (StorageFullError / StorageError), queues
   // it into the fit and returns its record. `fit` (optional) receives the future of
-  // its fit index.
+  // its fit index. A photo with `encode` set enters the fit before it is encoded and
+  // stored (the fit never waits on the encoder); it still returns only once durable,
+  // and leaves the fit again when it cannot be stored.
   proto::PhotoRecord AddPhoto(const IncomingPhoto& photo, std::shared_future<int>* fit = nullptr);
   // A photo without a light direction gets it from the session's chrome sphere
   // (CodedInputError "no_sphere" when none is set). When the highlight gives no usable
@@ -144,6 +149,9 @@ class Session {
   void StoreSphereLocked(const proto::SphereRecord& rec);
   void DetectLightLocked(const Photo& photo, const std::string& name, proto::PhotoRecord* rec) const;
   Photo DecodeForFit(const cv::Mat& image, int bit_depth, const std::string& what) const;
+  static LightSpec FitLight(const proto::PhotoRecord& rec, const std::string& image_path);
+  // mu_ held: takes a photo added to the fit out again (its store failed).
+  void WithdrawFromFitLocked(const std::shared_future<int>& added);
 
   SessionStore* store_;
   std::string id_;

@@ -233,6 +233,10 @@ uint64_t SessionStore::FreeBytes() const {
   return static_cast<uint64_t>(s.f_bavail) * s.f_frsize;
 }
 
+std::string SessionStore::PhotoPath(const std::string& id, int number, const std::string& ext) const {
+  return PhotosDir(id) + "/" + PhotoBase(number) + "." + ext;
+}
+
 std::string SessionStore::StorePhoto(const std::string& id, const std::string& image_bytes, const std::string& ext,
                                      proto::PhotoRecord* record) {
   assert(ext == "png" || ext == "tif" || ext == "jpg");
@@ -246,7 +250,7 @@ std::string SessionStore::StorePhoto(const std::string& id, const std::string& i
   }
   const std::string base = PhotoBase(record->number);
   const std::string dir = PhotosDir(id);
-  const std::string image_path = dir + "/" + base + "." + ext;
+  const std::string image_path = PhotoPath(id, record->number, ext);
   const std::string json_path = dir + "/" + base + ".json";
   if (fs::exists(image_path) || fs::exists(json_path))
     throw StorageError(image_path + ": photo number " + std::to_string(record->number) + " is already taken");

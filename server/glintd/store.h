@@ -88,6 +88,8 @@ class SessionStore {
 
   // The next unused photo number (over photos/ and removed/).
   int NextPhotoNumber(const std::string& id) const;
+  // Where photo `number` of a session is (or will be) stored, with this extension.
+  std::string PhotoPath(const std::string& id, int number, const std::string& ext) const;
   // Stores the image (ext "png", "tif", "jpg") and then its record; fills file, bytes
   // and sha256 of *record. Returns the image's path. StorageFullError when the disk
   // has less than min_free_bytes left (checked first) or fills up while writing:

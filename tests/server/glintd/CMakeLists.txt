@@ -3,6 +3,7 @@ glint_add_test(glintd_options_test SRCS options_test.cc DEPS glint_glintd)
 target_compile_definitions(glintd_options_test PRIVATE GLINT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 glint_add_test(glintd_auth_test SRCS auth_test.cc DEPS glint_glintd)
 glint_add_test(glintd_store_test SRCS store_test.cc DEPS glint_glintd)
+glint_add_test(glintd_photo_file_test SRCS photo_file_test.cc DEPS glint_glintd)
 glint_add_test(glintd_events_test SRCS events_test.cc DEPS glint_glintd)
 glint_add_test(glintd_metrics_test SRCS metrics_test.cc DEPS glint_glintd)
 glint_add_test(glintd_capture_service_test SRCS capture_service_test.cc DEPS glint_glintd glint_proto)
@@ -22,3 +23,16 @@ gtest_discover_tests(glintd_aravis_session_test DISCOVERY_TIMEOUT 60
 glint_add_test(glintd_server_sphere_test SRCS server_sphere_test.cc DEPS glint_glintd glint_sim glint_calib PkgConfig::HTTPLIB)
 # Mesh-to-photo alignment in the daemon: clicked pairs, the background job, overlay, adoption, restart.
 glint_add_test(glintd_server_align_test SRCS server_align_test.cc DEPS glint_glintd glint_align glint_sim glint_proto PkgConfig::HTTPLIB)
+# glintd and Aravis' standalone fake GigE camera (arv-fake-gv-camera-0.8), both subprocesses.
+find_program(ARV_FAKE_GV_CAMERA arv-fake-gv-camera-0.8)
+if(NOT ARV_FAKE_GV_CAMERA)
+  set(ARV_FAKE_GV_CAMERA /usr/bin/arv-fake-gv-camera-0.8)  # the test skips when it is missing
+endif()
+add_executable(glintd_standalone_gige_test standalone_gige_test.cc)
+target_link_libraries(glintd_standalone_gige_test PRIVATE glint_cameras glint_proto glint_sim glint_test_support PkgConfig::HTTPLIB
+                      ${OpenCV_LIBS} GTest::gtest GTest::gtest_main)
+target_compile_definitions(glintd_standalone_gige_test PRIVATE GLINTD_BINARY="$<TARGET_FILE:glintd>"
+                           ARV_FAKE_GV_CAMERA="${ARV_FAKE_GV_CAMERA}")
+add_dependencies(glintd_standalone_gige_test glintd)
+gtest_discover_tests(glintd_standalone_gige_test DISCOVERY_TIMEOUT 60
+  PROPERTIES RESOURCE_LOCK gige_fake_camera TIMEOUT 300)

@@ -16,6 +16,7 @@
 #include "proto/camera_json.h"
 #include "proto/strict_json.h"
 #include "server/glintd/store.h"
+#include "tests/server/glintd/daemon_process.h"
 #include "tests/server/glintd/glintd_test_util.h"
 
 namespace glint::glintd {
@@ -24,77 +25,6 @@ namespace {
 using namespace glint::glintd::testing;
 using proto::Json;
 namespace fs = std::filesystem;
-
-// A glintd child process; its stdout is read until it says where it listens.
-class Daemon {
- public:
-  explicit Daemon(std::vector<std::string> args, std::vector<std::string> env = {}) {
-    int out[2];
-    EXPECT_EQ(::pipe(out), 0);
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      ::dup2(out[1], 1);
-      ::close(out[0]);
-      ::close(out[1]);
-      for (const auto& e : env) ::putenv(const_cast<char*>(e.c_str()));
-      std::vector<char*> argv;
-      static std::string bin = GLINTD_BINARY;
-      argv.push_back(bin.data());
-      for (auto& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      ::execv(bin.c_str(), argv.data());
-      ::_exit(127);
-    }
-    ::close(out[1]);
-    fd_ = out[0];
-  }
-  ~Daemon() {
-    if (pid_ > 0) {
-      ::kill(pid_, SIGTERM);
-      Wait();
-    }
-    if (fd_ >= 0) ::close(fd_);
-  }
-  // The port from "glintd: listening on http://127.0.0.1:PORT"; -1 if it exits first.
-  int Port() {
-    std::string text;
-    char buf[256];
-    const std::regex re("listening on http://127\\.0\\.0\\.1:([0-9]+)");
-    std::smatch m;
-    while (!std::regex_search(text, m, re)) {
-      const ssize_t n = ::read(fd_, buf, sizeof buf);
-      if (n <= 0) return -1;
-      text.append(buf, n);
-    }
-    return std::stoi(m[1]);
-  }
-  // SIGTERM: the daemon stops gracefully; returns the exit status.
-  int Term() {
-    ::kill(pid_, SIGTERM);
-    return Wait();
-  }
-  void Kill9() {
-    ::kill(pid_, SIGKILL);
-    Wait();
-  }
-  int Wait() {
-    int status = 0;
-    if (pid_ > 0) ::waitpid(pid_, &status, 0);
-    pid_ = -1;
-    return status;
-  }
-  std::string ReadAll() {
-    std::string text;
-    char buf[4096];
-    ssize_t n;
-    while ((n = ::read(fd_, buf, sizeof buf)) > 0) text.append(buf, n);
-    return text;
-  }
-
- private:
-  pid_t pid_ = -1;
-  int fd_ = -1;
-};
 
 std::vector<std::string> DaemonArgs(const TempDir& dir) {
   return {"--port", "0", "--data-dir", dir.File("data"), "--demo-scene", dir.File("scene.json"), "--planner",
@@ -199,6 +129,88 @@ TEST(GlintdMain, SigkillDuringUploadsLosesNothingAcknowledged) {
   const auto after = c.Get("/api/v1/sessions/dur/coverage");
   EXPECT_EQ(after->status, 200);
   EXPECT_LT(JsonOf(after)["area_fraction"]["none"].get<double>(), 0.5);
+}
+
+// The camera path: a frame enters the fit from memory while it is encoded and stored;
+// only durable photos are acknowledged, so a SIGKILL loses none of the acknowledged ones.
+TEST(GlintdMain, SigkillDuringCapturesLosesNothingAcknowledged) {
+  TempDir dir("sigkill-capture");
+  WriteText(dir.File("scene.json"), SmallSceneJson());
+  LightsSpec spec;
+  spec.count = 40;
+  spec.min_elevation_deg = 20;
+  const auto lights = SceneLightDirections(spec, 5);
+  std::map<int, std::string> acked;  // photo number -> the sha256 the 201 reported
+  {
+    Daemon d(DaemonArgs(dir));
+    const int port = d.Port();
+    ASSERT_GT(port, 0);
+    httplib::Client c("127.0.0.1", port);
+    auto r = c.Post("/api/v1/sessions", Bearer(kOperatorToken), "{\"source\": \"demo\", \"id\": \"cap\"}", "application/json");
+    ASSERT_EQ(r->status, 201) << r->body;
+    std::mutex mu;
+    std::atomic<int> n_acked{0};
+    std::atomic<bool> stop{false};
+    // Two rigs capturing, so a capture is in flight (fitted, not yet durable) when the kill comes.
+    auto rig = [&](int start) {
+      httplib::Client rc("127.0.0.1", port);
+      rc.set_read_timeout(30, 0);
+      for (std::size_t i = start; i < lights.size() && !stop; i += 2) {
+        const Json body{{"light_dir_rti", {lights[i].x(), lights[i].y(), lights[i].z()}}};
+        auto res = rc.Post("/api/v1/sessions/cap/capture", Bearer(kOperatorToken), body.dump(), "application/json");
+        if (!res) return;  // the daemon died mid-request: not acknowledged
+        if (res->status != 201) {
+          ADD_FAILURE() << res->status << " " << res->body;
+          return;
+        }
+        const Json photo = JsonOf(res)["photo"];
+        std::lock_guard<std::mutex> lock(mu);
+        acked[photo["number"].get<int>()] = photo["sha256"].get<std::string>();
+        ++n_acked;
+      }
+    };
+    std::thread r0(rig, 0), r1(rig, 1);
+    while (n_acked < 7) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    d.Kill9();
+    stop = true;
+    r0.join();
+    r1.join();
+  }
+  ASSERT_GE(acked.size(), 7u);
+  ASSERT_LT(acked.size(), lights.size()) << "the kill came after every capture";
+
+  Daemon d(DaemonArgs(dir));
+  const int port = d.Port();
+  ASSERT_GT(port, 0);
+  httplib::Client c("127.0.0.1", port);
+  c.set_read_timeout(60, 0);
+  Json s;
+  for (int i = 0; i < 1200; ++i) {
+    s = JsonOf(c.Get("/api/v1/sessions/cap"));
+    if (s.value("state", "") == "ready" && s["fit"].is_object() && s["fit"]["num_photos"] == s["num_photos"]) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_EQ(s["state"], "ready") << s.dump();
+  std::set<int> present;
+  const Json listed = JsonOf(c.Get("/api/v1/sessions/cap/photos"));
+  for (const auto& p : listed["photos"]) present.insert(p["number"].get<int>());
+  for (const auto& [number, sha] : acked) {
+    ASSERT_TRUE(present.count(number)) << "acknowledged capture " << number << " is missing after SIGKILL";
+    auto img = c.Get(("/api/v1/sessions/cap/photos/" + std::to_string(number) + "/image").c_str());
+    ASSERT_EQ(img->status, 200);
+    EXPECT_EQ(img->get_header_value("Content-Type"), "image/tiff");
+    EXPECT_EQ(Sha256Hex(img->body), sha) << "capture " << number << " changed after the restart";
+    const cv::Mat decoded = cv::imdecode(cv::Mat(1, int(img->body.size()), CV_8U, img->body.data()), cv::IMREAD_UNCHANGED);
+    EXPECT_EQ(decoded.cols, 96);
+    EXPECT_EQ(decoded.depth(), CV_16U);
+  }
+  EXPECT_LE(present.size(), acked.size() + 2);
+  EXPECT_EQ(s["fit"]["num_photos"], present.size()) << s.dump();
+  EXPECT_TRUE(s["replay"]["problems"].empty()) << s.dump();
+  for (const auto& e : fs::directory_iterator(dir.File("data/sessions/cap/photos"))) {
+    const std::string name = e.path().filename().string();
+    EXPECT_TRUE(e.path().extension() == ".tif" || e.path().extension() == ".json") << name;
+  }
 }
 
 // The README's scripted-rig example, extracted from README.md and run with bash.

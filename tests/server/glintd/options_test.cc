@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 
 #include "core/util/error.h"
 
@@ -57,6 +58,48 @@ TEST(GlintdOptions, FileThenFlagsThenEnvironment) {
   EXPECT_EQ(o.auth.tokens[2].role, Role::kViewer);
   EXPECT_EQ(o.auth.tokens[2].name, "obs");
   std::filesystem::remove(path);
+}
+
+TEST(GlintdOptions, AcquisitionPacketSizeAndStoreFormatFromTheFileAndFlags) {
+  bool help = false;
+  GlintdOptions o = ParseGlintdArgs({}, nullptr, &help);
+  EXPECT_EQ(o.camera.acquisition, AcquisitionMode::kTriggered);
+  EXPECT_EQ(o.camera.packet_size, 0);  // negotiated
+  EXPECT_EQ(o.store_format, PhotoFileFormat::kTiff);
+  o = OptionsFromJson(proto::Json{{"camera",
+                                   {{"acquisition", "single-frame"}, {"packet_size", 8972}, {"stream_buffers", 8},
+                                    {"packet_delay_ns", 100}, {"store_format", "png"}}}},
+                      "glintd.json");
+  EXPECT_EQ(o.camera.acquisition, AcquisitionMode::kSingleFrame);
+  EXPECT_EQ(o.camera.packet_size, 8972);
+  EXPECT_EQ(o.camera.stream_buffers, 8);
+  EXPECT_EQ(o.camera.packet_delay_ns, 100);
+  EXPECT_EQ(o.store_format, PhotoFileFormat::kPng);
+  o = ParseGlintdArgs({"--acquisition", "streaming", "--packet-size", "1500", "--store-format", "tiff-deflate"}, nullptr,
+                      &help);
+  EXPECT_EQ(o.camera.acquisition, AcquisitionMode::kStreaming);
+  EXPECT_EQ(o.camera.packet_size, 1500);
+  EXPECT_EQ(o.store_format, PhotoFileFormat::kTiffDeflate);
+  auto message = [](const std::function<void()>& f) {
+    try {
+      f();
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message([&] { ParseGlintdArgs({"--acquisition", "continuous"}, nullptr, &help); }).find("--acquisition"),
+            std::string::npos);
+  EXPECT_NE(message([&] { ParseGlintdArgs({"--store-format", "jpeg"}, nullptr, &help); }).find("--store-format"),
+            std::string::npos);
+  EXPECT_NE(message([] { OptionsFromJson(proto::Json{{"camera", {{"acquisition", 3}}}}, "glintd.json"); })
+                .find("camera.acquisition"),
+            std::string::npos);
+  // The packet size is checked with the camera options (before any camera is opened).
+  CameraOptions c;
+  c.driver = CameraDriver::kAravis;
+  c.packet_size = 100;
+  EXPECT_NE(message([&] { c.Check(); }).find("packet_size"), std::string::npos);
 }
 
 TEST(GlintdOptions, BadInputNamesTheField) {

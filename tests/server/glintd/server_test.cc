@@ -172,7 +172,7 @@ TEST_F(GlintdServerTest, FullSessionWithTheSimulatedCamera) {
   ASSERT_EQ(del->status, 200) << del->body;
   EXPECT_EQ(JsonOf(del)["session"]["fit"]["num_photos"], 9);
   EXPECT_EQ(c.Get("/api/v1/sessions/demo-1/photos/4")->status, 404);
-  EXPECT_TRUE(fs::exists(options_.data_dir + "/sessions/demo-1/removed/0004.png"));
+  EXPECT_TRUE(fs::exists(options_.data_dir + "/sessions/demo-1/removed/0004.tif"));
   EXPECT_EQ(JsonOf(c.Get("/api/v1/sessions/demo-1/photos"))["photos"].size(), 9u);
 
   // Metrics.

@@ -2,10 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <cerrno>
 #include <filesystem>
 #include <fstream>
 
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <unistd.h>
 
 #include "core/mesh/mesh_io.h"
 #include "core/sim/simulator.h"
@@ -120,6 +124,62 @@ TEST_F(SessionTest, PhotosAreStoredFittedRemovedAndReplayed) {
   EXPECT_EQ(metrics_.photos_replayed.load(), 2u);
   // New photos continue the numbering past the removed one.
   EXPECT_EQ(again.AddPhoto(Photo({0, 0.5, 0.8}, 7)).number, 3);
+}
+
+TEST_F(SessionTest, CameraFramesAreFittedWhileStoredAndLeaveTheFitWhenTheStoreFails) {
+  std::atomic<bool> disk_full{false};
+  StoreOptions so;
+  so.data_dir = dir_->File("data");
+  so.min_free_bytes = 0;
+  so.write = [&](int fd, const void* data, size_t n) -> ssize_t {
+    if (disk_full) {
+      errno = ENOSPC;
+      return -1;
+    }
+    return ::write(fd, data, n);
+  };
+  SessionStore store(so);
+  auto frame = [&](const Eigen::Vector3d& light, int index) {
+    IncomingPhoto p = Photo(light, index);
+    p.bytes.clear();
+    p.ext.clear();
+    p.encode = PhotoFileFormat::kTiff;
+    p.source = proto::PhotoSource::kCamera;
+    return p;
+  };
+  {
+    Session s(&store, "s1", config_, &metrics_);
+    s.SetMesh(mesh_bytes_, "ply");
+    const IncomingPhoto first = frame({0.2, 0.1, 0.95}, 0);
+    std::shared_future<int> fit;
+    const proto::PhotoRecord r0 = s.AddPhoto(first, &fit);
+    EXPECT_EQ(r0.number, 0);
+    EXPECT_EQ(r0.file, "0000.tif");
+    EXPECT_EQ(fit.get(), 0);
+    // Stored losslessly, as a standard TIFF.
+    const cv::Mat stored = cv::imread(store.PhotoPath("s1", 0, "tif"), cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(stored.type(), first.image.type());
+    EXPECT_EQ(cv::norm(stored, first.image, cv::NORM_INF), 0);
+
+    disk_full = true;  // the fit has the frame already; its store fails
+    EXPECT_THROW(s.AddPhoto(frame({-0.3, 0.2, 0.9}, 1)), StorageFullError);
+    disk_full = false;
+    ASSERT_TRUE(s.WaitForFit(std::chrono::seconds(60)));
+    EXPECT_EQ(s.Snapshot()->num_photos, 1) << "a frame that was not stored must leave the fit";
+    EXPECT_EQ(s.Photos().size(), 1u);
+    EXPECT_FALSE(fs::exists(store.PhotoPath("s1", 1, "tif")));
+
+    const proto::PhotoRecord r1 = s.AddPhoto(frame({0.4, -0.2, 0.9}, 2), &fit);
+    EXPECT_EQ(r1.number, 1);
+    EXPECT_EQ(fit.get(), 1);
+    ASSERT_TRUE(s.WaitForFit(std::chrono::seconds(60)));
+    EXPECT_EQ(s.Snapshot()->num_photos, 2);
+  }
+  // The stored TIFFs replay into the fit after a restart.
+  Session again(&store, "s1", config_, &metrics_);
+  ASSERT_TRUE(again.WaitForFit(std::chrono::seconds(60)));
+  EXPECT_EQ(again.Snapshot()->num_photos, 2);
+  EXPECT_TRUE(again.ReplayProblems().empty());
 }
 
 }  // namespace

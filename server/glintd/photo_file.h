@@ -1,0 +1,27 @@
+#pragma once
+// The file a camera frame is stored as: always lossless, chosen by its encode cost.
+// A 12 MP 16-bit mono frame (`glint bench-store`, docs/camera.md): uncompressed TIFF
+// encodes in milliseconds, deflate TIFF and PNG take hundreds (PNG at its default
+// level about a second), so TIFF is the default and the others trade the wait for disk.
+#include <optional>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+namespace glint::glintd {
+
+enum class PhotoFileFormat {
+  kTiff,         // uncompressed TIFF: encoding is a copy (the default)
+  kTiffDeflate,  // deflate-compressed TIFF: about 0.8 of the size, ~50x the encode time
+  kPng,          // PNG at zlib level 1
+};
+
+const char* PhotoFileFormatName(PhotoFileFormat f);  // "tiff", "tiff-deflate", "png"
+std::optional<PhotoFileFormat> ParsePhotoFileFormat(const std::string& s);
+const char* PhotoFileExt(PhotoFileFormat f);  // the stored file's extension: "tif" or "png"
+
+// The image (8 or 16 bit, 1 or 3 channels, BGR) as a file in that format, lossless.
+// InputError when OpenCV cannot encode it.
+std::string EncodePhotoFile(const cv::Mat& image, PhotoFileFormat f);
+
+}  // namespace glint::glintd
