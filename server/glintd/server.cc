@@ -3,6 +3,7 @@
 #include "server/glintd/align_service.h"
 
 #include <atomic>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -25,6 +26,7 @@
 #include "proto/demo_scene.h"
 #include "proto/model_json.h"
 #include "proto/scene_json.h"
+#include "server/camera/frame_convert.h"
 // Last: httplib.h pulls in <resolv.h>, whose _res macro breaks Eigen's headers.
 #include <httplib.h>
 
@@ -363,6 +365,82 @@ struct GlintdServer::Impl {
     return in;
   }
 
+  // A raw frame body (Content-Type application/octet-stream): its layout from the query
+  // (width, height, pixel_format as GenICam names it, bit_depth optional) or the headers
+  // X-Glint-Width, X-Glint-Height, X-Glint-Pixel-Format, X-Glint-Bit-Depth. Every field
+  // is checked (400 naming it), the size against the camera (422) and the body's length
+  // against the layout (400) before anything is decoded; stored as options.store_format.
+  IncomingPhoto DecodeRawUpload(const httplib::Request& req, const std::string& bytes, const Session& s) {
+    if (bytes.empty()) throw ApiError(400, "missing_image", "image: empty (send the raw frame as the body)");
+    if (bytes.size() > options.max_photo_bytes)
+      throw ApiError(413, "payload_too_large", "image: " + std::to_string(bytes.size()) + " bytes, above the limit of " +
+                                                   std::to_string(options.max_photo_bytes) + " (max_photo_mb)");
+    auto field = [&](const char* param, const char* header) -> std::optional<std::string> {
+      if (req.has_param(param)) return req.get_param_value(param);
+      if (req.has_header(header)) return req.get_header_value(header);
+      return std::nullopt;
+    };
+    auto missing = [](const char* param) {
+      return ApiError(400, "missing_parameter", std::string(param) + ": a raw frame (application/octet-stream) needs " +
+                                                    "width, height and pixel_format in the query or the X-Glint-* headers");
+    };
+    auto integer = [&](const char* param, const char* header, int lo, int hi, bool required) -> std::optional<int> {
+      const auto text = field(param, header);
+      if (!text) {
+        if (!required) return std::nullopt;
+        throw missing(param);
+      }
+      int v = 0;
+      const auto [end, ec] = std::from_chars(text->data(), text->data() + text->size(), v);
+      if (ec != std::errc() || end != text->data() + text->size() || v < lo || v > hi)
+        throw ApiError(400, "invalid_parameter", std::string(param) + ": must be an integer in [" + std::to_string(lo) +
+                                                     ", " + std::to_string(hi) + "] (got \"" + text->substr(0, 32) + "\")");
+      return v;
+    };
+    const int width = *integer("width", "X-Glint-Width", 1, 65535, true);
+    const int height = *integer("height", "X-Glint-Height", 1, 65535, true);
+    const auto format_text = field("pixel_format", "X-Glint-Pixel-Format");
+    if (!format_text) throw missing("pixel_format");
+    const auto format = ParsePixelFormat(*format_text);
+    if (!format || *format == PixelFormat::kAuto)
+      throw ApiError(400, "invalid_parameter", "pixel_format: must be Mono8, Mono16, RGB8, RGB16 or a Bayer format "
+                                               "(BayerRG8, ..., BayerBG16) (got \"" + format_text->substr(0, 32) + "\")");
+    const int container = PixelFormatIs16Bit(*format) ? 16 : 8;
+    const int bits = integer("bit_depth", "X-Glint-Bit-Depth", 1, container, false).value_or(container);
+    const auto cam = s.GetCamera();
+    if (!cam) throw ApiError(409, "session_not_ready", "session " + s.Id() + " has no camera yet");
+    if (width != cam->width || height != cam->height)
+      throw ApiError(422, "image_size_mismatch", "image: " + std::to_string(width) + "x" + std::to_string(height) +
+                                                     " pixels, but the camera is " + std::to_string(cam->width) + "x" +
+                                                     std::to_string(cam->height));
+    const uint64_t expected = uint64_t(width) * uint64_t(height) * uint64_t(PixelFormatBytes(*format));
+    if (bytes.size() != expected)
+      throw ApiError(400, "raw_size_mismatch", "image: " + std::to_string(bytes.size()) + " bytes, but width " +
+                                                   std::to_string(width) + " x height " + std::to_string(height) + " of " +
+                                                   PixelFormatName(*format) + " is " + std::to_string(expected) + " bytes");
+    Frame frame;
+    frame.image = DecodeRawImage(*format, bytes.data(), bytes.size(), width, height, "image");
+    frame.bit_depth = bits;
+    if (bits < container) {
+      double lo = 0, hi = 0;
+      cv::minMaxLoc(frame.image.reshape(1), &lo, &hi);
+      if (hi >= double(1 << bits))
+        throw ApiError(400, "invalid_parameter", "bit_depth: " + std::to_string(bits) + ", but a pixel is " +
+                                                     std::to_string(int64_t(hi)) + " (above " +
+                                                     std::to_string((1 << bits) - 1) + ")");
+    }
+    IncomingPhoto in;
+    in.image = NormaliseFrame(frame);
+    in.bit_depth = in.image.depth() == CV_16U ? 16 : 8;
+    in.encode = options.store_format;
+    return in;
+  }
+
+  static bool IsRawBody(const httplib::Request& req) {
+    const std::string type = req.get_header_value("Content-Type");
+    return type.compare(0, 24, "application/octet-stream") == 0;
+  }
+
   // --- routes ------------------------------------------------------------
 
   using Handler = std::function<void(const httplib::Request&, httplib::Response&)>;
@@ -599,7 +677,7 @@ struct GlintdServer::Impl {
       }
       IncomingPhoto in;
       try {
-        in = DecodeUpload(bytes, *s);
+        in = !req.is_multipart_form_data() && IsRawBody(req) ? DecodeRawUpload(req, bytes, *s) : DecodeUpload(bytes, *s);
       } catch (...) {
         ++metrics.photos_rejected;
         throw;
@@ -670,7 +748,9 @@ struct GlintdServer::Impl {
         throw ApiError(409, "session_not_ready", "session " + s->Id() + " needs a camera and a mesh before capture");
       CaptureRequest cr;
       cr.light_dir_rti = light.light_dir_rti;
+      const auto t0 = std::chrono::steady_clock::now();
       const Frame frame = CaptureFrame(cr);
+      const auto t1 = std::chrono::steady_clock::now();
       IncomingPhoto in;
       in.image = NormaliseFrame(frame);
       in.bit_depth = in.image.depth() == CV_16U ? 16 : 8;
@@ -679,9 +759,19 @@ struct GlintdServer::Impl {
       if (source == "sphere") in.light.light_dir_rti.reset();
       in.source = proto::PhotoSource::kCamera;
       in.frame = proto::FrameInfo{frame.frame_id, frame.timestamp_ns, frame.exposure_us, frame.gain_db};
-      const proto::PhotoRecord rec = s->AddPhoto(in);
+      AddPhotoTiming added;
+      const auto t2 = std::chrono::steady_clock::now();
+      const proto::PhotoRecord rec = s->AddPhoto(in, nullptr, &added);
+      const auto t3 = std::chrono::steady_clock::now();
       Json j{{"photo", proto::PhotoRecordToJson(rec)}};
       MaybeWaitForFit(wait, *s, &j);
+      const auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+      // Where this request's time went (the fit runs while the frame is stored).
+      j["timing_ms"] = Json{{"camera", ms(t0, t1)},
+                            {"frame", ms(t1, t2)},
+                            {"prepare", added.prepare_ms},
+                            {"store", added.store_ms},
+                            {"fit_wait", ms(t3, std::chrono::steady_clock::now())}};
       res.set_header("Location", "/api/v1/sessions/" + s->Id() + "/photos/" + std::to_string(rec.number));
       SendJson(res, 201, j);
     });

@@ -1,5 +1,6 @@
 #include "server/glintd/session.h"
 
+#include <chrono>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
@@ -391,7 +392,12 @@ std::optional<proto::PhotoRecord> Session::OverrideLight(int number, const Eigen
   return rec;
 }
 
-proto::PhotoRecord Session::AddPhoto(const IncomingPhoto& in, std::shared_future<int>* fit_future) {
+proto::PhotoRecord Session::AddPhoto(const IncomingPhoto& in, std::shared_future<int>* fit_future,
+                                     AddPhotoTiming* timing) {
+  using Clock = std::chrono::steady_clock;
+  const auto ms = [](Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double, std::milli>(b - a).count();
+  };
   std::lock_guard<std::mutex> lock(mu_);
   if (!camera_ || !mesh_ || !fit_)
     throw proto::CodedInputError("session_not_ready",
@@ -415,8 +421,10 @@ proto::PhotoRecord Session::AddPhoto(const IncomingPhoto& in, std::shared_future
   rec.received_utc = UtcNow();
   rec.frame = in.frame;
   // Decode for the fit before storing, so a photo the fit cannot read is refused whole.
+  const auto t0 = Clock::now();
   Photo photo = DecodeForFit(in.image, in.bit_depth, "image");
   if (!in.light.light_dir_rti) DetectLightLocked(photo, "photo " + std::to_string(rec.number), &rec);
+  const auto t1 = Clock::now();
   const std::string ext = in.encode ? PhotoFileExt(*in.encode) : in.ext;
   const std::string image_path = store_->PhotoPath(id_, rec.number, ext);
   // A frame to encode enters the fit first, from memory, and is encoded and stored
@@ -431,6 +439,7 @@ proto::PhotoRecord Session::AddPhoto(const IncomingPhoto& in, std::shared_future
     if (fit_first) WithdrawFromFitLocked(f);
     throw;
   }
+  if (timing) *timing = AddPhotoTiming{ms(t0, t1), ms(t1, Clock::now())};
   ++next_number_;
   photos_.push_back(SessionStore::StoredPhoto{rec, image_path});
   ++metrics_->photos_stored;

@@ -53,6 +53,12 @@ struct IncomingPhoto {
   int bit_depth = 0;            // of the file (8, 16, 32)
 };
 
+// Where AddPhoto's time went, in milliseconds (for the capture's answer and benchmarks).
+struct AddPhotoTiming {
+  double prepare_ms = 0;  // the frame as the fit's photo (linearised, flagged) and its light
+  double store_ms = 0;    // encode and durable write (the fit runs meanwhile for camera frames)
+};
+
 class Session {
  public:
   // Reads a stored session; when it has a mesh and a camera, starts its fit and
@@ -82,7 +88,8 @@ class Session {
   // its fit index. A photo with `encode` set enters the fit before it is encoded and
   // stored (the fit never waits on the encoder); it still returns only once durable,
   // and leaves the fit again when it cannot be stored.
-  proto::PhotoRecord AddPhoto(const IncomingPhoto& photo, std::shared_future<int>* fit = nullptr);
+  proto::PhotoRecord AddPhoto(const IncomingPhoto& photo, std::shared_future<int>* fit = nullptr,
+                              AddPhotoTiming* timing = nullptr);
   // A photo without a light direction gets it from the session's chrome sphere
   // (CodedInputError "no_sphere" when none is set). When the highlight gives no usable
   // direction the photo is still stored, flagged (record.light_flag) and kept out of

@@ -312,6 +312,73 @@ struct BadRequest {
   std::string message_piece;
 };
 
+TEST_F(GlintdServerTest, RawFrameUploadsAreStoredAsTiffAndBadLayoutsAre4xx) {
+  StartServer();
+  auto c = Client();
+  CreateDemo("raw");
+  const auto op = Bearer(kOperatorToken);
+  static const CaptureRenderer renderer(SmallScene());
+  // A Mono16 frame as a camera sends it (little-endian rows): the render's green channel.
+  cv::Mat green;
+  cv::extractChannel(renderer.Render({0.2, 0.3, 0.9}, 0).image, green, 1);
+  ASSERT_EQ(green.type(), CV_16UC1);
+  const std::string body(reinterpret_cast<const char*>(green.data), green.total() * 2);
+  const std::string O = "application/octet-stream";
+  auto r = c.Post("/api/v1/sessions/raw/photos?light=0.2,0.3,0.9&width=96&height=96&pixel_format=Mono16&wait=fit", op,
+                  body, O);
+  ASSERT_EQ(r->status, 201) << r->body;
+  EXPECT_EQ(JsonOf(r)["photo"]["file"], "0000.tif");
+  EXPECT_EQ(JsonOf(r)["photo"]["channels"], 1);
+  EXPECT_EQ(JsonOf(r)["session"]["fit"]["num_photos"], 1);
+  auto img = c.Get("/api/v1/sessions/raw/photos/0/image");
+  ASSERT_EQ(img->status, 200);
+  EXPECT_EQ(img->get_header_value("Content-Type"), "image/tiff");
+  const cv::Mat back = cv::imdecode(cv::Mat(1, int(img->body.size()), CV_8U, img->body.data()), cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(back.type(), CV_16UC1);
+  EXPECT_EQ(cv::norm(back, green, cv::NORM_INF), 0) << "stored losslessly";
+  // The layout in headers instead of the query; 12 significant bits are scaled to 16.
+  cv::Mat twelve = cv::min(green / 16, 4095);  // within 12 bits
+  const std::string body12(reinterpret_cast<const char*>(twelve.data), twelve.total() * 2);
+  httplib::Headers h = op;
+  h.emplace("X-Glint-Width", "96");
+  h.emplace("X-Glint-Height", "96");
+  h.emplace("X-Glint-Pixel-Format", "Mono16");
+  h.emplace("X-Glint-Bit-Depth", "12");
+  r = c.Post("/api/v1/sessions/raw/photos?light=0.3,0.2,0.9", h, body12, O);
+  ASSERT_EQ(r->status, 201) << r->body;
+  EXPECT_EQ(JsonOf(r)["photo"]["bit_depth"], 16);
+
+  struct Bad {
+    std::string query, body;
+    int status;
+    std::string code, piece;
+  };
+  const std::vector<Bad> bad = {
+      {"height=96&pixel_format=Mono16", body, 400, "missing_parameter", "width"},
+      {"width=96&height=96", body, 400, "missing_parameter", "pixel_format"},
+      {"width=ninety&height=96&pixel_format=Mono16", body, 400, "invalid_parameter", "width"},
+      {"width=96&height=-96&pixel_format=Mono16", body, 400, "invalid_parameter", "height"},
+      {"width=96&height=4294967392&pixel_format=Mono16", body, 400, "invalid_parameter", "height"},
+      {"width=96&height=96&pixel_format=Mono32", body, 400, "invalid_parameter", "pixel_format"},
+      {"width=96&height=96&pixel_format=auto", body, 400, "invalid_parameter", "pixel_format"},
+      {"width=96&height=96&pixel_format=Mono16&bit_depth=17", body, 400, "invalid_parameter", "bit_depth"},
+      {"width=96&height=96&pixel_format=Mono16&bit_depth=8", body, 400, "invalid_parameter", "bit_depth"},
+      {"width=96&height=96&pixel_format=Mono16", body.substr(0, body.size() - 2), 400, "raw_size_mismatch", "18430 bytes"},
+      {"width=96&height=96&pixel_format=Mono8", body, 400, "raw_size_mismatch", "Mono8"},
+      {"width=65535&height=65535&pixel_format=RGB16", body, 422, "image_size_mismatch", "65535x65535"},
+      {"width=96&height=96&pixel_format=Mono16", "", 400, "missing_image", "image"},
+  };
+  for (const Bad& b : bad) {
+    SCOPED_TRACE(b.query);
+    auto res = c.Post(("/api/v1/sessions/raw/photos?light=0,0,1&" + b.query).c_str(), op, b.body, O);
+    ASSERT_TRUE(res);
+    EXPECT_EQ(res->status, b.status) << res->body;
+    EXPECT_EQ(ErrorCode(res), b.code) << res->body;
+    EXPECT_NE(ErrorMessage(res).find(b.piece), std::string::npos) << res->body;
+  }
+  EXPECT_EQ(JsonOf(c.Get("/api/v1/sessions/raw/photos"))["photos"].size(), 2u) << "nothing of the bad uploads stored";
+}
+
 TEST_F(GlintdServerTest, CatalogueOfBadRequests) {
   StartServer();
   auto c = Client();

@@ -100,6 +100,10 @@ TEST(StandaloneGige, SessionThroughGlintdInEveryAcquisitionMode) {
       EXPECT_EQ(photo["channels"], 1);
       EXPECT_EQ(photo["bit_depth"], 16);
       EXPECT_TRUE(photo.contains("frame"));
+      EXPECT_EQ(photo["file"], std::string(photos < 10 ? "000" : "00") + std::to_string(photos) + ".tif");
+      const Json timing = JsonOf(cap)["timing_ms"];
+      for (const char* part : {"camera", "frame", "prepare", "store", "fit_wait"})
+        EXPECT_GE(timing.value(part, -1.0), 0.0) << part << " in " << timing.dump();
       ++photos;
     }
     const Json cam = JsonOf(c.Get("/api/v1/camera"));
