@@ -4,9 +4,14 @@
 //
 // device_id: an Aravis device id ("Vendor-Model-Serial", as DiscoverCameras lists),
 // a GigE camera's IP address (opened directly, no broadcast), or empty (the first
-// camera found). Capture fires one software trigger (CameraOptions::acquisition
+// camera found). A GigE camera named by its id is opened by the address discovery
+// lists for it, so the stream arrives on the interface that routes to it (opened by
+// id, Aravis used the interface the discovery answer came in on: for a camera on the
+// loopback, eth0, where none of its packets arrived). packet_size 0 is negotiated for
+// the path (the camera's test packets, else the route's MTU within GevSCPSPacketSize's
+// range); the UDP socket buffer is sized to the payload. Capture fires one software trigger (CameraOptions::acquisition
 // kTriggered; cameras without one fall back to SingleFrame), starts a SingleFrame
-// acquisition, or returns the next free-running frame (kStreaming); the stream
+// acquisition, or returns the next complete free-running frame (kStreaming); the stream
 // keeps a pool of stream_buffers buffers, and frames left from before a request
 // are dropped.
 // A camera that stops answering (control lost, trigger or frame timeout with a
