@@ -703,6 +703,18 @@ struct GlintdServer::Impl {
       const auto p = s->FindPhoto(std::stoi(req.matches[2]));
       if (!p) throw ApiError(404, "photo_not_found", "session " + s->Id() + " has no photo " + std::string(req.matches[2]));
       const std::string ext = fs::path(p->image_path).extension().string();
+      // ?format=png: something a browser shows (camera frames are stored as TIFF): the
+      // stored file when it is a PNG, else the image as an 8-bit PNG (16 bit scaled).
+      if (req.has_param("format")) {
+        const std::string format = req.get_param_value("format");
+        if (format != "png") throw ApiError(400, "invalid_parameter", "format: must be png (got \"" + format.substr(0, 32) + "\")");
+        if (ext != ".png") {
+          const cv::Mat image = cv::imread(p->image_path, cv::IMREAD_UNCHANGED);
+          if (image.empty()) throw ApiError(500, "storage_error", p->image_path + ": cannot be decoded");
+          res.set_content(PreviewPng(image, p->record.bit_depth), "image/png");
+          return;
+        }
+      }
       res.set_content(ReadFileBytes(p->image_path),
                       ext == ".png" ? "image/png" : ext == ".jpg" ? "image/jpeg" : "image/tiff");
     });

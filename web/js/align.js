@@ -123,7 +123,7 @@ export class AlignPanel {
     this.photo = number;
     $('align-photo-select').value = String(number);
     try {
-      const url = await this.api.blobUrl(`/sessions/${this.id}/photos/${number}/image`);
+      const url = await this.api.blobUrl(`/sessions/${this.id}/photos/${number}/image?format=png`);
       if (this.photo !== number) return;
       this.setUrl('photo', $('align-photo'), url);
       $('align-photo-empty').hidden = true;

@@ -369,7 +369,7 @@ function renderPhotos() {
     b.append(img, cap);
     b.addEventListener('click', () => showPhoto(p.number, true));
     if (thumbUrls.has(p.number)) img.src = thumbUrls.get(p.number);
-    else api.blobUrl(`/sessions/${state.id}/photos/${p.number}/image`).then((u) => { thumbUrls.set(p.number, u); img.src = u; }).catch(() => {});
+    else api.blobUrl(`/sessions/${state.id}/photos/${p.number}/image?format=png`).then((u) => { thumbUrls.set(p.number, u); img.src = u; }).catch(() => {});
     return b;
   }));
   $('photos-meta').textContent = state.session ? `${state.photos.length} kept` : '';
@@ -397,7 +397,7 @@ async function showPhoto(number, userChose) {
   $('frame-meta').textContent = `#${p.number} · ${fmtDir(p.light_dir_rti)} · ${p.width}×${p.height} · ${p.bit_depth}-bit · ${p.source}`;
   try {
     let url = thumbUrls.get(number);
-    if (!url) { url = await api.blobUrl(`/sessions/${state.id}/photos/${number}/image`); thumbUrls.set(number, url); }
+    if (!url) { url = await api.blobUrl(`/sessions/${state.id}/photos/${number}/image?format=png`); thumbUrls.set(number, url); }
     if (state.selected !== number) return;
     $('frame-image').src = url;
     $('frame-empty').hidden = true;

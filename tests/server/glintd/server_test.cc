@@ -336,6 +336,14 @@ TEST_F(GlintdServerTest, RawFrameUploadsAreStoredAsTiffAndBadLayoutsAre4xx) {
   const cv::Mat back = cv::imdecode(cv::Mat(1, int(img->body.size()), CV_8U, img->body.data()), cv::IMREAD_UNCHANGED);
   ASSERT_EQ(back.type(), CV_16UC1);
   EXPECT_EQ(cv::norm(back, green, cv::NORM_INF), 0) << "stored losslessly";
+  // For a browser: the TIFF as an 8-bit PNG.
+  auto shown = c.Get("/api/v1/sessions/raw/photos/0/image?format=png");
+  ASSERT_EQ(shown->status, 200);
+  EXPECT_EQ(shown->get_header_value("Content-Type"), "image/png");
+  const cv::Mat png = cv::imdecode(cv::Mat(1, int(shown->body.size()), CV_8U, shown->body.data()), cv::IMREAD_UNCHANGED);
+  EXPECT_EQ(png.type(), CV_8UC1);
+  EXPECT_EQ(png.cols, 96);
+  EXPECT_EQ(ErrorCode(c.Get("/api/v1/sessions/raw/photos/0/image?format=gif")), "invalid_parameter");
   // The layout in headers instead of the query; 12 significant bits are scaled to 16.
   cv::Mat twelve = cv::min(green / 16, 4095);  // within 12 bits
   const std::string body12(reinterpret_cast<const char*>(twelve.data), twelve.total() * 2);
