@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# Regenerates the benchmark figures of the README's "Current figures" section in one
+# Regenerates the benchmark figures of docs/performance.md's "Current figures" section in one
 # run: builds, runs every benchmark of the fit (throughput, latency, Ceres, accuracy
 # against time with its plot, memory, per-photo sampling), writes each table to
 # docs/bench/NAME.md (the command that made it on its first line) and replaces the
-# README's block between <!-- bench:NAME --> and <!-- /bench:NAME --> with it.
+# block of docs/performance.md between <!-- bench:NAME --> and <!-- /bench:NAME --> with it.
 # Benchmarks time real work; run this on an otherwise idle machine (about 15 minutes
 # on a 2-core machine without a GPU). Usage: scripts/bench.sh [NAME ...] (default all).
 set -euo pipefail
@@ -45,12 +45,12 @@ for entry in "${benches[@]}"; do
   } > "$file.tmp" 2> "$out/$name.log"
   rm -f "$out/$name.log"
   mv "$file.tmp" "$file"
-  # The README block: a fenced copy of the file.
+  # The docs/performance.md block: a fenced copy of the file.
   awk -v name="$name" -v file="$file" '
     $0 == "<!-- bench:" name " -->" { print; print "```"; while ((getline line < file) > 0) print line; print "```"; skip = 1; next }
     $0 == "<!-- /bench:" name " -->" { skip = 0 }
     !skip { print }
-  ' README.md > README.md.tmp
-  mv README.md.tmp README.md
+  ' docs/performance.md > docs/performance.md.tmp
+  mv docs/performance.md.tmp docs/performance.md
 done
-echo "tables in $out; README blocks updated" >&2
+echo "tables in $out; docs/performance.md blocks updated" >&2
