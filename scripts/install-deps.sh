@@ -14,6 +14,8 @@ packages+=(clang-14 libclang-rt-14-dev ninja-build)
 # The web console's end-to-end tests (tests/web): node runs them, Debian's chromium is the browser
 # (nodejs and npm from Debian unless a node with its npm is already installed).
 packages+=(chromium)
+# deploy/'s monitoring test: Debian's Prometheus (with promtool) scrapes two glintd.
+packages+=(prometheus)
 command -v node > /dev/null || packages+=(nodejs)
 command -v npm > /dev/null || packages+=(npm)
 missing=()

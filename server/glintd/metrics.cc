@@ -56,6 +56,10 @@ std::string Metrics::Render(const MetricsGauges& g) const {
   Gauge(out, "glintd_camera_queue_depth", "Camera jobs waiting.", g.camera_queue_depth);
   Gauge(out, "glintd_camera_connected", "1 when the camera is open.", g.camera_connected ? 1 : 0);
   Gauge(out, "glintd_data_free_bytes", "Free bytes on the data folder's disk.", static_cast<double>(g.data_free_bytes));
+  Gauge(out, "glintd_replay_pending", "Stored photos not yet replayed into the fit after a restart.", g.replay_pending);
+  Gauge(out, "glintd_replay_problems", "Stored photos a replay could not read or fit (kept on disk).",
+        g.replay_problems);
+  Gauge(out, "glintd_sessions_unopened", "Stored sessions that could not be opened at start.", g.sessions_unopened);
   return out.str();
 }
 

@@ -15,6 +15,9 @@ struct MetricsGauges {
   int camera_queue_depth = 0;  // jobs waiting for the camera thread
   bool camera_connected = false;
   uint64_t data_free_bytes = 0;
+  int replay_pending = 0;      // stored photos not yet replayed into their session's fit
+  int replay_problems = 0;     // stored photos a replay could not read or fit (left for a person)
+  int sessions_unopened = 0;   // stored sessions that could not be opened at start
 };
 
 class Metrics {

@@ -557,7 +557,12 @@ struct GlintdServer::Impl {
       {
         std::lock_guard<std::mutex> lock(sessions_mu);
         g.sessions = static_cast<int>(sessions.size());
-        for (auto& [id, s] : sessions) g.fit_queue_depth += s->FitQueueDepth();
+        g.sessions_unopened = static_cast<int>(broken_sessions.size());
+        for (auto& [id, s] : sessions) {
+          g.fit_queue_depth += s->FitQueueDepth();
+          g.replay_pending += s->ReplayPending();
+          g.replay_problems += static_cast<int>(s->ReplayProblems().size());
+        }
       }
       g.camera_queue_depth = camera->QueueDepth();
       g.camera_connected = camera->Status().open;

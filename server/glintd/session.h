@@ -140,6 +140,8 @@ class Session {
   int FitQueueDepth() const;
   std::string FitBackendName() const;
   std::vector<std::string> ReplayProblems() const;
+  // Stored photos not yet fed back into the fit after a restart (0 once the replay is done).
+  int ReplayPending() const { return replay_total_ - replay_done_; }
 
   EventLog& Events() { return events_; }
   // The session object of the API: record, state, mesh and camera summary, counts,
