@@ -118,6 +118,62 @@ std::array<PatchStats, 24> SamplePatches(const Photo& photo, const std::array<Ei
   return out;
 }
 
+enum class DetectionImage { kAsDecoded, kExposureNormalised, kChannelBalanced };
+
+const char* DetectionImageName(DetectionImage kind) {
+  switch (kind) {
+    case DetectionImage::kAsDecoded: return "as decoded";
+    case DetectionImage::kExposureNormalised: return "exposure-normalised";
+    case DetectionImage::kChannelBalanced: return "channel-balanced";
+  }
+  return "?";
+}
+
+// The 99th percentile of a channel's finite values (c = -1: of each pixel's largest channel).
+double HighPercentile(const cv::Mat& rgb, int c) {
+  std::vector<float> v;
+  v.reserve(rgb.total());
+  for (int y = 0; y < rgb.rows; ++y)
+    for (int x = 0; x < rgb.cols; ++x) {
+      const cv::Vec3f p = rgb.at<cv::Vec3f>(y, x);
+      const float value = c < 0 ? std::max({p[0], p[1], p[2]}) : p[c];
+      if (std::isfinite(value)) v.push_back(value);
+    }
+  if (v.empty()) return 0;
+  return Quantile(v, 0.99);
+}
+
+// An 8-bit BGR image for the detector. kAsDecoded: an 8-bit file as stored, a deeper one
+// through the sRGB curve of its decoded values (so dark patches keep enough levels);
+// kExposureNormalised: the decoded values scaled so their 99th percentile lands at 0.8
+// before the curve; kChannelBalanced: each channel scaled so on its own.
+cv::Mat MakeDetectionImage(const cv::Mat& image, const Photo& photo, DetectionImage kind) {
+  cv::Mat bgr8;
+  if (kind == DetectionImage::kAsDecoded && image.depth() == CV_8U) {
+    bgr8 = image;
+    if (bgr8.channels() == 1) cv::cvtColor(bgr8, bgr8, cv::COLOR_GRAY2BGR);
+    else if (bgr8.channels() == 4) cv::cvtColor(bgr8, bgr8, cv::COLOR_BGRA2BGR);
+    return bgr8;
+  }
+  Eigen::Vector3d gain = Eigen::Vector3d::Ones();
+  if (kind == DetectionImage::kExposureNormalised) {
+    gain.setConstant(0.8 / std::max(HighPercentile(photo.rgb, -1), 1e-6));
+  } else if (kind == DetectionImage::kChannelBalanced) {
+    for (int c = 0; c < 3; ++c) gain[c] = 0.8 / std::max(HighPercentile(photo.rgb, c), 1e-6);
+  }
+  bgr8.create(photo.rgb.size(), CV_8UC3);
+  for (int y = 0; y < photo.rgb.rows; ++y)
+    for (int x = 0; x < photo.rgb.cols; ++x) {
+      const cv::Vec3f v = photo.rgb.at<cv::Vec3f>(y, x);
+      auto code = [&](int c) {
+        const double linear = std::isfinite(v[c]) ? std::clamp(gain[c] * v[c], 0.0, 1.0) : 0.0;
+        return cv::saturate_cast<uint8_t>(255.0 * LinearToSrgb(linear));
+      };
+      bgr8.at<cv::Vec3b>(y, x) = cv::Vec3b(code(2), code(1), code(0));
+    }
+  return bgr8;
+}
+
 // The grid's corner order that best matches the detector's own patch means (mcc
 // reports patches in chart order), over the 4 rotations.
 std::array<Eigen::Vector2d, 4> OrientCorners(const Photo& photo, const std::array<Eigen::Vector2d, 4>& box,
@@ -160,41 +216,52 @@ ChartReading ReadColorChart(const cv::Mat& image, const Photo& photo, const Colo
   ChartReading r;
   if (o.corners_px) {
     r.corners_px = *o.corners_px;
+    r.detection_image = "manual";
   } else {
-    // mcc wants 8-bit BGR: 8-bit files as stored; deeper (linear) files through the sRGB
-    // curve of their decoded values, so dark patches keep enough levels to be found.
-    cv::Mat bgr8;
-    if (image.depth() == CV_8U) {
-      bgr8 = image;
-    } else {
-      bgr8.create(photo.rgb.size(), CV_8UC3);
-      for (int y = 0; y < photo.rgb.rows; ++y)
-        for (int x = 0; x < photo.rgb.cols; ++x) {
-          const cv::Vec3f v = photo.rgb.at<cv::Vec3f>(y, x);
-          auto code = [](float c) { return cv::saturate_cast<uint8_t>(255.0 * LinearToSrgb(std::isfinite(c) ? c : 0.0)); };
-          bgr8.at<cv::Vec3b>(y, x) = cv::Vec3b(code(v[2]), code(v[1]), code(v[0]));
-        }
+    // mcc finds a chart in 8-bit BGR with its patches well spread over the range, so it looks
+    // at three copies: the photo as decoded, scaled to the range (a dark or a bright photo),
+    // and with each channel scaled alone (a strong colour cast). Its outline moves between
+    // them; the one kept is the outline whose patches, measured on the decoded photo, are the
+    // most uniform (most usable patches, then the least spread).
+    bool found = false;
+    double best_spread = INFINITY;
+    int best_usable = -1;
+    for (const DetectionImage kind : {DetectionImage::kAsDecoded, DetectionImage::kExposureNormalised,
+                                      DetectionImage::kChannelBalanced}) {
+      const cv::Mat bgr8 = MakeDetectionImage(image, photo, kind);
+      cv::Ptr<cv::mcc::CCheckerDetector> detector = cv::mcc::CCheckerDetector::create();
+      if (!detector->process(bgr8, cv::mcc::MCC24, 1)) continue;
+      const cv::Ptr<cv::mcc::CChecker> checker = detector->getBestColorChecker();
+      const std::vector<cv::Point2f> box = checker->getBox();
+      if (box.size() != 4) continue;
+      std::array<Eigen::Vector2d, 4> c;
+      for (int k = 0; k < 4; ++k) c[k] = Eigen::Vector2d(box[k].x, box[k].y);
+      // Orientation: mcc's patch means are of the detection image, so compare them with that
+      // image's own patches (its 8-bit codes decoded as sRGB).
+      const Photo detection_photo = PhotoFromImage(bgr8, PhotoOptions{}, "chart detection image");
+      const std::array<Eigen::Vector2d, 4> corners = OrientCorners(detection_photo, c, checker->getChartsRGB(), o);
+      const std::array<PatchStats, 24> patches = SamplePatches(photo, corners, o);
+      int usable = 0;
+      double spread = 0;
+      for (const PatchStats& p : patches) {
+        usable += !p.hidden;
+        if (!p.hidden) spread += p.spread.sum();
+      }
+      if (usable > best_usable || (usable == best_usable && spread < best_spread)) {
+        best_usable = usable;
+        best_spread = spread;
+        r.corners_px = corners;
+        r.detector_cost = checker->getCost();
+        r.detection_image = DetectionImageName(kind);
+        found = true;
+      }
     }
-    if (bgr8.channels() == 1) cv::cvtColor(bgr8, bgr8, cv::COLOR_GRAY2BGR);
-    else if (bgr8.channels() == 4) cv::cvtColor(bgr8, bgr8, cv::COLOR_BGRA2BGR);
-    cv::Ptr<cv::mcc::CCheckerDetector> detector = cv::mcc::CCheckerDetector::create();
-    if (!detector->process(bgr8, cv::mcc::MCC24, 1)) {
+    if (!found) {
       r.status = ChartStatus::kNotFound;
-      r.message = "no 24-patch ColorChecker found in the photo (is the whole chart in frame, facing the camera, "
-                  "not covered?)";
+      r.message = "no 24-patch ColorChecker found in the photo, as decoded, scaled to the range or with its "
+                  "channels balanced (is the whole chart in frame, facing the camera, not covered?)";
       return r;
     }
-    const cv::Ptr<cv::mcc::CChecker> checker = detector->getBestColorChecker();
-    const std::vector<cv::Point2f> box = checker->getBox();
-    if (box.size() != 4) {
-      r.status = ChartStatus::kNotFound;
-      r.message = "the chart detector returned no outline";
-      return r;
-    }
-    std::array<Eigen::Vector2d, 4> c;
-    for (int k = 0; k < 4; ++k) c[k] = Eigen::Vector2d(box[k].x, box[k].y);
-    r.detector_cost = checker->getCost();
-    r.corners_px = OrientCorners(photo, c, checker->getChartsRGB(), o);
   }
   r.patches = SamplePatches(photo, r.corners_px, o);
   std::ostringstream hidden, sat;

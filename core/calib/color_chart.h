@@ -45,6 +45,11 @@ struct ChartReading {
   std::array<Eigen::Vector2d, 4> corners_px;  // the patch grid's outline TL, TR, BR, BL (A01 at TL)
   std::array<PatchStats, 24> patches;        // A01..D06
   double detector_cost = 0;                  // mcc's fit cost (lower is better)
+  // The image the outline was found in: "as decoded" (8-bit as stored, deeper files through
+  // the sRGB curve), "exposure-normalised" (a dark or bright photo scaled to the range) or
+  // "channel-balanced" (each channel scaled alone, for a strong colour cast); "manual" for
+  // given corners. The patches are always measured on the decoded photo.
+  std::string detection_image;
   int usable_patches() const;
 };
 

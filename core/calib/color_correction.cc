@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <opencv2/mcc/ccm.hpp>
+#include <sstream>
 
 #include "core/calib/ciede2000.h"
 #include "core/calib/color_space.h"
@@ -177,6 +178,35 @@ ColorResidual EvaluateColorCorrection(const ColorCorrection& c, const ChartReadi
   }
   r.mean = r.patches ? sum / r.patches : 0;
   return r;
+}
+
+void ColorResidualLimits::Check() const {
+  GLINT_CHECK_INPUT(std::isfinite(max_mean_de2000) && max_mean_de2000 > 0,
+                    "color residual: max_mean_de2000 must be positive");
+  GLINT_CHECK_INPUT(std::isfinite(max_patch_de2000) && max_patch_de2000 > 0,
+                    "color residual: max_patch_de2000 must be positive");
+}
+
+std::optional<std::string> ColorResidualWarning(const ColorResidual& r, const ColorResidualLimits& limits) {
+  limits.Check();
+  const bool mean_large = !(r.mean <= limits.max_mean_de2000);
+  const bool max_large = !(r.max <= limits.max_patch_de2000);
+  if (!mean_large && !max_large) return std::nullopt;
+  std::ostringstream out;
+  out.precision(3);
+  out << "the correction leaves a large residual: ";
+  if (mean_large) out << "mean dE2000 " << r.mean << " (limit " << limits.max_mean_de2000 << ")";
+  if (mean_large && max_large) out << ", ";
+  if (max_large) {
+    int worst = -1;
+    for (int i = 0; i < 24; ++i)
+      if (std::isfinite(r.delta_e2000[i]) && (worst < 0 || r.delta_e2000[i] > r.delta_e2000[worst])) worst = i;
+    out << "max dE2000 " << r.max << (worst >= 0 ? " at " + ColorCheckerPatchName(worst) : std::string())
+        << " (limit " << limits.max_patch_de2000 << ")";
+  }
+  out << "; the chart may be lit unevenly, glare or a shadow may lie on it, a channel may clip, or the "
+         "method may be too simple for this camera (try --compare-methods)";
+  return out.str();
 }
 
 }  // namespace glint

@@ -77,4 +77,13 @@ void ApplyColorCorrection(const ColorCorrection& c, Photo* photo, const std::str
 ColorResidual EvaluateColorCorrection(const ColorCorrection& c, const ChartReading& chart, PhotoEncoding encoding,
                                       const ChartLab& reference);
 
+// Past these a correction's residual says the chart reading or the model is doubtful.
+struct ColorResidualLimits {
+  double max_mean_de2000 = 5.0;    // a good fit of a well-lit chart leaves a mean of 1-3
+  double max_patch_de2000 = 15.0;  // one patch this far off: glare, a shadow, a clipped channel, a wrong reference
+  void Check() const;              // InputError naming the field
+};
+// A warning naming the residual and the likely causes, or nullopt when within the limits.
+std::optional<std::string> ColorResidualWarning(const ColorResidual& residual, const ColorResidualLimits& limits = {});
+
 }  // namespace glint

@@ -212,6 +212,9 @@ int RunCalibrateColor(const std::vector<std::string>& argv, std::ostream& out, s
     return 1;
   }
   if (!chart.message.empty()) err << "calibrate-color: " << chart.message << "\n";
+  if (chart.detection_image != "as decoded" && chart.detection_image != "manual")
+    err << "calibrate-color: chart found in the " << chart.detection_image
+        << " photo (patches measured on the photo as decoded)\n";
   char buf[256];
   std::snprintf(buf, sizeof buf, "chart: %d usable patches; outline (%.1f,%.1f) (%.1f,%.1f) (%.1f,%.1f) (%.1f,%.1f)\n",
                 chart.usable_patches(), chart.corners_px[0].x(), chart.corners_px[0].y(), chart.corners_px[1].x(),
@@ -251,6 +254,7 @@ int RunCalibrateColor(const std::vector<std::string>& argv, std::ostream& out, s
                 ColorCorrectionMethodName(options.method), file.residual->mean, file.residual->max,
                 file.residual->patches);
   out << buf;
+  if (const auto warning = ColorResidualWarning(*file.residual)) err << "calibrate-color: warning: " << *warning << "\n";
   const std::string out_path = args.Get("out");
   proto::WriteColorCorrectionFile(out_path, file);
   out << "wrote " << out_path << "\n";

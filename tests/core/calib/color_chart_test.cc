@@ -49,6 +49,73 @@ TEST(ColorChart, FindsTheRealChartsInOrder) {
   }
 }
 
+// A channel-scaled copy of a chart photo (BGR order of OpenCV), at `depth`: a darker or
+// brighter exposure, or a lamp with a strong colour cast, photographed linearly.
+cv::Mat Scaled(const cv::Mat& image, double r, double g, double b, int depth) {
+  cv::Mat f;
+  image.convertTo(f, CV_32F);
+  std::vector<cv::Mat> ch;
+  cv::split(f, ch);
+  ch[2] *= r;
+  ch[1] *= g;
+  ch[0] *= b;
+  cv::merge(ch, f);
+  cv::Mat out;
+  f.convertTo(out, depth);  // saturating
+  return out;
+}
+
+// Charts as photographed: dark, bright and colour-cast linear photos of the two real charts are
+// found (the detector sees an exposure-normalised or channel-balanced copy where it needs to),
+// in the same place as in the original, and their patches are measured on the photo as decoded.
+TEST(ColorChart, FoundAsPhotographedDarkBrightOrColourCast) {
+  struct Variant {
+    const char* name;
+    double r, g, b;
+    int depth;
+  };
+  // The photos are 8-bit linear (maxima about 176): "16-bit" stores the same codes in a 16-bit
+  // file, i.e. a photo at 1/257 of the range.
+  const Variant variants[] = {{"dark", 0.4, 0.4, 0.4, CV_8U},           {"very dark", 0.2, 0.2, 0.2, CV_8U},
+                              {"16-bit at 1/257 of the range", 1, 1, 1, CV_16U},
+                              {"dark, strong blue cast", 0.15, 0.3, 0.7, CV_8U},
+                              {"bright", 1.4, 1.4, 1.4, CV_8U},          {"orange cast", 1.4, 0.8, 0.3, CV_8U}};
+  PhotoOptions linear;
+  linear.encoding = PhotoEncoding::kLinear;
+  for (const char* name : {"colorchecker/photos/macbeth_solux-4100.tif", "colorchecker/photos/macbeth_syl-50MR16Q.tif"}) {
+    GLINT_SHARED_FILE_OR_SKIP(path, name);
+    const cv::Mat original = cv::imread(path, cv::IMREAD_UNCHANGED);
+    const Photo original_photo = PhotoFromImage(original, linear, name);
+    const ChartReading ref = ReadColorChart(original, original_photo);
+    ASSERT_EQ(ref.status, ChartStatus::kOk) << name << ": " << ref.message;
+    for (const Variant& v : variants) {
+      const cv::Mat image = Scaled(original, v.r, v.g, v.b, v.depth);
+      const Photo photo = PhotoFromImage(image, linear, v.name);
+      const ChartReading r = ReadColorChart(image, photo);
+      ASSERT_EQ(r.status, ChartStatus::kOk) << name << ", " << v.name << ": " << r.message;
+      std::cout << name << ", " << v.name << ": found " << r.detection_image << ", " << r.usable_patches()
+                << " usable patches\n";
+      EXPECT_TRUE(r.detection_image == "as decoded" || r.detection_image == "exposure-normalised" ||
+                  r.detection_image == "channel-balanced")
+          << r.detection_image;
+      // The outline where the original's is: mcc's own outline moves by a few pixels between
+      // exposures (as decoded too); within 15% of a patch the sampled centres stay inside it.
+      const double pitch = (ref.corners_px[1] - ref.corners_px[0]).norm() / 6;
+      for (int k = 0; k < 4; ++k)
+        EXPECT_LT((r.corners_px[k] - ref.corners_px[k]).norm(), 0.15 * pitch)
+            << name << ", " << v.name << ", corner " << k << " (patch pitch " << pitch << " px)";
+      // Measured on the decoded photo: an unclipped mid-grey patch (D03) scales with each channel.
+      const double scale = v.depth == CV_16U ? 1.0 / 257 : 1.0;
+      const Eigen::Vector3d gain(v.r * scale, v.g * scale, v.b * scale);
+      const PatchStats& grey = r.patches[20];
+      ASSERT_TRUE(grey.usable()) << name << ", " << v.name;
+      for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(grey.mean_rgb[c] / (gain[c] * ref.patches[20].mean_rgb[c]), 1.0, 0.08)
+            << name << ", " << v.name << ", channel " << c;
+    }
+  }
+}
+
 TEST(ColorChart, NoChartIsTold) {
   const cv::Mat blank(400, 600, CV_8UC3, cv::Scalar(90, 90, 90));
   const Chart c = FromImage(blank);

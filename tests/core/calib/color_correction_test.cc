@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <opencv2/core/persistence.hpp>
@@ -135,6 +136,35 @@ TEST(ColorCorrection, RealChartsPerMethodDeltaE2000) {
     }
     EXPECT_LT(affine_mean, per_channel_mean);  // cross-talk terms help on real cameras
   }
+}
+
+TEST(ColorCorrection, ALargeResidualSaysSo) {
+  ColorResidual good;
+  good.delta_e2000.fill(2.0);
+  good.mean = 2.0;
+  good.max = 2.0;
+  good.patches = 24;
+  EXPECT_FALSE(ColorResidualWarning(good).has_value());
+  ColorResidual one_far = good;
+  one_far.delta_e2000[14] = 24.0;  // C03
+  one_far.max = 24.0;
+  one_far.mean = 2.9;
+  const auto w = ColorResidualWarning(one_far);
+  ASSERT_TRUE(w.has_value());
+  EXPECT_NE(w->find("max dE2000 24"), std::string::npos) << *w;
+  EXPECT_NE(w->find("C03"), std::string::npos) << *w;
+  EXPECT_EQ(w->find("mean dE2000"), std::string::npos) << *w;
+  ColorResidual poor = good;
+  poor.mean = 6.5;
+  const auto wm = ColorResidualWarning(poor);
+  ASSERT_TRUE(wm.has_value());
+  EXPECT_NE(wm->find("mean dE2000 6.5"), std::string::npos) << *wm;
+  ColorResidual nan = good;
+  nan.mean = NAN;
+  EXPECT_TRUE(ColorResidualWarning(nan).has_value());
+  ColorResidualLimits bad;
+  bad.max_mean_de2000 = 0;
+  EXPECT_THROW(ColorResidualWarning(good, bad), InputError);
 }
 
 TEST(ColorCorrection, ApplyToAPhotoAndGammaLinearisation) {
