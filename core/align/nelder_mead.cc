@@ -30,14 +30,17 @@ NelderMeadResult MinimiseNelderMead(const std::function<double(const Eigen::Vect
   // contraction 0.75 - 1/(2n), shrink 1 - 1/n.
   const double alpha = 1.0, beta = 1.0 + 2.0 / n, gamma = 0.75 - 0.5 / n, delta = 1.0 - 1.0 / n;
   std::vector<Eigen::VectorXd> x(n + 1, x0);
-  std::vector<double> fx(n + 1);
+  std::vector<double> fx(n + 1, std::numeric_limits<double>::infinity());
   fx[0] = eval(x0);
-  for (int i = 0; i < n && res.evaluations < options.max_evaluations; ++i) {
-    x[i + 1](i) += step(i);
-    fx[i + 1] = eval(x[i + 1]);
+  int simplex = 1;  // vertices evaluated so far; the rest are not part of the simplex
+  for (; simplex <= n && res.evaluations < options.max_evaluations; ++simplex) {
+    x[simplex](simplex - 1) += step(simplex - 1);
+    fx[simplex] = eval(x[simplex]);
   }
   std::vector<int> order(n + 1);
-  while (true) {
+  // A budget below n + 1 evaluations leaves no simplex to iterate on: the answer is
+  // the best point evaluated, with the value it was evaluated at.
+  while (simplex == n + 1) {
     std::iota(order.begin(), order.end(), 0);
     std::sort(order.begin(), order.end(), [&](int a, int b) { return fx[a] < fx[b]; });
     const int best = order[0], worst = order[n], second = order[n - 1];
@@ -88,13 +91,14 @@ NelderMeadResult MinimiseNelderMead(const std::function<double(const Eigen::Vect
       fx[worst] = fc;
       continue;
     }
+    // A vertex moves only when it can be evaluated, so every fx[i] stays f(x[i]).
     for (int i = 0; i <= n && res.evaluations < options.max_evaluations; ++i) {
       if (i == best) continue;
       x[i] = x[best] + delta * (x[i] - x[best]);
       fx[i] = eval(x[i]);
     }
   }
-  const int b = static_cast<int>(std::min_element(fx.begin(), fx.end()) - fx.begin());
+  const int b = static_cast<int>(std::min_element(fx.begin(), fx.begin() + simplex) - fx.begin());
   res.x = x[b];
   res.f = fx[b];
   return res;

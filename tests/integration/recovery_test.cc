@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <stdexcept>
+#include <string>
 
 #include "core/eval/compare.h"
 #include "core/fit/fitter.h"
@@ -60,11 +62,20 @@ Fitter FitCapture(const SimulatedCapture& cap, FitMethod method, bool incrementa
   return f;
 }
 
+// The report's row for group g. A missing group throws, which fails the test: a
+// default row is all zeros and would pass every bound below.
 const CompareRow& RowOf(const CompareReport& r, const std::string& g) {
   for (const auto& row : r.rows)
     if (row.group == g) return row;
-  static CompareRow none;
-  return none;
+  throw std::runtime_error("the comparison report has no row for group '" + g + "'");
+}
+
+TEST(Recovery, AGroupMissingFromTheReportFailsTheTest) {
+  CompareReport rep;
+  rep.rows.push_back(CompareRow{});
+  rep.rows.back().group = "all";
+  EXPECT_EQ(&RowOf(rep, "all"), &rep.rows.back());
+  EXPECT_THROW(RowOf(rep, "well_determined"), std::runtime_error);
 }
 
 void Record(const std::string& prefix, const CompareReport& rep) {

@@ -258,7 +258,8 @@ test('an operator creates a demo session and captures from the page', async () =
   await shot(page, '04-console-landscape');
   await shot(page, '04-console-landscape-full', true);
   await page.setViewportSize({ width: 800, height: 1280 });
-  await page.waitForTimeout(300);
+  await page.waitForFunction(() => window.innerWidth === 800 && window.innerHeight === 1280);
+  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));  // laid out and painted
   await shot(page, '05-console-portrait');
   await shot(page, '05-console-portrait-full', true);
   assert.ok(await page.evaluate(() => document.documentElement.scrollWidth <= window.innerWidth), 'portrait: nothing wider than the screen');
@@ -413,8 +414,24 @@ test('the read-only view shows everything and refuses capture', async () => {
   assert.equal(await page.textContent('#role-state'), 'read-only');
   for (const sel of ['#capture', '#new-session', '#remove-photo', '#use-suggestion', '#align-run', '#align-adopt'])
     assert.equal(await page.isDisabled(sel), true, `${sel} disabled`);
+  // Space is the capture key: the console takes it (its handler runs and marks the
+  // event handled) and sends no capture. Its capture sends the request while the key
+  // is handled, so a listener added after the console's sees any capture request.
+  await page.evaluate(() => {
+    window.glintCaptureRequests = 0;
+    const fetch0 = window.fetch;
+    window.fetch = (input, init) => {
+      if (/\/capture$/.test(String(input))) ++window.glintCaptureRequests;
+      return fetch0(input, init);
+    };
+    document.addEventListener('keydown', (e) => {
+      if (e.key === ' ') window.glintSpace = { handled: e.defaultPrevented, captureRequests: window.glintCaptureRequests };
+    });
+  });
   await page.keyboard.press('Space');
-  await page.waitForTimeout(500);
+  const space = await (await page.waitForFunction(() => window.glintSpace)).jsonValue();
+  assert.equal(space.handled, true, 'the console took the capture key');
+  assert.equal(space.captureRequests, 0, 'the read-only console sent no capture');
   // The server refuses too, without a token and with a viewer's.
   const none = await page.evaluate(async (id) => (await fetch(`/api/v1/sessions/${id}/capture`, {
     method: 'POST', headers: { 'Content-Type': 'application/json' }, body: '{"light_dir_rti": [0, 0, 1]}' })).status, sessionId);

@@ -50,6 +50,48 @@ TEST(NelderMead, RespectsTheBudgetAndNeverReturnsWorseThanTheStart) {
   EXPECT_LE(r.f, 0.75);
 }
 
+// A budget below n + 1 evaluations cannot build the simplex: the result must be a
+// point that was evaluated, reported with its own value (it once reported f = 0 at
+// x0, whose value is 1.75).
+TEST(NelderMead, BudgetBelowTheSimplexReportsAnEvaluatedPoint) {
+  auto f = [](const Eigen::VectorXd& x) { return x.squaredNorm() + 1.0; };
+  const Eigen::Vector3d x0(0.5, 0.5, 0.5);
+  const Eigen::Vector3d step(-0.2, 0.2, 0.2);  // the first step improves, the others do not
+  for (int budget = 1; budget <= 3; ++budget) {
+    SCOPED_TRACE(budget);
+    NelderMeadOptions o;
+    o.max_evaluations = budget;
+    const auto r = MinimiseNelderMead(f, x0, step, o);
+    EXPECT_EQ(r.evaluations, budget);
+    EXPECT_FALSE(r.converged);
+    EXPECT_DOUBLE_EQ(r.f, f(r.x));
+    EXPECT_LE(r.f, f(x0));
+  }
+  NelderMeadOptions one;
+  one.max_evaluations = 1;
+  const auto r1 = MinimiseNelderMead(f, x0, step, one);
+  EXPECT_DOUBLE_EQ(r1.f, 1.75);
+  EXPECT_EQ(r1.x, Eigen::VectorXd(x0));
+  NelderMeadOptions two;
+  two.max_evaluations = 2;
+  const auto r2 = MinimiseNelderMead(f, x0, step, two);
+  EXPECT_DOUBLE_EQ(r2.f, 1.0 + 0.09 + 0.25 + 0.25);  // x0 - 0.2 e_0
+}
+
+// Whatever the budget, the reported value is the function's value at the reported point.
+TEST(NelderMead, ReportedValueIsTheValueAtTheReportedPointForEveryBudget) {
+  auto f = [](const Eigen::VectorXd& x) { return std::pow(x(0) - 0.3, 2) + 4 * std::pow(x(1) + 0.1, 2) + 0.5; };
+  for (int budget = 1; budget <= 40; ++budget) {
+    SCOPED_TRACE(budget);
+    NelderMeadOptions o;
+    o.max_evaluations = budget;
+    const auto r = MinimiseNelderMead(f, Eigen::Vector2d(1, 1), Eigen::Vector2d(0.25, 0.25), o);
+    EXPECT_LE(r.evaluations, budget);
+    EXPECT_DOUBLE_EQ(r.f, f(r.x));
+    EXPECT_LE(r.f, f(Eigen::Vector2d(1, 1)));
+  }
+}
+
 TEST(NelderMead, FlatFunctionStops) {
   auto f = [](const Eigen::VectorXd&) { return 1.0; };
   const auto r = MinimiseNelderMead(f, Eigen::Vector2d(0, 0), Eigen::Vector2d(1, 1));
