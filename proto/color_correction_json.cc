@@ -35,10 +35,8 @@ ColorCorrectionFile ColorCorrectionFromJson(const Json& j, const std::string& wh
     for (int k = 0; k < 4; ++k) c.srgb_from_camera(row, k) = AsNumber(m[row][k], rp + "[" + std::to_string(k) + "]");
   }
   if (r.Has("photo_encoding")) {
-    const std::string e = r.String("photo_encoding");
-    if (e == "linear") c.photo_encoding = PhotoEncoding::kLinear;
-    else if (e == "srgb") c.photo_encoding = PhotoEncoding::kSrgb;
-    else GLINT_THROW_INPUT(r.Path("photo_encoding") << ": unknown encoding '" << e << "' (linear or srgb)");
+    c.photo_encoding = ParseEnum(kPhotoEncodingNames, r.String("photo_encoding"), r.Path("photo_encoding"),
+                                 {PhotoEncoding::kLinear, PhotoEncoding::kSrgb});
   }
   f.chart = r.String("chart", "");
   if (r.Has("residual")) {
@@ -81,7 +79,7 @@ Json ColorCorrectionToJson(const ColorCorrectionFile& f) {
   }
   j["srgb_from_camera"] = m;
   if (c.photo_encoding && *c.photo_encoding != PhotoEncoding::kAuto)
-    j["photo_encoding"] = *c.photo_encoding == PhotoEncoding::kSrgb ? "srgb" : "linear";
+    j["photo_encoding"] = PhotoEncodingName(*c.photo_encoding);
   if (!f.chart.empty()) j["chart"] = f.chart;
   if (f.residual) {
     Json r;

@@ -11,6 +11,7 @@
 #include "core/fit/sampler.h"
 #include "core/fit/samples.h"
 #include "core/fit/vertex_model.h"
+#include "core/util/enum_names.h"
 
 namespace glint {
 
@@ -20,6 +21,10 @@ enum class Backend {
   kAuto,     // the fastest available: GL on a hardware GPU, else cpu-simd (saying which and why)
   kCpuSimd,  // the vectorised float CPU path (core/fit/simd_fitter.h), always available
 };
+inline constexpr EnumName<Backend> kBackendNames[] = {
+    {Backend::kCpu, "cpu"}, {Backend::kCpuSimd, "cpu-simd"}, {Backend::kGl, "gl"}, {Backend::kAuto, "auto"}};
+inline const char* BackendName(Backend b) { return NameOf(kBackendNames, b); }
+inline std::optional<Backend> ParseBackend(std::string_view s) { return ValueOf(kBackendNames, s); }
 
 // What the linearised update does with a full (specular) vertex whose step would move
 // it past LinearisedUpdateOptions' bounds.

@@ -5,6 +5,7 @@
 
 #include "core/fit/samples.h"
 #include "core/model/phong.h"
+#include "core/util/enum_names.h"
 
 namespace glint {
 
@@ -12,12 +13,19 @@ enum class FitMethod {
   kSeed,    // the seed system's step-by-step method, kept as it was
   kRobust,  // joint damped Gauss-Newton (Levenberg-Marquardt) with a robust loss: the default
 };
+inline constexpr EnumName<FitMethod> kFitMethodNames[] = {{FitMethod::kSeed, "seed"}, {FitMethod::kRobust, "robust"}};
+inline const char* FitMethodName(FitMethod m) { return NameOf(kFitMethodNames, m); }
+inline std::optional<FitMethod> ParseFitMethod(std::string_view s) { return ValueOf(kFitMethodNames, s); }
 
 enum class RobustLoss {
   kNone,    // plain least squares
   kHuber,   // quadratic near zero, linear beyond loss_scale
   kCauchy,  // log(1 + (r/s)^2): strong outlier rejection (default)
 };
+inline constexpr EnumName<RobustLoss> kRobustLossNames[] = {
+    {RobustLoss::kCauchy, "cauchy"}, {RobustLoss::kHuber, "huber"}, {RobustLoss::kNone, "none"}};
+inline const char* RobustLossName(RobustLoss l) { return NameOf(kRobustLossNames, l); }
+inline std::optional<RobustLoss> ParseRobustLoss(std::string_view s) { return ValueOf(kRobustLossNames, s); }
 
 // Per-vertex coverage class, stored as a uchar in the result PLY.
 enum class Coverage : uint8_t {

@@ -4,6 +4,8 @@
 #include <optional>
 #include <string>
 
+#include "core/util/enum_names.h"
+
 namespace glint {
 
 enum class PhotoEncoding {
@@ -11,6 +13,10 @@ enum class PhotoEncoding {
   kLinear,  // code values are proportional to radiance
   kSrgb,    // code values carry the sRGB transfer curve
 };
+inline constexpr EnumName<PhotoEncoding> kPhotoEncodingNames[] = {
+    {PhotoEncoding::kAuto, "auto"}, {PhotoEncoding::kLinear, "linear"}, {PhotoEncoding::kSrgb, "srgb"}};
+inline const char* PhotoEncodingName(PhotoEncoding e) { return NameOf(kPhotoEncodingNames, e); }
+inline std::optional<PhotoEncoding> ParsePhotoEncoding(std::string_view s) { return ValueOf(kPhotoEncodingNames, s); }
 
 struct PhotoOptions {
   PhotoEncoding encoding = PhotoEncoding::kAuto;

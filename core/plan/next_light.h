@@ -13,6 +13,7 @@
 #include "core/fit/samples.h"
 #include "core/fit/vertex_model.h"
 #include "core/mesh/mesh.h"
+#include "core/util/enum_names.h"
 
 namespace glint {
 
@@ -42,6 +43,10 @@ enum class PlannerMethod {
   kSeedBins,     // the seed's method: per-vertex wanted directions, binned on the hemisphere
   kUncertainty,  // expected reduction of area-weighted parameter uncertainty, with cast shadows
 };
+inline constexpr EnumName<PlannerMethod> kPlannerMethodNames[] = {
+    {PlannerMethod::kUncertainty, "uncertainty"}, {PlannerMethod::kSeedBins, "seed-bins"}};
+inline const char* PlannerMethodName(PlannerMethod m) { return NameOf(kPlannerMethodNames, m); }
+inline std::optional<PlannerMethod> ParsePlannerMethod(std::string_view s) { return ValueOf(kPlannerMethodNames, s); }
 
 // How the uncertainty planner evaluates its candidates. Both compute the same gains
 // (within rounding; tests/core/plan/next_light_test.cc holds them equal).

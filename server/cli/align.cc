@@ -36,11 +36,9 @@ MiFeature ParseFeature(const std::string& s) {
   GLINT_THROW_INPUT("--feature must be normals, occlusion or combined (got '" << s << "')");
 }
 
+// The renderers: the fit backends less cpu-simd, which renders nothing.
 Backend ParseRenderBackend(const std::string& s) {
-  if (s == "cpu") return Backend::kCpu;
-  if (s == "gl") return Backend::kGl;
-  if (s == "auto") return Backend::kAuto;
-  GLINT_THROW_INPUT("--renderer must be cpu, gl or auto (got '" << s << "')");
+  return ParseEnum(kBackendNames, s, "--renderer", {Backend::kCpu, Backend::kGl, Backend::kAuto});
 }
 
 FocalSearch ParseFocalSearch(const std::string& s) {
@@ -57,13 +55,6 @@ const char* FocalSearchName(FocalSearch f) {
     case FocalSearch::kDollyLine: return "line";
   }
   return "?";
-}
-
-PhotoEncoding ParsePhotoEncoding(const std::string& s) {
-  if (s == "auto") return PhotoEncoding::kAuto;
-  if (s == "linear") return PhotoEncoding::kLinear;
-  if (s == "srgb") return PhotoEncoding::kSrgb;
-  GLINT_THROW_INPUT("--encoding must be auto, linear or srgb (got '" << s << "')");
 }
 
 // The renderer the flags ask for; AO is computed only when the feature uses it.
@@ -113,7 +104,7 @@ int RunAlign(const std::vector<std::string>& argv, std::ostream& out, std::ostre
   err << "mesh: " << args.Get("mesh") << ": " << mesh.NumVertices() << " vertices, " << mesh.NumFaces() << " faces\n";
   for (const auto& m : report.Messages()) err << "mesh: " << m << "\n";
   PhotoOptions po;
-  po.encoding = ParsePhotoEncoding(args.Get("encoding", "auto"));
+  po.encoding = ParseEnum(kPhotoEncodingNames, args.Get("encoding", "auto"), "--encoding");
   const Photo photo = LoadPhoto(args.Get("photo"), po);
   const std::vector<ClickedPair> pairs = proto::ReadPairsFile(args.Get("pairs"));
   std::optional<Camera> initial;

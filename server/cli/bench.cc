@@ -113,10 +113,10 @@ int RunBench(const std::vector<std::string>& argv, std::ostream& out, std::ostre
     std::stringstream ss(args.Get("backends", "cpu,cpu-simd,gl"));
     std::string b;
     while (std::getline(ss, b, ',')) {
-      if (b == "cpu") want_cpu = true;
-      else if (b == "cpu-simd") want_simd = true;
-      else if (b == "gl") want_gl = true;
-      else GLINT_THROW_INPUT("--backends: expected a list of cpu, cpu-simd, gl (got '" << b << "')");
+      const Backend k = ParseEnum(kBackendNames, b, "--backends (a list)", {Backend::kCpu, Backend::kCpuSimd, Backend::kGl});
+      want_cpu |= k == Backend::kCpu;
+      want_simd |= k == Backend::kCpuSimd;
+      want_gl |= k == Backend::kGl;
     }
   }
   // cpu-simd variants: kernels (default: the one `auto` picks) x cycle kinds (default:

@@ -70,14 +70,8 @@ int RunBenchLatency(const std::vector<std::string>& argv, std::ostream& out, std
   std::vector<SimulatedPhoto> shots;
   for (int i = 0; i < photos; ++i) shots.push_back(big.Render(dirs[i], i));
   std::string note;
-  const std::string backend_name = args.Get("backend", "cpu");
-  GLINT_CHECK_INPUT(backend_name == "cpu" || backend_name == "cpu-simd" || backend_name == "gl" || backend_name == "auto",
-                    "--backend must be cpu, cpu-simd, gl or auto (got '" << backend_name << "')");
   std::unique_ptr<FitBackend> backend = gpu::CreateBackend(
-      args.Get("backend", "cpu") == "gl"         ? Backend::kGl
-      : args.Get("backend", "cpu") == "auto"     ? Backend::kAuto
-      : args.Get("backend", "cpu") == "cpu-simd" ? Backend::kCpuSimd
-                                                 : Backend::kCpu,
+      ParseEnum(kBackendNames, args.Get("backend", "cpu"), "--backend"),
       &note);
   FitterOptions fo;
   fo.incremental_steps = args.GetInt("steps", fo.incremental_steps);

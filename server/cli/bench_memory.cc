@@ -69,9 +69,9 @@ int RunBenchMemory(const std::vector<std::string>& argv, std::ostream& out, std:
     std::stringstream ss(args.Get("backends", "cpu-simd"));
     std::string b;
     while (std::getline(ss, b, ',')) {
-      if (b == "cpu-simd") want_simd = true;
-      else if (b == "gl") want_gl = true;
-      else GLINT_THROW_INPUT("--backends: expected a list of cpu-simd, gl (got '" << b << "')");
+      const Backend k = ParseEnum(kBackendNames, b, "--backends (a list)", {Backend::kCpuSimd, Backend::kGl});
+      want_simd |= k == Backend::kCpuSimd;
+      want_gl |= k == Backend::kGl;
     }
   }
   // The spilled store needs its share of the samples on disk.

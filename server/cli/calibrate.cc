@@ -100,13 +100,6 @@ std::vector<std::string> PhotoList(const Args& args) {
   return out;
 }
 
-PhotoEncoding Encoding(const std::string& s) {
-  if (s == "auto") return PhotoEncoding::kAuto;
-  if (s == "linear") return PhotoEncoding::kLinear;
-  if (s == "srgb") return PhotoEncoding::kSrgb;
-  GLINT_THROW_INPUT("--encoding must be auto, linear or srgb (got '" << s << "')");
-}
-
 }  // namespace
 
 int RunCalibrateLights(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
@@ -138,7 +131,7 @@ int RunCalibrateLights(const std::vector<std::string>& argv, std::ostream& out, 
   if (!camera && options.view == ViewRayModel::kPerspective)
     err << "calibrate-lights: no --camera, so the orthographic view-ray approximation is used\n";
   PhotoOptions photo_options;
-  photo_options.encoding = Encoding(args.Get("encoding", "auto"));
+  photo_options.encoding = ParseEnum(kPhotoEncodingNames, args.Get("encoding", "auto"), "--encoding");
   std::vector<Photo> photos;
   for (const auto& n : names) photos.push_back(LoadPhoto(n, photo_options));
   std::string failure;
@@ -201,7 +194,7 @@ int RunCalibrateColor(const std::vector<std::string>& argv, std::ostream& out, s
     chart_options.corners_px = c;
   }
   PhotoOptions photo_options;
-  photo_options.encoding = Encoding(args.Get("encoding", "auto"));
+  photo_options.encoding = ParseEnum(kPhotoEncodingNames, args.Get("encoding", "auto"), "--encoding");
   const Photo photo = LoadPhoto(chart_path, photo_options);
   const cv::Mat image = cv::imread(chart_path, cv::IMREAD_UNCHANGED);
   GLINT_CHECK_INPUT(!image.empty(), chart_path << ": cannot decode the photo");

@@ -24,8 +24,4 @@ struct CaptureFiles {
 CaptureFiles LoadCaptureFiles(const std::string& mesh_path, const std::string& camera_path,
                               const std::string& lights_path, std::ostream& err);
 
-// --encoding auto|linear|srgb and --backend cpu|cpu-simd|gl|auto (InputError otherwise).
-PhotoEncoding ParseEncoding(const std::string& s);
-Backend ParseBackend(const std::string& s);
-
 }  // namespace glint::cli

@@ -41,21 +41,6 @@ namespace fs = std::filesystem;
 
 const char* DemoSceneJson() { return proto::DemoSceneJson(); }
 
-PhotoEncoding ParseEncoding(const std::string& s) {
-  if (s == "auto") return PhotoEncoding::kAuto;
-  if (s == "linear") return PhotoEncoding::kLinear;
-  if (s == "srgb") return PhotoEncoding::kSrgb;
-  GLINT_THROW_INPUT("--encoding must be auto, linear or srgb (got '" << s << "')");
-}
-
-Backend ParseBackend(const std::string& s) {
-  if (s == "cpu") return Backend::kCpu;
-  if (s == "gl") return Backend::kGl;
-  if (s == "auto") return Backend::kAuto;
-  if (s == "cpu-simd") return Backend::kCpuSimd;
-  GLINT_THROW_INPUT("--backend must be cpu, cpu-simd, gl or auto (got '" << s << "')");
-}
-
 CaptureFiles LoadCaptureFiles(const std::string& mesh_path, const std::string& camera_path,
                               const std::string& lights_path, std::ostream& err) {
   CaptureFiles c;
@@ -71,25 +56,12 @@ CaptureFiles LoadCaptureFiles(const std::string& mesh_path, const std::string& c
 
 namespace {
 
-FitMethod ParseMethod(const std::string& s) {
-  if (s == "robust") return FitMethod::kRobust;
-  if (s == "seed") return FitMethod::kSeed;
-  GLINT_THROW_INPUT("--method must be seed or robust (got '" << s << "')");
-}
-
 // --model shared|per-vertex (default shared, as glintd).
 ReflectanceModel ParseModelFlag(const Args& args) {
   const std::string s = args.Get("model", "shared");
   const auto m = ParseReflectanceModel(s);
   GLINT_CHECK_INPUT(m, "--model must be shared or per-vertex (got '" << s << "')");
   return *m;
-}
-
-RobustLoss ParseLoss(const std::string& s) {
-  if (s == "cauchy") return RobustLoss::kCauchy;
-  if (s == "huber") return RobustLoss::kHuber;
-  if (s == "none") return RobustLoss::kNone;
-  GLINT_THROW_INPUT("--loss must be cauchy, huber or none (got '" << s << "')");
 }
 
 Eigen::Vector3d ParseVec3(const std::string& s, const std::string& what) {
@@ -245,10 +217,7 @@ int RunSuggest(const std::vector<std::string>& argv, std::ostream& out, std::ost
              "coverage-map", "uncertainty-map", "view", "encoding", "model"},
             {});
   PlannerOptions po;
-  const std::string planner = args.Get("planner", "uncertainty");
-  if (planner == "uncertainty") po.method = PlannerMethod::kUncertainty;
-  else if (planner == "seed-bins") po.method = PlannerMethod::kSeedBins;
-  else GLINT_THROW_INPUT("--planner must be uncertainty or seed-bins (got '" << planner << "')");
+  po.method = ParseEnum(kPlannerMethodNames, args.Get("planner", "uncertainty"), "--planner");
   po.top_k = args.GetInt("k", 3);
   po.limits = ParseRigLimits(args);
   po.Check();
@@ -256,7 +225,7 @@ int RunSuggest(const std::vector<std::string>& argv, std::ostream& out, std::ost
   options.model = ParseModelFlag(args);
   po.shared_materials = options.model == ReflectanceModel::kShared;
   PhotoOptions photo_options;
-  photo_options.encoding = ParseEncoding(args.Get("encoding", "auto"));
+  photo_options.encoding = ParseEnum(kPhotoEncodingNames, args.Get("encoding", "auto"), "--encoding");
   const FitRun run = FitFromFiles(args.Get("mesh"), args.Get("camera"), args.Get("lights"), options, photo_options,
                                   true, false, err);
   const Fitter& f = *run.fitter;
@@ -437,13 +406,13 @@ int RunFit(const std::vector<std::string>& argv, std::ostream& out, std::ostream
             {"incremental", "skip-bad-photos", "no-shadows"});
   FitterOptions options;
   options.model = ParseModelFlag(args);
-  options.fit.method = ParseMethod(args.Get("method", "robust"));
+  options.fit.method = ParseEnum(kFitMethodNames, args.Get("method", "robust"), "--method");
   options.fit.max_cycles = args.GetInt("cycles", options.fit.max_cycles);
-  options.fit.loss = ParseLoss(args.Get("loss", "cauchy"));
+  options.fit.loss = ParseEnum(kRobustLossNames, args.Get("loss", "cauchy"), "--loss");
   options.fit.loss_scale = args.GetDouble("loss-scale", options.fit.loss_scale);
   options.sampler.cast_shadows = !args.Has("no-shadows");
   PhotoOptions photo_options;
-  photo_options.encoding = ParseEncoding(args.Get("encoding", "auto"));
+  photo_options.encoding = ParseEnum(kPhotoEncodingNames, args.Get("encoding", "auto"), "--encoding");
   std::optional<proto::ColorCorrectionFile> color;
   if (args.Has("color")) {
     color = proto::ReadColorCorrectionFile(args.Get("color"));
@@ -453,7 +422,7 @@ int RunFit(const std::vector<std::string>& argv, std::ostream& out, std::ostream
   Stopwatch sw;
   const FitRun run = FitFromFiles(args.Get("mesh"), args.Get("camera"), args.Get("lights"), options, photo_options,
                                   args.Has("incremental"), args.Has("skip-bad-photos"), err,
-                                  ParseBackend(args.Get("backend", "cpu")), color ? &color->correction : nullptr);
+                                  ParseEnum(kBackendNames, args.Get("backend", "cpu"), "--backend"), color ? &color->correction : nullptr);
   const std::string out_path = args.Get("out");
   WriteModelPly(out_path, run.mesh(), run.model());
   if (args.Has("json"))
@@ -518,7 +487,7 @@ int RunDemo(const std::vector<std::string>& argv, std::ostream& out, std::ostrea
     Stopwatch fsw;
     const FitRun run = FitFromFiles((fs::path(dir) / "mesh.ply").string(), camera_path,
                                     (fs::path(dir) / "lights.lp").string(), options, PhotoOptions{}, false, false, err);
-    const char* name = method == FitMethod::kRobust ? "robust" : "seed";
+    const char* name = FitMethodName(method);
     const std::string fit_path = (fs::path(dir) / (std::string("fit_") + name + ".ply")).string();
     WriteModelPly(fit_path, run.mesh(), run.model());
     const ModelFile truth = ReadModelPly((fs::path(dir) / "truth.ply").string());

@@ -61,10 +61,10 @@ int RunEvaluateMesh(const std::vector<std::string>& argv, std::ostream& out, std
       options.curve.push_back(ParseIndex(n, "--curve: expected photo counts n1,n2,..."));
   GLINT_CHECK_INPUT(!args.Has("plot") || !options.curve.empty(), "--plot goes with --curve");
   options.fitter.sampler.cast_shadows = !args.Has("no-shadows");
-  options.backend = ParseBackend(args.Get("backend", "cpu"));
+  options.backend = ParseEnum(kBackendNames, args.Get("backend", "cpu"), "--backend");
   options.Check();
   PhotoOptions photo_options;
-  photo_options.encoding = ParseEncoding(args.Get("encoding", "auto"));
+  photo_options.encoding = ParseEnum(kPhotoEncodingNames, args.Get("encoding", "auto"), "--encoding");
 
   const std::string mesh_path = args.Get("mesh"), camera_path = args.Get("camera"), lights_path = args.Get("lights");
   const CaptureFiles files = LoadCaptureFiles(mesh_path, camera_path, lights_path, err);

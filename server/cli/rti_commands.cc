@@ -56,11 +56,7 @@ RtiSetup LoadSetup(const Args& args, std::ostream& err) {
                                             : ReadLpFile(lights_path);
   RtiStackOptions so;
   so.block = args.GetInt("block", 1);
-  const std::string enc = args.Get("encoding", "auto");
-  if (enc == "auto") so.photo.encoding = PhotoEncoding::kAuto;
-  else if (enc == "linear") so.photo.encoding = PhotoEncoding::kLinear;
-  else if (enc == "srgb") so.photo.encoding = PhotoEncoding::kSrgb;
-  else GLINT_THROW_INPUT("--encoding must be auto, linear or srgb (got '" << enc << "')");
+  so.photo.encoding = ParseEnum(kPhotoEncodingNames, args.Get("encoding", "auto"), "--encoding");
   so.Check();
   std::optional<cv::Mat> mask;
   if (args.Has("mask")) {
@@ -82,15 +78,8 @@ RtiSetup LoadSetup(const Args& args, std::ostream& err) {
   s.grid = MakeImageGrid(cell_mask);
 
   FitterOptions& fo = s.options.fitter;
-  const std::string method = args.Get("method", "robust");
-  if (method == "robust") fo.fit.method = FitMethod::kRobust;
-  else if (method == "seed") fo.fit.method = FitMethod::kSeed;
-  else GLINT_THROW_INPUT("--method must be seed or robust (got '" << method << "')");
-  const std::string loss = args.Get("loss", "cauchy");
-  if (loss == "cauchy") fo.fit.loss = RobustLoss::kCauchy;
-  else if (loss == "huber") fo.fit.loss = RobustLoss::kHuber;
-  else if (loss == "none") fo.fit.loss = RobustLoss::kNone;
-  else GLINT_THROW_INPUT("--loss must be cauchy, huber or none (got '" << loss << "')");
+  fo.fit.method = ParseEnum(kFitMethodNames, args.Get("method", "robust"), "--method");
+  fo.fit.loss = ParseEnum(kRobustLossNames, args.Get("loss", "cauchy"), "--loss");
   fo.fit.max_cycles = args.GetInt("cycles", fo.fit.max_cycles);
   fo.fit.loss_scale = args.GetDouble("loss-scale", fo.fit.loss_scale);
   s.options.Check();

@@ -80,16 +80,12 @@ uint64_t Megabytes(double mb, const std::string& what) {
 }
 
 PlannerMethod ParsePlanner(const std::string& s, const std::string& what) {
-  if (s == "uncertainty") return PlannerMethod::kUncertainty;
-  if (s == "seed-bins") return PlannerMethod::kSeedBins;
-  GLINT_THROW_INPUT(what << ": must be uncertainty or seed-bins (got \"" << s << "\")");
+  return ParseEnum(kPlannerMethodNames, s, what);
 }
 
+// The daemon fits and renders with cpu, gl or auto.
 Backend ParseBackend(const std::string& s, const std::string& what) {
-  if (s == "cpu") return Backend::kCpu;
-  if (s == "gl") return Backend::kGl;
-  if (s == "auto") return Backend::kAuto;
-  GLINT_THROW_INPUT(what << ": must be cpu, gl or auto (got \"" << s << "\")");
+  return ParseEnum(kBackendNames, s, what, {Backend::kCpu, Backend::kGl, Backend::kAuto});
 }
 
 CameraDriver Driver(const std::string& s, const std::string& what) {
