@@ -3,6 +3,8 @@
 #include <Eigen/Cholesky>
 #include <cmath>
 
+#include "core/model/phong_jacobian.h"
+
 namespace glint {
 namespace {
 
@@ -95,21 +97,16 @@ void NormalEquations(const std::vector<VertexSample>& samples, const RobustTheta
   const double alpha = std::exp(t[4]);
   for (const auto& s : samples) {
     if (!IsUsable(s)) continue;
-    const double nl = s.n_dot_l > 0 ? s.n_dot_l : 0.0;
-    const double lobe = nl > 0 ? SpecularLobe(s.r_dot_e, alpha) : 0.0;
-    const double log_re = (lobe > 0 && s.r_dot_e < 1) ? std::log(s.r_dot_e) : 0.0;
+    const PhongSampleLobe<double> lobe = PhongLobeOfSample(s.n_dot_l, s.r_dot_e, alpha);
     for (int c = 0; c < 3; ++c) {
-      const double sc = s.light[c];
-      const double m = sc * (t[c] * nl + t[3] * lobe);
-      const double r = s.rgb[c] - m;
+      const PhongJacobian<double> j = PhongChannelJacobian(lobe, t[c], t[3], s.light[c]);
+      const double r = s.rgb[c] - j.value;
       const double w = LossWeight(o.loss, r, o.loss_scale);
       *cost += LossValue(o.loss, r, o.loss_scale);
       *wsse += w * r * r;
       ++*num_residuals;
       // Jacobian row: d m / d (a_c, ks, ln alpha).
-      const double ja = sc * nl;
-      const double jk = sc * lobe;
-      const double jt = sc * t[3] * lobe * log_re * alpha;
+      const double ja = j.d_albedo, jk = j.d_ks, jt = j.d_log_alpha;
       (*h)(c, c) += w * ja * ja;
       (*h)(c, 3) += w * ja * jk;
       (*h)(c, 4) += w * ja * jt;

@@ -3,6 +3,8 @@
 #include <Eigen/Dense>
 #include <cmath>
 
+#include "core/model/phong_jacobian.h"
+
 namespace glint {
 namespace {
 
@@ -93,14 +95,13 @@ VertexModel FitVertexSeed(const std::vector<VertexSample>& samples, const FitOpt
     double d1 = 0, d2 = 0;
     for (const auto& s : samples) {
       if (!IsUsable(s) || !(s.n_dot_l > 0)) continue;
-      const double lobe = SpecularLobe(s.r_dot_e, st.alpha);
-      if (!(lobe > 0) || s.r_dot_e >= 1) continue;
-      const double lr = std::log(s.r_dot_e);
+      const PhongSampleLobe<double> lobe = PhongLobeOfSample(s.n_dot_l, s.r_dot_e, st.alpha);
+      if (!(lobe.lobe > 0) || s.r_dot_e >= 1) continue;
       for (int c = 0; c < 3; ++c) {
-        const double m_c = s.light[c] * (st.kd * st.c[c] * s.n_dot_l + st.ks * lobe);
-        const double r = s.rgb[c] - m_c;
-        const double dm = s.light[c] * st.ks * lobe * lr;       // dm/dalpha
-        const double d2m = dm * lr;                              // d2m/dalpha2
+        const PhongJacobian<double> j = PhongChannelJacobian(lobe, st.kd * st.c[c], st.ks, s.light[c]);
+        const double r = s.rgb[c] - j.value;
+        const double dm = j.d_alpha;                  // dm/dalpha
+        const double d2m = dm * lobe.log_r_dot_e;     // d2m/dalpha2
         d1 += -2.0 * r * dm;
         d2 += 2.0 * (dm * dm - r * d2m);
       }

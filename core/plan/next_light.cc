@@ -10,6 +10,7 @@
 #include <mutex>
 
 #include "core/model/phong.h"
+#include "core/model/phong_jacobian.h"
 #include "core/plan/coverage.h"
 #include "core/render/shadow_map.h"
 #include "core/util/error.h"
@@ -76,13 +77,13 @@ PlanParams MakePlanParams(const VertexModel& m, const FitOptions& fo, const Plan
 // grazing vertices it can never cover).
 void AddSampleInfo(const PlanParams& p, double nl, double re, const Eigen::Vector3d& light, double inv_var,
                    double cos_cone, Mat5* h) {
-  const double lobe = re > cos_cone ? SpecularLobe(re, p.alpha) : 0.0;
-  const double log_re = (lobe > 0 && re < 1) ? std::log(re) : 0.0;
+  const PhongSampleLobe<double> lobe = PhongLobeOfSample(nl, re, p.alpha, cos_cone);
   for (int c = 0; c < 3; ++c) {
+    const PhongJacobian<double> d = PhongChannelJacobian(lobe, 0.0, p.ks, light[c]);
     Vec5 j = Vec5::Zero();
-    j[c] = light[c] * nl;
-    j[3] = light[c] * lobe;
-    j[4] = light[c] * p.ks * lobe * log_re * p.alpha;
+    j[c] = d.d_albedo;
+    j[3] = d.d_ks;
+    j[4] = d.d_log_alpha;
     *h += inv_var * j * j.transpose();
   }
 }
@@ -121,10 +122,10 @@ struct Info5 {
 // AddSampleInfo on Info5 (the same Jacobian).
 inline void AddSampleInfo5(const PlanParams& p, double nl, double re, const Eigen::Vector3d& light, double inv_var,
                            double cos_cone, Info5* h) {
-  const double lobe = re > cos_cone ? SpecularLobe(re, p.alpha) : 0.0;
-  const double log_re = (lobe > 0 && re < 1) ? std::log(re) : 0.0;
+  const PhongSampleLobe<double> lobe = PhongLobeOfSample(nl, re, p.alpha, cos_cone);
   for (int c = 0; c < 3; ++c) {
-    const double j0 = light[c] * nl, j3 = light[c] * lobe, j4 = light[c] * p.ks * lobe * log_re * p.alpha;
+    const PhongJacobian<double> d = PhongChannelJacobian(lobe, 0.0, p.ks, light[c]);
+    const double j0 = d.d_albedo, j3 = d.d_ks, j4 = d.d_log_alpha;
     const double x0 = inv_var * j0, x3 = inv_var * j3, x4 = inv_var * j4;
     h->d[c] += x0 * j0;
     h->b[c][0] += x0 * j3;
