@@ -1,8 +1,8 @@
 #pragma once
-// Where to put the lamp next. Directions are in the RTI frame (x right, y up, z
-// towards the camera, from the object to the light). Azimuth is measured in the
-// image plane from the image's right (0) through up (90), counter-clockwise as the
-// camera sees it; elevation from the image plane (0) to the camera's axis (90).
+// Where to put the lamp next: two planners behind one call. Directions are in the RTI
+// frame (core/plan/rig.h, with the rig's limits). The files: next_light.cc (the
+// options, the cache, SuggestLights), uncertainty_planner.cc, seed_bins.cc and
+// reference_evaluation.cc (PlannerEvaluation::kReference).
 #include <Eigen/Core>
 #include <memory>
 #include <string>
@@ -13,31 +13,10 @@
 #include "core/fit/samples.h"
 #include "core/fit/vertex_model.h"
 #include "core/mesh/mesh.h"
+#include "core/plan/rig.h"
 #include "core/util/enum_names.h"
 
 namespace glint {
-
-struct AzEl {
-  double azimuth_deg = 0;
-  double elevation_deg = 0;
-};
-AzEl AzElFromRti(const Eigen::Vector3d& dir_rti);
-Eigen::Vector3d RtiFromAzEl(double azimuth_deg, double elevation_deg);
-
-// A cone of directions the rig cannot use (the camera itself, a stand, a wall).
-struct BlockedCone {
-  Eigen::Vector3d dir_rti = Eigen::Vector3d::UnitZ();  // cone axis, unit
-  double half_angle_deg = 5.0;
-};
-
-struct RigLimits {
-  double min_elevation_deg = 10.0;      // lamp no lower than this above the image plane
-  double max_elevation_deg = 90.0;      // and no higher
-  std::vector<BlockedCone> blocked;     // directions the camera or stand would block
-  std::vector<Eigen::Vector3d> reachable;  // fixed dome: only these directions (empty: any)
-  bool Allows(const Eigen::Vector3d& dir_rti) const;  // elevation range and not blocked
-  void Check() const;
-};
 
 enum class PlannerMethod {
   kSeedBins,     // the seed's method: per-vertex wanted directions, binned on the hemisphere
@@ -55,7 +34,8 @@ enum class PlannerEvaluation {
                  // each vertex's information and its gain per candidate are kept, and only the
                  // vertices whose plan parameters or samples changed are evaluated again
   kReference,    // the direct evaluation: every vertex's information rebuilt and a 5x5 LDLT solve
-                 // per candidate and vertex, every call (the check of kIncremental; bench-latency's old path)
+                 // per candidate and vertex, every call (the check of kIncremental; bench-latency's old path;
+                 // core/plan/reference_evaluation.cc)
 };
 
 struct PlannerOptions {
@@ -129,7 +109,7 @@ class PlannerCache {
   };
   CallStats LastCall() const;
 
-  struct State;                   // defined in next_light.cc
+  struct State;                   // defined in core/plan/planner_internal.h
   std::unique_ptr<State> state;   // created on first use
 };
 

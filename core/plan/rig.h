@@ -1,0 +1,34 @@
+#pragma once
+// What the rig allows: directions in the RTI frame (x right, y up, z towards the
+// camera, from the object to the light), their azimuth and elevation, and the limits
+// of where a lamp can stand. Azimuth is measured in the image plane from the image's
+// right (0) through up (90), counter-clockwise as the camera sees it; elevation from
+// the image plane (0) to the camera's axis (90).
+#include <Eigen/Core>
+#include <vector>
+
+namespace glint {
+
+struct AzEl {
+  double azimuth_deg = 0;
+  double elevation_deg = 0;
+};
+AzEl AzElFromRti(const Eigen::Vector3d& dir_rti);
+Eigen::Vector3d RtiFromAzEl(double azimuth_deg, double elevation_deg);
+
+// A cone of directions the rig cannot use (the camera itself, a stand, a wall).
+struct BlockedCone {
+  Eigen::Vector3d dir_rti = Eigen::Vector3d::UnitZ();  // cone axis, unit
+  double half_angle_deg = 5.0;
+};
+
+struct RigLimits {
+  double min_elevation_deg = 10.0;      // lamp no lower than this above the image plane
+  double max_elevation_deg = 90.0;      // and no higher
+  std::vector<BlockedCone> blocked;     // directions the camera or stand would block
+  std::vector<Eigen::Vector3d> reachable;  // fixed dome: only these directions (empty: any)
+  bool Allows(const Eigen::Vector3d& dir_rti) const;  // elevation range and not blocked
+  void Check() const;
+};
+
+}  // namespace glint
