@@ -70,7 +70,6 @@ std::vector<std::string> MeshReport::Messages() const {
   add(non_triangle_faces, "polygon faces triangulated");
   add(vertices_without_normal, "vertices without a usable normal (not fitted)");
   if (normals_computed) out.push_back("normals computed (area-weighted)");
-  if (!strict_reader.empty()) out.push_back(strict_reader);
   return out;
 }
 

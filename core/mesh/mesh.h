@@ -33,7 +33,6 @@ struct MeshReport {
   int non_triangle_faces = 0;        // polygons fan-triangulated
   bool normals_computed = false;     // true when the file had none (area-weighted)
   int vertices_without_normal = 0;   // marked invalid
-  std::string strict_reader;         // non-empty when Glint's own reader replaced OpenMesh's, and why
 
   std::vector<std::string> Messages() const;
 };

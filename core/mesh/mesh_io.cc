@@ -30,7 +30,21 @@ using OpenMesh::Vec3uc;
 using OpenMesh::Vec4f;
 using OpenMesh::Vec4uc;
 
-// An OpenMesh importer that keeps the file's vertex order and every face, even the
+// Appends a face read from a file: three or more corners as a fan of triangles from the
+// first corner (a polygon is counted in *polygons, when given); one or two corners as a
+// degenerate triangle for CleanMesh to count and remove, when keep_degenerate; none:
+// nothing. The one triangulation of every reader here.
+void AppendFace(const std::vector<int>& corners, Mesh* mesh, int* polygons, bool keep_degenerate = true) {
+  if (corners.empty()) return;
+  if (corners.size() < 3) {
+    if (keep_degenerate) mesh->faces.emplace_back(corners[0], corners.back(), corners.back());
+    return;
+  }
+  if (corners.size() > 3 && polygons) ++*polygons;
+  for (std::size_t k = 1; k + 1 < corners.size(); ++k) mesh->faces.emplace_back(corners[0], corners[k], corners[k + 1]);
+}
+
+// An OpenMesh importer (OFF and STL) that keeps the file's vertex order and every face, even the
 // non-manifold ones OpenMesh's own mesh kernels would drop (a reflectance fit needs
 // each face for visibility, not a manifold connectivity).
 class SoupImporter : public OpenMesh::IO::BaseImporter {
@@ -45,10 +59,9 @@ class SoupImporter : public OpenMesh::IO::BaseImporter {
   HalfedgeHandle add_edge(VertexHandle, VertexHandle) override { return HalfedgeHandle(); }
   FaceHandle add_face(const VHandles& idx) override {
     if (idx.size() < 3) return FaceHandle();
-    if (idx.size() > 3) ++*polygons_;
-    for (std::size_t k = 1; k + 1 < idx.size(); ++k) {
-      mesh_->faces.emplace_back(idx[0].idx(), idx[k].idx(), idx[k + 1].idx());
-    }
+    std::vector<int> corners(idx.size());
+    for (std::size_t k = 0; k < idx.size(); ++k) corners[k] = idx[k].idx();
+    AppendFace(corners, mesh_, polygons_);
     return FaceHandle(static_cast<int>(mesh_->faces.size()) - 1);
   }
   FaceHandle add_face(HalfedgeHandle) override { return FaceHandle(); }
@@ -114,9 +127,10 @@ class SoupImporter : public OpenMesh::IO::BaseImporter {
   std::size_t normals_set_ = 0;
 };
 
-// --- PLY `tristrips` -------------------------------------------------------
-// OpenMesh reads the vertices of such a file but ignores the strips element, so
-// this small reader walks the body to it and decodes the strips (-1 restarts).
+// --- PLY ------------------------------------------------------------------
+// Glint's own reader: the header checked before anything is reserved, ascii values
+// through strtod ("nan" and "inf" kept, marked invalid later), `face` lists and
+// `tristrips` (-1 restarts), every property by its declared type.
 
 struct PlyProperty {
   std::string type;        // scalar type, or the list's item type
@@ -336,8 +350,6 @@ void AppendStripTriangles(const std::vector<std::vector<int>>& strips, Mesh* mes
   }
 }
 
-// A PLY mesh through ReadPlyBody: OpenMesh's reader stops at a "nan" in a text
-// PLY and returns what it read so far.
 // Appends the body's vertex positions (and normals, when it has nx ny nz) to *mesh.
 void AppendPlyVertices(const PlyBody& body, const std::string& path, Mesh* mesh) {
   auto col = [&](const char* name) -> const std::vector<double>* {
@@ -357,21 +369,13 @@ void AppendPlyVertices(const PlyBody& body, const std::string& path, Mesh* mesh)
 void ReadPlyMesh(const std::string& path, Mesh* mesh, int* polygons) {
   const PlyBody body = ReadPlyBody(path);
   AppendPlyVertices(body, path, mesh);
-  for (const auto& f : body.faces) {
-    if (f.empty()) continue;
-    if (f.size() < 3) {
-      mesh->faces.emplace_back(f[0], f.back(), f.back());  // degenerate: counted by CleanMesh
-      continue;
-    }
-    if (f.size() > 3) ++*polygons;
-    for (std::size_t k = 1; k + 1 < f.size(); ++k) mesh->faces.emplace_back(f[0], f[k], f[k + 1]);
-  }
+  for (const auto& f : body.faces) AppendFace(f, mesh, polygons);
   AppendStripTriangles(body.strips, mesh);
 }
 
 // An OBJ mesh: `v`, `vn` and `f` lines (`f v`, `v/vt`, `v//vn`, `v/vt/vn`; 1-based,
-// negative counts back), the rest ignored. OpenMesh's reader skips a `v` line it
-// cannot parse ("nan" included), which would shift every later vertex index.
+// negative counts back), the rest ignored. A `v` line that is not three numbers is an
+// error naming the line (skipping it would shift every later vertex index).
 void ReadObjMesh(const std::string& path, Mesh* mesh, int* polygons) {
   std::ifstream in(path);
   GLINT_CHECK_INPUT(in, path << ": cannot open");
@@ -420,13 +424,7 @@ void ReadObjMesh(const std::string& path, Mesh* mesh, int* polygons) {
           corner_normals.emplace_back(vi.back(), ni);
         }
       }
-      if (vi.empty()) continue;
-      if (vi.size() < 3) {
-        mesh->faces.emplace_back(vi[0], vi.back(), vi.back());  // degenerate: counted by CleanMesh
-        continue;
-      }
-      if (vi.size() > 3) ++*polygons;
-      for (std::size_t k = 1; k + 1 < vi.size(); ++k) mesh->faces.emplace_back(vi[0], vi[k], vi[k + 1]);
+      AppendFace(vi, mesh, polygons);
     }
   }
   if (!corner_normals.empty()) {
@@ -449,102 +447,26 @@ Mesh ReadMesh(const std::string& path, MeshReport* report) {
   for (auto& c : ext) c = static_cast<char>(std::tolower(c));
   if (ext != ".ply" && ext != ".obj" && ext != ".off" && ext != ".stl")
     GLINT_THROW_INPUT(path << ": unsupported mesh format '" << ext << "' (use PLY or OBJ)");
-  // OpenMesh reads the file first. Its readers are lenient where a scan must not be:
-  // a text PLY stops at a "nan", an OBJ `v` line it cannot parse is skipped (shifting
-  // every later index), `tristrips` are ignored. When what it delivers does not match
-  // what the file declares, Glint's strict readers (same file, same layout) take over
-  // and the switch is reported.
+  // PLY and OBJ: Glint's strict readers (OpenMesh's are lenient where a scan must not
+  // be: a text PLY stops at a "nan", an OBJ `v` line it cannot parse is skipped,
+  // `tristrips` are ignored). OFF and STL: OpenMesh's.
   Mesh mesh;
   int polygons = 0;
-  PlyHeader ply_header;
   if (ext == ".ply") {
-    // Validated before OpenMesh sees the file: a malformed header or a count the file
-    // cannot hold makes OpenMesh loop or allocate without bound.
-    std::ifstream check(path, std::ios::binary);
-    GLINT_CHECK_INPUT(ParsePlyHeader(check, path, &ply_header), path << ": not a PLY file");
-  }
-  // A text PLY body holds only numbers: a letter ("nan", "inf") derails OpenMesh's
-  // parser (it stops, or loops on the failed stream), so such files go straight to
-  // the strict reader.
-  bool letters = false;
-  if (ext == ".ply" && ply_header.format == "ascii") {
-    std::ifstream body(path, std::ios::binary);
-    std::string line;
-    bool in_body = false;
-    while (!letters && std::getline(body, line)) {
-      if (!in_body) {
-        in_body = line.rfind("end_header", 0) == 0;
-        continue;
-      }
-      for (char ch : line)
-        if (std::isalpha(static_cast<unsigned char>(ch))) {
-          letters = true;
-          break;
-        }
-    }
-  }
-  // An OBJ face whose vertex reference does not start with an index ("f /1", "f 1 //2")
-  // trips an assertion in OpenMesh's OBJ reader (an abort, in Debian's build): such
-  // files go straight to the strict reader too, which names the line.
-  if (ext == ".obj") {
-    std::ifstream body(path, std::ios::binary);
-    std::string line;
-    while (!letters && std::getline(body, line)) {
-      if (line.size() < 2 || line[0] != 'f' || !std::isspace(static_cast<unsigned char>(line[1]))) continue;
-      std::istringstream refs(line.substr(1));
-      std::string ref;
-      int n = 0;
-      while (refs >> ref) {
-        ++n;
-        const std::size_t digit = ref[0] == '-' ? 1 : 0;
-        if (digit >= ref.size() || !std::isdigit(static_cast<unsigned char>(ref[digit]))) letters = true;
-      }
-      if (n < 3) letters = true;
-    }
-  }
-  {
+    ReadPlyMesh(path, &mesh, &polygons);
+  } else if (ext == ".obj") {
+    ReadObjMesh(path, &mesh, &polygons);
+  } else {
     SoupImporter importer(&mesh, &polygons);
     OpenMesh::IO::Options opt = OpenMesh::IO::Options::VertexNormal;
     bool ok = false;
-    if (!letters) {
-      try {
-        ok = OpenMesh::IO::IOManager().read(path, importer, opt);
-      } catch (const std::exception&) {
-        ok = false;
-      }
+    try {
+      ok = OpenMesh::IO::IOManager().read(path, importer, opt);
+    } catch (const std::exception&) {
+      ok = false;
     }
-    if (ok) {
-      const bool has_normals = opt.check(OpenMesh::IO::Options::VertexNormal) && importer.TakeNormals();
-      if (!has_normals) mesh.normals.clear();
-    }
-    bool strict = !ok || letters;
-    for (const auto& f : mesh.faces)
-      if ((f.array() < 0).any() || (f.array() >= mesh.NumVertices()).any()) strict = true;  // misread body
-    if (ext == ".ply") {
-      for (const auto& e : ply_header.elements) {
-        if (e.name == "vertex" && e.count != mesh.NumVertices()) strict = true;
-        if (e.name == "face" && e.count > 0 && mesh.faces.empty()) strict = true;
-        if (e.name == "tristrips" && e.count > 0) strict = true;
-      }
-    } else if (ext == ".obj") {
-      std::ifstream check(path);
-      std::string line;
-      long long v_lines = 0;
-      while (std::getline(check, line)) v_lines += line.rfind("v ", 0) == 0 || line.rfind("v\t", 0) == 0;
-      strict |= v_lines != mesh.NumVertices();
-    }
-    if (strict && (ext == ".ply" || ext == ".obj")) {
-      const bool tristrips_only = ok && ext == ".ply" && !mesh.positions.empty() && mesh.faces.empty();
-      mesh = Mesh();
-      polygons = 0;
-      if (ext == ".ply") ReadPlyMesh(path, &mesh, &polygons);
-      else ReadObjMesh(path, &mesh, &polygons);
-      r.strict_reader = tristrips_only ? "tristrips decoded by Glint's PLY reader"
-                                       : "OpenMesh's reader disagreed with the file's declared contents; read by "
-                                         "Glint's strict reader";
-    } else if (!ok) {
-      GLINT_THROW_INPUT(path << ": OpenMesh could not read the mesh (corrupt or unsupported file)");
-    }
+    if (!ok) GLINT_THROW_INPUT(path << ": OpenMesh could not read the mesh (corrupt or unsupported file)");
+    if (!(opt.check(OpenMesh::IO::Options::VertexNormal) && importer.TakeNormals())) mesh.normals.clear();
   }
   if (mesh.positions.empty()) GLINT_THROW_INPUT(path << ": mesh has no vertices");
   r.non_triangle_faces = polygons;
@@ -628,8 +550,7 @@ PlyContents ReadPlyProperties(const std::string& path, const std::vector<std::st
     auto it = body.vertex_columns.find(name);
     return it == body.vertex_columns.end() ? nullptr : &it->second;
   };
-  for (const auto& f : body.faces)
-    for (std::size_t k = 1; k + 1 < f.size(); ++k) out.mesh.faces.emplace_back(f[0], f[k], f[k + 1]);
+  for (const auto& f : body.faces) AppendFace(f, &out.mesh, nullptr, /*keep_degenerate=*/false);
   AppendStripTriangles(body.strips, &out.mesh);
   out.mesh.valid.assign(n, 1);
   for (const auto& name : float_names) {

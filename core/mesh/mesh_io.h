@@ -7,9 +7,10 @@
 
 namespace glint {
 
-// Reads PLY (ascii or binary, faces as `face` lists or `tristrips`) or OBJ through
-// OpenMesh, then cleans it (CleanMesh). Throws InputError naming the file when it
-// cannot be read or holds no vertex.
+// Reads PLY (ascii or binary, faces as `face` lists or `tristrips`) or OBJ with Glint's
+// strict readers, OFF or STL through OpenMesh, then cleans it (CleanMesh). Polygons
+// are fan-triangulated. Throws InputError naming the file (and the line, for OBJ) when
+// it cannot be read or holds no vertex.
 Mesh ReadMesh(const std::string& path, MeshReport* report = nullptr);
 
 // Per-vertex properties written beside the geometry.

@@ -165,6 +165,46 @@ TEST(ReadMesh, AsciiPlyCleaningCounts) {
   EXPECT_FALSE(r.Messages().empty());
 }
 
+// One triangulation for every format: a pentagon is the same fan from its first corner
+// in PLY and OBJ (Glint's readers) and OFF (OpenMesh's), counted once as a polygon.
+TEST(ReadMesh, PolygonsAreTheSameFanInEveryFormat) {
+  TempDir dir;
+  const std::string ply = dir.File("penta.ply"), obj = dir.File("penta.obj"), off = dir.File("penta.off");
+  const char* kVertices = "0 0 0\n2 0 0\n3 1 0\n1 2 0\n-1 1 0\n";
+  WriteTextFile(ply, std::string("ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\n"
+                                 "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n") +
+                         kVertices + "5 0 1 2 3 4\n");
+  WriteTextFile(obj, "v 0 0 0\nv 2 0 0\nv 3 1 0\nv 1 2 0\nv -1 1 0\nf 1 2 3 4 5\n");
+  WriteTextFile(off, std::string("OFF\n5 1 0\n") + kVertices + "5 0 1 2 3 4\n");
+  const std::vector<Eigen::Vector3i> fan = {Eigen::Vector3i(0, 1, 2), Eigen::Vector3i(0, 2, 3),
+                                            Eigen::Vector3i(0, 3, 4)};
+  for (const std::string& path : {ply, obj, off}) {
+    SCOPED_TRACE(path);
+    MeshReport r;
+    const Mesh m = ReadMesh(path, &r);
+    ASSERT_EQ(m.NumVertices(), 5);
+    EXPECT_EQ(m.faces, fan);
+    EXPECT_EQ(r.non_triangle_faces, 1);
+    EXPECT_EQ(m.positions[2], Eigen::Vector3f(3, 1, 0));
+  }
+}
+
+// STL goes through OpenMesh: one facet is one triangle.
+TEST(ReadMesh, AsciiStlThroughOpenMesh) {
+  TempDir dir;
+  const std::string stl = dir.File("one.stl");
+  WriteTextFile(stl, "solid one\nfacet normal 0 0 1\n outer loop\n  vertex 0 0 0\n  vertex 1 0 0\n  vertex 0 1 0\n"
+                     " endloop\nendfacet\nendsolid one\n");
+  MeshReport r;
+  const Mesh m = ReadMesh(stl, &r);
+  ASSERT_EQ(m.NumFaces(), 1);
+  EXPECT_EQ(r.non_triangle_faces, 0);
+  EXPECT_GE(m.NumVertices(), 3);
+  const Eigen::Vector3i f = m.faces[0];
+  EXPECT_EQ(m.positions[f[1]] - m.positions[f[0]], Eigen::Vector3f(1, 0, 0));
+  EXPECT_EQ(m.positions[f[2]] - m.positions[f[0]], Eigen::Vector3f(0, 1, 0));
+}
+
 TEST(ReadMesh, OutOfRangeIndicesRemovedAndCounted) {
   TempDir dir;
   const std::string ply = dir.File("range.ply");
@@ -347,8 +387,8 @@ TEST(ReadMeshErrors, RandomBytesAsPly) {
   ExpectReadMeshInputError(path);
 }
 
-// Faces whose vertex reference has no index abort inside OpenMesh's OBJ reader (its
-// assertion, on in Debian's build): the strict reader answers instead (found by fuzz_mesh_obj).
+// Faces whose vertex reference has no index are refused by name (they aborted inside
+// OpenMesh's OBJ reader, its assertion on in Debian's build; found by fuzz_mesh_obj).
 TEST(ReadMeshErrors, ObjFaceWithoutAVertexIndex) {
   TempDir dir;
   const char* kBodies[] = {"v 0 0 0\nv 1 0 0\nv 0 1 0\nf /1\n", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 //3\n",
