@@ -390,8 +390,11 @@ void GlSampler::SetGeometry(const VertexGeometry& geom) {
   has_geometry_ = true;
 }
 
-PhotoSamples GlSampler::SamplePhoto(const Photo& photo, const LightSpec& light, const SamplerOptions& options) {
+PhotoSamples GlSampler::SamplePhoto(const Photo& given, const LightSpec& light, const SamplerOptions& options) {
   GLINT_CHECK(has_geometry_);
+  // The textures take the whole photo as float RGB and flags.
+  const Photo converted = ConvertedPhoto(given);
+  const Photo& photo = converted;
   options.Check();
   PhotoSamples ps = BeginPhotoSamples(camera_, photo, light, num_vertices_);
   if (!Fits(photo.width(), photo.height(), options))

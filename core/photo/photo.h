@@ -27,16 +27,25 @@ enum PixelFlag : uint8_t {
   kPixelNonFinite = 2,  // NaN or Inf in the file
 };
 
-// A photo converted to linear RGB in [0, 1] (float), with a mask of pixels that
-// must not be fitted (saturated, NaN or Inf in the file).
+// A photo as linear RGB in [0, 1] (float), with a mask of pixels that must not be
+// fitted (saturated, NaN or Inf in the file). Either converted whole (`rgb` and
+// `unusable`, from PhotoFromImage) or reading its 8/16-bit frame where it is sampled
+// (`frame`, from PhotoReadingFrame): the fit reads a few pixels per vertex, so a 12 MP
+// frame need not be converted to float whole. SampleBilinear gives the same values
+// either way; code that reads `rgb` directly takes ConvertedPhoto(photo) first.
 struct Photo {
-  cv::Mat rgb;       // CV_32FC3, RGB order, linear
-  cv::Mat unusable;  // CV_8U, bits: kPixelSaturated, kPixelNonFinite; 0 where usable
+  cv::Mat rgb;       // CV_32FC3, RGB order, linear; empty while reading `frame`
+  cv::Mat unusable;  // CV_8U, bits: kPixelSaturated, kPixelNonFinite; 0 where usable; empty with `rgb`
+  // The decoded image itself (BGR order, CV_8U or CV_16U, 1/3/4 channels), shared, not
+  // copied, and never written; empty for a converted photo.
+  cv::Mat frame;
+  int saturation_code = 0;  // with `frame`: a channel at or above this code value is saturated
   int bit_depth = 8; // 8, 16 or 32 (float) in the file
   PhotoEncoding encoding = PhotoEncoding::kLinear;  // as resolved from kAuto
 
-  int width() const { return rgb.cols; }
-  int height() const { return rgb.rows; }
+  bool ReadsFrame() const { return !frame.empty(); }
+  int width() const { return ReadsFrame() ? frame.cols : rgb.cols; }
+  int height() const { return ReadsFrame() ? frame.rows : rgb.rows; }
 };
 
 // Reads PNG/TIFF/JPEG (8/16 bit, grey or RGB, float TIFF) via OpenCV. Throws
@@ -46,6 +55,16 @@ Photo LoadPhoto(const std::string& path, const PhotoOptions& options = {});
 // Converts an image already in memory (as cv::imread would return it: BGR order,
 // CV_8U/CV_16U/CV_32F, 1/3/4 channels). `what` names it in error messages.
 Photo PhotoFromImage(const cv::Mat& image, const PhotoOptions& options, const std::string& what);
+
+// The same photo as PhotoFromImage gives, reading `image` (shared, which the caller must
+// not modify afterwards) at each sample instead of converting it: the same checks and
+// InputErrors; O(1) for 8- and 16-bit images. A float image is converted whole
+// (PhotoFromImage: it must be scanned for NaN and Inf anyway).
+Photo PhotoReadingFrame(const cv::Mat& image, const PhotoOptions& options, const std::string& what);
+
+// `photo` converted whole (rgb and unusable), for code that reads `rgb` directly; a
+// converted photo is returned as it is (sharing its pixels).
+Photo ConvertedPhoto(const Photo& photo);
 
 // The taps of a bilinear read at a pixel position (integer = pixel centre): pixel
 // (x0 + k % 2, y0 + k / 2) with weight[k]; a zero-weight tap is not read (it may lie

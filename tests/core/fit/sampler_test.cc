@@ -302,5 +302,35 @@ TEST(SamplerOptions, Check) {
   EXPECT_THROW(ComputeVertexGeometry(MakeIcosphere(0), FrontCamera(), o), InputError);
 }
 
+
+// The fit's samples from a photo reading its 16-bit frame at the projected points are
+// those of the photo converted whole: values and flags, saturated pixels included.
+TEST(SamplePhoto, ReadingTheFrameGivesTheConvertedPhotosSamples) {
+  const Mesh m = MakeIcosphere(3);
+  const Camera cam = FrontCamera();
+  const SamplerOptions o;
+  const VertexGeometry g = ComputeVertexGeometry(m, cam, o);
+  cv::Mat frame(cam.height, cam.width, CV_16UC3);
+  for (int y = 0; y < cam.height; ++y)
+    for (int x = 0; x < cam.width; ++x)
+      frame.at<cv::Vec3w>(y, x) = cv::Vec3w(static_cast<uint16_t>(400 * x + 7 * y), static_cast<uint16_t>(300 * y),
+                                            static_cast<uint16_t>((x * y) % 65536));
+  // A saturated block on the sphere's front.
+  frame(cv::Rect(55, 55, 6, 6)).setTo(cv::Scalar(65535, 10, 10));
+  const Photo whole = PhotoFromImage(frame, PhotoOptions{}, "f");
+  const Photo reads = PhotoReadingFrame(frame, PhotoOptions{}, "f");
+  const PhotoSamples a = SamplePhoto(m, cam, g, whole, Light({0.3, 0.2, 1}), o);
+  const PhotoSamples b = SamplePhoto(m, cam, g, reads, Light({0.3, 0.2, 1}), o);
+  int saturated = 0, sampled = 0;
+  for (int i = 0; i < m.NumVertices(); ++i) {
+    ASSERT_EQ(a.flags[i], b.flags[i]) << i;
+    ASSERT_EQ(a.rgb[i], b.rgb[i]) << i;
+    if (a.flags[i] & kSampleSaturated) ++saturated;
+    if (a.flags[i] == 0) ++sampled;
+  }
+  EXPECT_GT(saturated, 0);
+  EXPECT_GT(sampled, 50);
+}
+
 }  // namespace
 }  // namespace glint

@@ -361,5 +361,99 @@ TEST(WriteLinearImage, UnwritablePathIsInputError) {
   EXPECT_THROW(WriteLinearImage(dir.File("no/such/dir/out.png"), rgb), InputError);
 }
 
+
+// PhotoReadingFrame against PhotoFromImage: every bilinear read (random positions, pixel
+// centres, the last row and column, outside) and the whole conversion are bit-identical,
+// with saturated codes, over 8/16 bit, mono/BGR/BGRA and each encoding.
+struct FrameCase {
+  int type;
+  PhotoEncoding encoding;
+};
+
+cv::Mat NoisyImage(int type, int w, int h, std::mt19937* rng) {
+  cv::Mat img(h, w, type);
+  const bool b8 = CV_MAT_DEPTH(type) == CV_8U;
+  const int top = b8 ? 255 : 65535;
+  std::uniform_int_distribution<int> code(0, top), pick(0, 9);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w * img.channels(); ++x) {
+      const int c = pick(*rng) == 0 ? top - pick(*rng) % 3 : code(*rng);  // some at or near saturation
+      if (b8) img.ptr<uint8_t>(y)[x] = static_cast<uint8_t>(c);
+      else img.ptr<uint16_t>(y)[x] = static_cast<uint16_t>(c);
+    }
+  return img;
+}
+
+TEST(PhotoReadingFrame, SamplesAndConversionMatchPhotoFromImage) {
+  const FrameCase cases[] = {
+      {CV_8UC1, PhotoEncoding::kAuto},  {CV_8UC3, PhotoEncoding::kAuto},    {CV_8UC4, PhotoEncoding::kAuto},
+      {CV_16UC1, PhotoEncoding::kAuto}, {CV_16UC3, PhotoEncoding::kAuto},   {CV_16UC4, PhotoEncoding::kAuto},
+      {CV_16UC3, PhotoEncoding::kSrgb}, {CV_8UC3, PhotoEncoding::kLinear},  {CV_16UC1, PhotoEncoding::kSrgb},
+  };
+  std::mt19937 rng(7);
+  for (const FrameCase& fc : cases) {
+    SCOPED_TRACE("type " + std::to_string(fc.type) + " encoding " + std::to_string(static_cast<int>(fc.encoding)));
+    const cv::Mat img = NoisyImage(fc.type, 37, 23, &rng);
+    PhotoOptions o;
+    o.encoding = fc.encoding;
+    o.saturation_fraction = 0.99;
+    const Photo whole = PhotoFromImage(img, o, "img");
+    const Photo reads = PhotoReadingFrame(img, o, "img");
+    ASSERT_TRUE(reads.ReadsFrame());
+    EXPECT_TRUE(reads.rgb.empty());
+    EXPECT_EQ(reads.frame.data, img.data) << "the frame is shared, not copied";
+    EXPECT_EQ(reads.width(), 37);
+    EXPECT_EQ(reads.height(), 23);
+    EXPECT_EQ(reads.bit_depth, whole.bit_depth);
+    EXPECT_EQ(reads.encoding, whole.encoding);
+
+    const Photo converted = ConvertedPhoto(reads);
+    ASSERT_FALSE(converted.ReadsFrame());
+    ASSERT_EQ(converted.rgb.type(), CV_32FC3);
+    EXPECT_EQ(cv::norm(converted.rgb, whole.rgb, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(converted.unusable, whole.unusable, cv::NORM_INF), 0.0);
+    EXPECT_GT(cv::countNonZero(whole.unusable), 0) << "the case must exercise saturation";
+
+    std::uniform_real_distribution<double> ux(-1.5, 37.5), uy(-1.5, 23.5);
+    std::vector<Eigen::Vector2d> at = {{0, 0}, {36, 22}, {36, 5}, {5, 22}, {35.5, 21.25}, {36.0001, 3}, {-0.2, 4}};
+    for (int i = 0; i < 2000; ++i) at.emplace_back(ux(rng), uy(rng));
+    for (int y = 0; y < 23; ++y)
+      for (int x = 0; x < 37; ++x) at.emplace_back(x, y);
+    int usable = 0, flagged = 0;
+    for (const Eigen::Vector2d& px : at) {
+      Eigen::Vector3f a(-1, -1, -1), b(-1, -1, -1);
+      uint8_t fa = 0xff, fb = 0xff;
+      const bool ok_a = SampleBilinear(whole, px, &a, &fa);
+      const bool ok_b = SampleBilinear(reads, px, &b, &fb);
+      ASSERT_EQ(ok_a, ok_b) << px.transpose();
+      ASSERT_EQ(fa, fb) << px.transpose();
+      if (ok_a) {
+        ASSERT_EQ(a, b) << px.transpose();
+        ++usable;
+      } else if (fa) {
+        ++flagged;
+      }
+    }
+    EXPECT_GT(usable, 100);
+    EXPECT_GT(flagged, 100);
+  }
+}
+
+TEST(PhotoReadingFrame, SameInputErrorsAsPhotoFromImage) {
+  const PhotoOptions o;
+  EXPECT_THROW(PhotoReadingFrame(cv::Mat(), o, "img"), InputError);
+  EXPECT_THROW(PhotoReadingFrame(cv::Mat(4, 4, CV_16SC1, cv::Scalar(0)), o, "img"), InputError);
+  EXPECT_THROW(PhotoReadingFrame(cv::Mat(4, 4, CV_8UC2, cv::Scalar(0)), o, "img"), InputError);
+  PhotoOptions small;
+  small.max_pixels = 15;
+  EXPECT_THROW(PhotoReadingFrame(cv::Mat(4, 4, CV_8UC1, cv::Scalar(0)), small, "img"), InputError);
+  // Float images are scanned for NaN: converted whole.
+  cv::Mat f(3, 3, CV_32FC3, cv::Scalar(0.5, 0.5, 0.5));
+  f.at<cv::Vec3f>(1, 1)[0] = std::numeric_limits<float>::quiet_NaN();
+  const Photo p = PhotoReadingFrame(f, o, "img");
+  EXPECT_FALSE(p.ReadsFrame());
+  EXPECT_EQ(p.unusable.at<uint8_t>(1, 1), kPixelNonFinite);
+}
+
 }  // namespace
 }  // namespace glint
