@@ -92,4 +92,30 @@ cv::Mat ConvertFrameImage(const cv::Mat& image, PixelFormat target) {
   return out.data == image.data ? image.clone() : out;
 }
 
+cv::Mat MosaicBayer(const cv::Mat& bgr, PixelFormat bayer) {
+  GLINT_CHECK_INPUT(BayerCode(bayer) >= 0, "pixel format " << PixelFormatName(bayer) << " is not a Bayer mosaic");
+  GLINT_CHECK_INPUT(bgr.channels() == 3, "MosaicBayer: expects a BGR image");
+  const cv::Mat colour = ConvertFrameImage(bgr, PixelFormatIs16Bit(bayer) ? PixelFormat::kRgb16 : PixelFormat::kRgb8);
+  // The BGR channel under each of the 2x2 filters, row-major, from the GenICam name.
+  int filter[4];
+  switch (bayer) {
+    case PixelFormat::kBayerRg8: case PixelFormat::kBayerRg16: filter[0] = 2, filter[1] = 1, filter[2] = 1, filter[3] = 0; break;
+    case PixelFormat::kBayerGr8: case PixelFormat::kBayerGr16: filter[0] = 1, filter[1] = 2, filter[2] = 0, filter[3] = 1; break;
+    case PixelFormat::kBayerGb8: case PixelFormat::kBayerGb16: filter[0] = 1, filter[1] = 0, filter[2] = 2, filter[3] = 1; break;
+    default: filter[0] = 0, filter[1] = 1, filter[2] = 1, filter[3] = 2; break;  // BG
+  }
+  cv::Mat out(colour.rows, colour.cols, CV_MAKETYPE(colour.depth(), 1));
+  const auto fill = [&](auto sample) {
+    using T = decltype(sample);
+    for (int y = 0; y < colour.rows; ++y) {
+      const T* in = colour.ptr<T>(y);
+      T* o = out.ptr<T>(y);
+      for (int x = 0; x < colour.cols; ++x) o[x] = in[3 * x + filter[(y & 1) * 2 + (x & 1)]];
+    }
+  };
+  if (colour.depth() == CV_16U) fill(uint16_t{});
+  else fill(uint8_t{});
+  return out;
+}
+
 }  // namespace glint

@@ -25,4 +25,10 @@ cv::Mat DecodeRawImage(PixelFormat format, const void* data, size_t size_bytes, 
 // for a Bayer target.
 cv::Mat ConvertFrameImage(const cv::Mat& image, PixelFormat target);
 
+// The Bayer mosaic a sensor with colour filter `bayer` (kBayerRg8 ... kBayerBg16) would
+// read from a BGR image (8 or 16 bit, scaled by 257 to the format's container): CV_8UC1 /
+// CV_16UC1, the GenICam name giving the first row's first two filters. DecodeRawImage of
+// its bytes demosaics it again. InputError for a format that is not Bayer.
+cv::Mat MosaicBayer(const cv::Mat& bgr, PixelFormat bayer);
+
 }  // namespace glint

@@ -33,11 +33,7 @@ SimCamera::SimCamera(const CameraOptions& options) : options_(options) {
   options_.Check();
   GLINT_CHECK_INPUT(options_.sim_scene.has_value(), "sim camera: no scene to render (sim_scene)");
   scene_ = *options_.sim_scene;
-  const PixelFormat f = options_.pixel_format;
-  GLINT_CHECK_INPUT(f == PixelFormat::kAuto || f == PixelFormat::kMono8 || f == PixelFormat::kMono16 ||
-                        f == PixelFormat::kRgb8 || f == PixelFormat::kRgb16,
-                    "sim camera: pixel_format " << PixelFormatName(f)
-                                                << " is not offered (auto, Mono8, Mono16, RGB8, RGB16)");
+  // Every pixel format: a Bayer frame is mosaiced from the render, then demosaiced as a driver does.
   CheckExposure(options_.exposure_us);
   CheckGain(options_.gain_db);
   exposure_us_ = options_.exposure_us;
@@ -116,7 +112,15 @@ Frame SimCamera::Capture(const CaptureRequest& request) {
   const SimulatedPhoto photo = renderer_->Render(light, static_cast<int>(id % 100000000));
   Frame frame;
   const cv::Mat cropped = photo.image(cv::Rect(roi_.x, roi_.y, roi_.width, roi_.height));
-  frame.image = ConvertFrameImage(cropped.clone(), options_.pixel_format);
+  if (PixelFormatIsColor(options_.pixel_format) && options_.pixel_format != PixelFormat::kRgb8 &&
+      options_.pixel_format != PixelFormat::kRgb16) {
+    // A Bayer sensor: the mosaic it would read, decoded as the Aravis driver decodes one.
+    const cv::Mat mosaic = MosaicBayer(cropped, options_.pixel_format);
+    frame.image = DecodeRawImage(options_.pixel_format, mosaic.data, mosaic.total() * mosaic.elemSize(), mosaic.cols,
+                                 mosaic.rows, "sim camera");
+  } else {
+    frame.image = ConvertFrameImage(cropped.clone(), options_.pixel_format);
+  }
   frame.bit_depth = frame.image.depth() == CV_16U ? (source_bits_ == 8 ? 8 : source_bits_) : 8;
   frame.frame_id = id;
   frame.timestamp_ns =

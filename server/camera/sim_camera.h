@@ -21,8 +21,8 @@ inline constexpr double kSimMaxGainDb = 48;
 
 class SimCamera : public CameraDevice {
  public:
-  // InputError for bad options (no scene, ROI outside the image, a pixel format it
-  // cannot deliver: Bayer).
+  // InputError for bad options (no scene, ROI outside the image). Bayer formats give
+  // the render mosaiced and demosaiced again, as a colour sensor's frame through a driver.
   explicit SimCamera(const CameraOptions& options);
 
   CameraInfo Info() const override;

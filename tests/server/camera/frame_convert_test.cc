@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <vector>
 
 #include "core/util/error.h"
@@ -87,6 +88,29 @@ TEST(DecodeRawImage, EachBayerPatternDemosaicsToItsColour) {
     ASSERT_EQ(m.type(), CV_16UC3) << name;
     EXPECT_EQ(m.at<cv::Vec3w>(3, 5), cv::Vec3w(12, 3000, 60000)) << PixelFormatName(format);
   }
+}
+
+TEST(MosaicBayer, EachPatternIsItsGenICamMosaicAndDemosaicsBack) {
+  const std::pair<PixelFormat, const char*> p16[] = {{PixelFormat::kBayerRg16, "RG"},
+                                                     {PixelFormat::kBayerGr16, "GR"},
+                                                     {PixelFormat::kBayerGb16, "GB"},
+                                                     {PixelFormat::kBayerBg16, "BG"}};
+  const cv::Mat bgr(6, 8, CV_16UC3, cv::Scalar(12, 3000, 60000));
+  for (const auto& [format, name] : p16) {
+    const cv::Mat m = MosaicBayer(bgr, format);
+    ASSERT_EQ(m.type(), CV_16UC1) << name;
+    const auto expected = Mosaic<uint16_t>(name, 8, 6, 60000, 3000, 12);
+    EXPECT_TRUE(std::equal(expected.begin(), expected.end(), m.ptr<uint16_t>(0))) << name;
+    const cv::Mat back = DecodeRawImage(format, m.data, m.total() * 2, 8, 6, "dev");
+    EXPECT_EQ(back.at<cv::Vec3w>(3, 4), cv::Vec3w(12, 3000, 60000)) << name;
+  }
+  // 8-bit from a 16-bit render: scaled by 1/257.
+  const cv::Mat m8 = MosaicBayer(cv::Mat(4, 4, CV_16UC3, cv::Scalar(257 * 10, 257 * 20, 257 * 30)), PixelFormat::kBayerRg8);
+  ASSERT_EQ(m8.type(), CV_8UC1);
+  EXPECT_EQ(m8.at<uint8_t>(0, 0), 30);  // R
+  EXPECT_EQ(m8.at<uint8_t>(0, 1), 20);  // G
+  EXPECT_EQ(m8.at<uint8_t>(1, 1), 10);  // B
+  EXPECT_THROW(MosaicBayer(bgr, PixelFormat::kMono16), InputError);
 }
 
 TEST(ConvertFrameImage, DepthAndChannels) {

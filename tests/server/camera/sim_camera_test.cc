@@ -146,8 +146,15 @@ TEST(SimCamera, PixelFormats) {
   const Frame f = SimCamera(o).Capture(Lit());
   EXPECT_EQ(f.image.type(), CV_8UC3);
   EXPECT_EQ(f.bit_depth, 8);
-  o.pixel_format = PixelFormat::kBayerRg8;
-  EXPECT_THROW(SimCamera{o}, InputError);
+  // A Bayer sensor: the render through its mosaic and a demosaic, close to the RGB frame.
+  o.pixel_format = PixelFormat::kBayerRg16;
+  const Frame bayer = SimCamera(o).Capture(Lit());
+  ASSERT_EQ(bayer.image.type(), CV_16UC3);
+  o.pixel_format = PixelFormat::kRgb16;
+  const Frame rgb = SimCamera(o).Capture(Lit());
+  const cv::Rect inner(2, 2, rgb.image.cols - 4, rgb.image.rows - 4);
+  EXPECT_LT(cv::norm(bayer.image(inner), rgb.image(inner), cv::NORM_L1) / (inner.area() * 3.0), 0.02 * 65535);
+  EXPECT_GT(cv::norm(bayer.image(inner), cv::NORM_L1), 0);
   Scene twelve = SmallScene();
   twelve.effects.quantization = QuantizationEffect{12, false};
   const Frame t = SimCamera(SimOptions(twelve)).Capture(Lit());
