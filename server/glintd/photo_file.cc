@@ -64,4 +64,84 @@ std::string EncodePhotoFile(const cv::Mat& image, PhotoFileFormat f) {
   return std::string(buf.begin(), buf.end());
 }
 
+namespace {
+
+// Reads n bytes at `at` as an unsigned integer in the given byte order; false past the end.
+bool ReadUint(const std::string& b, std::size_t at, int n, bool big_endian, uint32_t* v) {
+  if (at > b.size() || b.size() - at < static_cast<std::size_t>(n)) return false;
+  *v = 0;
+  for (int i = 0; i < n; ++i) {
+    const uint32_t byte = static_cast<uint8_t>(b[at + (big_endian ? i : n - 1 - i)]);
+    *v = (*v << 8) | byte;
+  }
+  return true;
+}
+
+std::optional<HeaderSize> TiffSize(const std::string& b) {
+  const bool be = b[0] == 'M';
+  uint32_t ifd = 0, count = 0;
+  if (!ReadUint(b, 4, 4, be, &ifd) || !ReadUint(b, ifd, 2, be, &count)) return std::nullopt;
+  std::optional<uint32_t> width, height;
+  for (uint32_t e = 0; e < count; ++e) {
+    const std::size_t at = static_cast<std::size_t>(ifd) + 2 + 12 * static_cast<std::size_t>(e);
+    uint32_t tag = 0, type = 0, n = 0, value = 0;
+    if (!ReadUint(b, at, 2, be, &tag) || !ReadUint(b, at + 2, 2, be, &type) || !ReadUint(b, at + 4, 4, be, &n))
+      return std::nullopt;
+    if ((tag != 256 && tag != 257) || n != 1) continue;
+    if (type == 3) {  // SHORT: in the first two bytes of the value field
+      if (!ReadUint(b, at + 8, 2, be, &value)) return std::nullopt;
+    } else if (type == 4) {  // LONG
+      if (!ReadUint(b, at + 8, 4, be, &value)) return std::nullopt;
+    } else {
+      return std::nullopt;
+    }
+    (tag == 256 ? width : height) = value;
+  }
+  if (!width || !height) return std::nullopt;
+  return HeaderSize{*width, *height};
+}
+
+std::optional<HeaderSize> JpegSize(const std::string& b) {
+  std::size_t at = 2;
+  while (at + 4 <= b.size()) {
+    if (static_cast<uint8_t>(b[at]) != 0xff) return std::nullopt;
+    const uint8_t marker = static_cast<uint8_t>(b[at + 1]);
+    if (marker == 0xff) {  // fill byte
+      ++at;
+      continue;
+    }
+    if (marker == 0x01 || (marker >= 0xd0 && marker <= 0xd7)) {  // no length
+      at += 2;
+      continue;
+    }
+    uint32_t length = 0;
+    if (!ReadUint(b, at + 2, 2, true, &length) || length < 2) return std::nullopt;
+    const bool sof = marker >= 0xc0 && marker <= 0xcf && marker != 0xc4 && marker != 0xc8 && marker != 0xcc;
+    if (sof) {
+      uint32_t h = 0, w = 0;
+      if (!ReadUint(b, at + 5, 2, true, &h) || !ReadUint(b, at + 7, 2, true, &w)) return std::nullopt;
+      return HeaderSize{w, h};
+    }
+    if (marker == 0xda || marker == 0xd9) return std::nullopt;  // scan data or the end before any frame header
+    at += 2 + length;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+std::optional<HeaderSize> ImageSizeFromHeader(const std::string& b) {
+  auto starts = [&](const char* magic, std::size_t n) { return b.size() >= n && b.compare(0, n, magic, n) == 0; };
+  if (starts("\x89PNG\r\n\x1a\n", 8)) {
+    uint32_t w = 0, h = 0;
+    if (b.size() < 24 || b.compare(12, 4, "IHDR") != 0 || !ReadUint(b, 16, 4, true, &w) ||
+        !ReadUint(b, 20, 4, true, &h))
+      return std::nullopt;
+    return HeaderSize{w, h};
+  }
+  if (starts("II*\0", 4) || starts("MM\0*", 4)) return TiffSize(b);
+  if (starts("\xff\xd8\xff", 3)) return JpegSize(b);
+  return std::nullopt;
+}
+
 }  // namespace glint::glintd

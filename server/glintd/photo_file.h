@@ -3,6 +3,7 @@
 // A 12 MP 16-bit mono frame (`glint bench-store`, docs/camera.md): uncompressed TIFF
 // encodes in milliseconds, deflate TIFF and PNG take hundreds (PNG at its default
 // level about a second), so TIFF is the default and the others trade the wait for disk.
+#include <cstdint>
 #include <optional>
 #include <string>
 
@@ -23,5 +24,14 @@ const char* PhotoFileExt(PhotoFileFormat f);  // the stored file's extension: "t
 // The image (8 or 16 bit, 1 or 3 channels, BGR) as a file in that format, lossless.
 // InputError when OpenCV cannot encode it.
 std::string EncodePhotoFile(const cv::Mat& image, PhotoFileFormat f);
+
+// An uploaded file's width and height read from its header, without decoding it: PNG
+// (IHDR), TIFF (the first IFD's ImageWidth and ImageLength) and JPEG (the first SOF
+// marker). nullopt when the header is not one of those or cannot be read that far (the
+// decoder then says what is wrong with it).
+struct HeaderSize {
+  uint32_t width = 0, height = 0;
+};
+std::optional<HeaderSize> ImageSizeFromHeader(const std::string& bytes);
 
 }  // namespace glint::glintd
