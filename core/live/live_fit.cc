@@ -29,6 +29,7 @@ struct Job {
   Photo photo;
   LightSpec light;
   int remove_index = -1;
+  Clock::time_point queued_at = Clock::now();
   std::promise<int> added;     // kPhoto
   std::promise<void> removed;  // kRemove
 };
@@ -93,7 +94,8 @@ struct LiveFit::Impl {
 
   // Publishes the fitter's current state. `with_plan`: recompute the suggestion,
   // else carry the last one over.
-  void Publish(SnapshotStage stage, bool with_plan, double last_photo_ms) {
+  void Publish(SnapshotStage stage, bool with_plan, double last_photo_ms, PhotoFitTiming* timing = nullptr) {
+    const auto t_start = Clock::now();
     auto s = std::make_shared<FitSnapshot>();
     s->stage = stage;
     s->num_photos = static_cast<int>(fitter->Photos().size());
@@ -128,6 +130,7 @@ struct LiveFit::Impl {
       prev = snapshot;
     }
     s->version = prev->version + 1;
+    const auto t_plan = Clock::now();
     if (with_plan && options.plan) {
       s->plan = SuggestLights(mesh, fitter->GetCamera(), geom, fitter->Photos(), s->model, options.fitter.fit,
                               options.fitter.sampler, options.planner, &plan_cache);
@@ -137,6 +140,13 @@ struct LiveFit::Impl {
       s->plan_version = prev->plan_version;
     }
     if (s->last_photo_ms == 0) s->last_photo_ms = prev->last_photo_ms;
+    if (timing) {
+      timing->coverage = Ms(t_start, t_plan);
+      timing->plan = Ms(t_plan, Clock::now());
+      s->last_photo_timing = *timing;
+    } else {
+      s->last_photo_timing = prev->last_photo_timing;
+    }
     Listener l;
     {
       std::lock_guard<std::mutex> lock(mu);
@@ -151,6 +161,8 @@ struct LiveFit::Impl {
   // background convergence is to follow (`pending`: whether it was before).
   bool RunPhotos(std::vector<std::unique_ptr<Job>> jobs, bool pending) {
     const auto t0 = Clock::now();
+    PhotoFitTiming timing;
+    timing.queued = jobs.empty() ? 0 : Ms(jobs.back()->queued_at, t0);
     std::vector<std::pair<Job*, int>> added;
     for (auto& j : jobs) {
       try {
@@ -165,10 +177,14 @@ struct LiveFit::Impl {
     }
     if (added.empty()) return pending;
     try {
+      const auto t1 = Clock::now();
+      timing.sample = Ms(t0, t1);
       // Only the vertices the new photos touch: every other vertex's data is unchanged.
       fitter->Refine(options.fitter.incremental_steps, RefineScope::kTouched);
       steps_since_photo = options.fitter.incremental_steps;
-      Publish(SnapshotStage::kIncremental, true, Ms(t0, Clock::now()));
+      const auto t2 = Clock::now();
+      timing.refine = Ms(t1, t2);
+      Publish(SnapshotStage::kIncremental, true, Ms(t0, t2), &timing);
     } catch (...) {
       for (auto& [j, index] : added) j->added.set_exception(std::current_exception());
       return pending;

@@ -41,6 +41,15 @@ enum class SnapshotStage {
   kConverged,   // every vertex converged (or max_cycles spent) for this photo set
 };
 
+// Where the fit's time for the last photo (or photos taken together) went, in ms.
+struct PhotoFitTiming {
+  double queued = 0;    // from AddPhoto until the worker took the job (a background round ending, earlier photos)
+  double sample = 0;    // projection reads, shadow test and flags (SamplePhotoOnly), and appending the samples
+  double refine = 0;    // the bounded refinement of the vertices the photo touches
+  double coverage = 0;  // the snapshot's model copy, coverage summary and residual
+  double plan = 0;      // the next-light suggestion
+};
+
 struct FitSnapshot {
   uint64_t version = 0;              // increases with every snapshot
   SnapshotStage stage = SnapshotStage::kEmpty;
@@ -54,6 +63,7 @@ struct FitSnapshot {
   uint64_t plan_version = 0;         // the snapshot version the plan was computed for
   double rms_residual = 0;           // area-weighted mean per-vertex residual RMS over visible vertices
   double last_photo_ms = 0;          // time from the last photo's job start to its snapshot
+  PhotoFitTiming last_photo_timing;  // the same photo's time by stage (queued before the job start)
 };
 
 class LiveFit {
