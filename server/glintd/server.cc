@@ -76,11 +76,6 @@ std::string ImageExt(const std::string& bytes) {
   return "";
 }
 
-uint32_t BigEndian32(const std::string& b, std::size_t at) {
-  return (uint32_t(uint8_t(b[at])) << 24) | (uint32_t(uint8_t(b[at + 1])) << 16) | (uint32_t(uint8_t(b[at + 2])) << 8) |
-         uint32_t(uint8_t(b[at + 3]));
-}
-
 std::string EncodePng(const cv::Mat& image) {
   std::vector<uchar> buf;
   GLINT_CHECK_INPUT(cv::imencode(".png", image, buf, {cv::IMWRITE_PNG_COMPRESSION, 3}), "image: cannot encode as PNG");
@@ -359,14 +354,17 @@ struct GlintdServer::Impl {
       throw ApiError(415, "unsupported_media_type", "image: not a PNG, TIFF or JPEG file (by its first bytes)");
     const auto cam = s.GetCamera();
     if (!cam) throw ApiError(409, "session_not_ready", "session " + s.Id() + " has no camera yet");
-    if (in.ext == "png") {  // the size from the header, before decoding anything
+    if (in.ext == "png") {  // a PNG starts with its IHDR
       if (bytes.size() < 33 || bytes.compare(12, 4, "IHDR") != 0)
         throw ApiError(400, "corrupt_image", "image: PNG without an IHDR header (truncated or corrupt)");
-      const uint32_t w = BigEndian32(bytes, 16), h = BigEndian32(bytes, 20);
-      if (int64_t(w) != cam->width || int64_t(h) != cam->height)
-        throw ApiError(422, "image_size_mismatch", "image: " + std::to_string(w) + "x" + std::to_string(h) +
-                                                       " pixels, but the camera is " + std::to_string(cam->width) + "x" +
-                                                       std::to_string(cam->height));
+    }
+    // The size from the header (PNG, TIFF, JPEG), before decoding anything: a photo of
+    // the wrong size costs no decode. A header this cannot read goes to the decoder.
+    if (const auto size = ImageSizeFromHeader(bytes)) {
+      if (int64_t(size->width) != cam->width || int64_t(size->height) != cam->height)
+        throw ApiError(422, "image_size_mismatch", "image: " + std::to_string(size->width) + "x" +
+                                                       std::to_string(size->height) + " pixels, but the camera is " +
+                                                       std::to_string(cam->width) + "x" + std::to_string(cam->height));
     }
     cv::Mat decoded;
     try {
@@ -673,6 +671,7 @@ struct GlintdServer::Impl {
     });
 
     Route("POST", S + "/photos", Role::kOperator, [this](const auto& req, auto& res) {
+      const auto t0 = std::chrono::steady_clock::now();
       auto s = FindSession(req.matches[1]);
       const bool wait = WantsFitWait(req);
       std::string bytes;
@@ -699,6 +698,7 @@ struct GlintdServer::Impl {
         bytes = req.body;
       }
       IncomingPhoto in;
+      const auto t1 = std::chrono::steady_clock::now();
       try {
         in = !req.is_multipart_form_data() && IsRawBody(req) ? DecodeRawUpload(req, bytes, *s) : DecodeUpload(bytes, *s);
       } catch (...) {
@@ -707,9 +707,19 @@ struct GlintdServer::Impl {
       }
       in.light = light;
       in.source = proto::PhotoSource::kUpload;
-      const proto::PhotoRecord rec = s->AddPhoto(in);
+      const auto t2 = std::chrono::steady_clock::now();
+      AddPhotoTiming added;
+      const proto::PhotoRecord rec = s->AddPhoto(in, nullptr, &added);
+      const auto t3 = std::chrono::steady_clock::now();
       Json j{{"photo", proto::PhotoRecordToJson(rec)}};
       MaybeWaitForFit(wait, *s, &j);
+      const auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+      // Where this request's time went once its body was read (the fit runs while the photo is stored).
+      j["timing_ms"] = Json{{"parse", ms(t0, t1)},
+                            {"decode", ms(t1, t2)},
+                            {"prepare", added.prepare_ms},
+                            {"store", added.store_ms},
+                            {"fit_wait", ms(t3, std::chrono::steady_clock::now())}};
       res.set_header("Location", "/api/v1/sessions/" + s->Id() + "/photos/" + std::to_string(rec.number));
       SendJson(res, 201, j);
     });

@@ -41,7 +41,12 @@ const char* StageName(SnapshotStage s) {
 proto::Json FitJson(const FitSnapshot& s) {
   return proto::Json{{"version", s.version},           {"stage", StageName(s.stage)},
                      {"num_photos", s.num_photos},     {"rms_residual", s.rms_residual},
-                     {"last_photo_ms", s.last_photo_ms}, {"plan_version", s.plan_version}};
+                     {"last_photo_ms", s.last_photo_ms}, {"plan_version", s.plan_version},
+                     {"last_photo_timing_ms", proto::Json{{"queued", s.last_photo_timing.queued},
+                                                          {"sample", s.last_photo_timing.sample},
+                                                          {"refine", s.last_photo_timing.refine},
+                                                          {"coverage", s.last_photo_timing.coverage},
+                                                          {"plan", s.last_photo_timing.plan}}}};
 }
 
 }  // namespace
@@ -101,7 +106,8 @@ void Session::StartFitLocked() {
 }
 
 Photo Session::DecodeForFit(const cv::Mat& image, int bit_depth, const std::string& what) const {
-  return PhotoFromImage(image, config_.photo, what);
+  // Read where the fit samples it: the frame is not converted whole (see core/photo).
+  return PhotoReadingFrame(image, config_.photo, what);
 }
 
 void Session::Replay(std::vector<SessionStore::StoredPhoto> photos) {
@@ -277,7 +283,7 @@ proto::SphereRecord Session::DetectSphere(const cv::Mat& image, const std::optio
                                        "] is not inside the " + std::to_string(image.cols) + "x" +
                                        std::to_string(image.rows) + " image");
   }
-  const Photo photo = DecodeForFit(image, 0, "image");
+  const Photo photo = ConvertedPhoto(DecodeForFit(image, 0, "image"));
   ChromeSphereOptions opt = calib_.sphere;
   opt.region = region;
   const SphereSearch found = FindChromeSpheres(SphereDetectionImage({photo.rgb}), opt);
@@ -415,15 +421,15 @@ proto::PhotoRecord Session::AddPhoto(const IncomingPhoto& in, std::shared_future
   // Decode for the fit before storing, so a photo the fit cannot read is refused whole.
   const auto t0 = Clock::now();
   Photo photo = DecodeForFit(in.image, in.bit_depth, "image");
-  if (!in.light.light_dir_rti) DetectLightLocked(photo, "photo " + std::to_string(rec.number), &rec);
+  if (!in.light.light_dir_rti) DetectLightLocked(ConvertedPhoto(photo), "photo " + std::to_string(rec.number), &rec);
   const auto t1 = Clock::now();
   const std::string ext = in.encode ? PhotoFileExt(*in.encode) : in.ext;
   const std::string image_path = store_->PhotoPath(id_, rec.number, ext);
-  // A frame to encode enters the fit first, from memory, and is encoded and stored
-  // meanwhile; the photo is acknowledged (returned) only once it is durable. A photo
-  // that cannot be stored leaves the fit again: nothing unacknowledged stays in it.
+  // The photo enters the fit first, from memory, and is encoded (a frame) and stored
+  // meanwhile; it is acknowledged (returned) only once it is durable. A photo that
+  // cannot be stored leaves the fit again: nothing unacknowledged stays in it.
   std::shared_future<int> f;
-  const bool fit_first = in.encode && rec.Fittable();
+  const bool fit_first = rec.Fittable();
   if (fit_first) f = fit_->AddPhoto(std::move(photo), FitLight(rec, image_path)).share();
   try {
     store_->StorePhoto(id_, in.encode ? EncodePhotoFile(in.image, *in.encode) : in.bytes, ext, &rec);

@@ -330,6 +330,16 @@ TEST_F(GlintdServerTest, RawFrameUploadsAreStoredAsTiffAndBadLayoutsAre4xx) {
   EXPECT_EQ(JsonOf(r)["photo"]["file"], "0000.tif");
   EXPECT_EQ(JsonOf(r)["photo"]["channels"], 1);
   EXPECT_EQ(JsonOf(r)["session"]["fit"]["num_photos"], 1);
+  // Where the upload's time went, and the fit's stages for it.
+  const auto timing = JsonOf(r)["timing_ms"];
+  for (const char* k : {"parse", "decode", "prepare", "store", "fit_wait"})
+    EXPECT_TRUE(timing.contains(k) && timing[k].is_number() && timing[k].get<double>() >= 0) << k << ": " << timing;
+  EXPECT_GT(timing["store"].get<double>(), 0);
+  const auto fit_timing = JsonOf(r)["session"]["fit"]["last_photo_timing_ms"];
+  for (const char* k : {"queued", "sample", "refine", "coverage", "plan"})
+    EXPECT_TRUE(fit_timing.contains(k) && fit_timing[k].get<double>() >= 0) << k << ": " << fit_timing;
+  EXPECT_GT(fit_timing["sample"].get<double>(), 0) << fit_timing;
+  EXPECT_GT(fit_timing["plan"].get<double>(), 0) << fit_timing;
   auto img = c.Get("/api/v1/sessions/raw/photos/0/image");
   ASSERT_EQ(img->status, 200);
   EXPECT_EQ(img->get_header_value("Content-Type"), "image/tiff");
@@ -395,6 +405,12 @@ TEST_F(GlintdServerTest, CatalogueOfBadRequests) {
   const std::string png = RenderPng({0, 0, 1}, 0);
   const std::string small = PngBytes(cv::Mat(32, 32, CV_16UC3, cv::Scalar(1000, 1000, 1000)));
   std::string corrupt = png.substr(0, 40) + std::string(400, '\x5a');
+  // TIFF and JPEG headers claiming another size, with no pixels after them: refused by
+  // their size before anything is decoded.
+  const std::string tiff_header = std::string("II*\0\x08\0\0\0\x02\0", 10) +
+                                  std::string("\x00\x01\x03\0\x01\0\0\0\xa0\x0f\0\0", 12) +  // ImageWidth 4000
+                                  std::string("\x01\x01\x03\0\x01\0\0\0\xb8\x0b\0\0", 12);   // ImageLength 3000
+  const std::string jpeg_header = std::string("\xff\xd8\xff\xc0\0\x11\x08\x0b\xb8\x0f\xa0\x03", 12);
   std::string oversized = png + std::string((1 << 20) + 1000, '\0');       // above max_photo_mb, below the HTTP limit
   std::string huge = std::string((4 << 20), 'x');                          // above the HTTP limit too
   const std::string J = "application/json";
@@ -423,6 +439,10 @@ TEST_F(GlintdServerTest, CatalogueOfBadRequests) {
   add("no light", c.Post("/api/v1/sessions/cat/capture", op, "{}", J), 400, "missing_light", "light_dir_rti");
   add("wrong image size", c.Post("/api/v1/sessions/cat/photos?light=0,0,1", op, small, "image/png"), 422,
       "image_size_mismatch", "32x32 pixels, but the camera is 96x96");
+  add("wrong TIFF size", c.Post("/api/v1/sessions/cat/photos?light=0,0,1", op, tiff_header, "image/tiff"), 422,
+      "image_size_mismatch", "4000x3000 pixels, but the camera is 96x96");
+  add("wrong JPEG size", c.Post("/api/v1/sessions/cat/photos?light=0,0,1", op, jpeg_header, "image/jpeg"), 422,
+      "image_size_mismatch", "4000x3000 pixels, but the camera is 96x96");
   add("corrupt image", c.Post("/api/v1/sessions/cat/photos?light=0,0,1", op, corrupt, "image/png"), 400, "corrupt_image",
       "image");
   add("not an image", c.Post("/api/v1/sessions/cat/photos?light=0,0,1", op, "hello world", "image/png"), 415,
