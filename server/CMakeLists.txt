@@ -1,14 +1,17 @@
 # server: the daemon, camera drivers, HTTP and the command line.
+# cpp-httplib (a compiled library in Debian, found through pkg-config): glintd's HTTP, and
+# the HTTP client of `glint bench-daemon`.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
 glint_add_library(glint_cli
-  SRCS cli/args.cc cli/process.cc cli/commands.cc cli/rti_commands.cc cli/evaluate_mesh.cc cli/svg_plot.cc cli/bench.cc cli/bench_latency.cc cli/bench_memory.cc cli/bench_ceres.cc cli/bench_accuracy.cc cli/bench_sample.cc cli/calibrate.cc cli/align.cc
+  SRCS cli/args.cc cli/process.cc cli/commands.cc cli/rti_commands.cc cli/evaluate_mesh.cc cli/svg_plot.cc cli/bench.cc cli/bench_latency.cc cli/bench_memory.cc cli/bench_ceres.cc cli/bench_accuracy.cc cli/bench_sample.cc cli/bench_daemon.cc cli/calibrate.cc cli/align.cc
   PUBLIC_DEPS glint_util
-  PRIVATE_DEPS glint_rti glint_calib glint_align glint_fit glint_gpu glint_sim glint_eval glint_plan glint_render glint_proto Ceres::ceres)
+  PRIVATE_DEPS glint_cameras PkgConfig::HTTPLIB glint_rti glint_calib glint_align glint_fit glint_gpu glint_sim glint_eval glint_plan glint_render glint_proto Ceres::ceres)
 
 add_executable(glint cli/glint_main.cc)
 target_link_libraries(glint PRIVATE glint_cli)
 
 # The camera seam of glintd (server/camera): simulated, Aravis (GigE/USB3 Vision), V4L2.
-find_package(PkgConfig REQUIRED)
 pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET GLOBAL aravis-0.8)  # GLOBAL: tests link it too
 glint_add_library(glint_cameras
   SRCS camera/camera_device.cc camera/frame_convert.cc camera/sim_camera.cc camera/aravis_camera.cc
@@ -16,9 +19,8 @@ glint_add_library(glint_cameras
   PUBLIC_DEPS glint_sim ${OpenCV_LIBS}
   PRIVATE_DEPS glint_util glint_lights PkgConfig::ARAVIS)
 
-# glintd: the capture daemon (server/glintd): HTTP with cpp-httplib (a compiled library in
-# Debian, found through pkg-config), SHA-256 and constant-time compares from OpenSSL.
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
+# glintd: the capture daemon (server/glintd): HTTP with cpp-httplib, SHA-256 and
+# constant-time compares from OpenSSL.
 find_package(OpenSSL REQUIRED)
 glint_add_library(glint_glintd
   SRCS glintd/options.cc glintd/auth.cc glintd/store.cc glintd/events.cc glintd/metrics.cc

@@ -22,6 +22,8 @@ int RunBenchAccuracy(const std::vector<std::string>& args, std::ostream& out, st
 int RunCalibrateLights(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunCalibrateColor(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunAlign(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+// glintd as a subprocess over HTTP: photo-to-suggestion for the camera and upload paths.
+int RunBenchDaemon(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunBenchSample(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunBenchAlign(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 // `glint evaluate --mesh ...` (server/cli/evaluate_mesh.cc; `glint evaluate` without --rti).

@@ -79,6 +79,10 @@ const char* kUsage = R"(usage: glint COMMAND [options]
       rotation, centre, focal and held-out reprojection errors: clicks only against MI refinement
   bench-sample [--vertices 250000,1000000] [--images 640,2048] [--photos 3] [--no-gl]
       per-photo sampling (shadow map, flags, bilinear reads) on the CPU and on GL, ms per photo
+  bench-daemon [--sizes 12 (5,12,20 MP or WxH)] [--depths 16 (8,16)] [--colors mono (mono,bayer)]
+      [--vertices 250000] [--photos 64] [--paths camera,raw,tiff] [--glintd PATH] [--work-dir DIR] [--keep]
+      glintd as a subprocess over HTTP with the simulated camera: photo-to-suggestion median and p95 for
+      captures and raw/TIFF uploads, and where the time goes (receive, decode, store, sample, refine, plan)
   demo [--out DIR]
       simulate the built-in demo scene, fit it with both methods, print the tables
 )";
@@ -96,7 +100,7 @@ int main(int argc, char** argv) {
       {"bench-ceres", &glint::cli::RunBenchCeres},   {"bench-accuracy", &glint::cli::RunBenchAccuracy},
       {"align", &glint::cli::RunAlign},       {"bench-align", &glint::cli::RunBenchAlign},
       {"demo", &glint::cli::RunDemo},         {"bench-memory", &glint::cli::RunBenchMemory},
-      {"bench-sample", &glint::cli::RunBenchSample},
+      {"bench-sample", &glint::cli::RunBenchSample},  {"bench-daemon", &glint::cli::RunBenchDaemon},
       {"evaluate", &glint::cli::RunEvaluate},
       {"calibrate-lights", &glint::cli::RunCalibrateLights}, {"calibrate-color", &glint::cli::RunCalibrateColor}};
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {

@@ -11,3 +11,6 @@ glint_add_test(rti_commands_test SRCS rti_commands_test.cc DEPS glint_cli glint_
 glint_add_test(calibrate_test SRCS calibrate_test.cc DEPS glint_cli glint_proto glint_calib glint_sim)
 glint_add_test(align_command_test SRCS align_test.cc DEPS glint_cli glint_proto glint_eval glint_sim)
 glint_add_test(evaluate_mesh_test SRCS evaluate_mesh_test.cc DEPS glint_cli)
+glint_add_test(bench_daemon_test SRCS bench_daemon_test.cc DEPS glint_cli)
+target_compile_definitions(bench_daemon_test PRIVATE GLINTD_BINARY="$<TARGET_FILE:glintd>")
+add_dependencies(bench_daemon_test glintd)

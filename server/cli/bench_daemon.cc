@@ -1,0 +1,402 @@
+// glint bench-daemon: photo-to-suggestion through glintd as a rig sees it. glintd runs
+// as a subprocess on 127.0.0.1 with the simulated camera; each configuration (frame
+// size, bit depth, mono or Bayer, mesh size) gets a fresh daemon per path, a demo
+// session over a relief mesh, and PHOTOS photos with ?wait=fit:
+//   camera: POST .../capture (the sim camera renders the frame: its time is the
+//           camera's, reported apart and left out of photo-to-suggestion);
+//   raw:    POST .../photos with the frame as application/octet-stream;
+//   tiff:   POST .../photos with the frame as an uncompressed TIFF.
+// The upload frames are rendered here from the same scene, before each request and
+// untimed. Where the time went comes from the daemon's answer: timing_ms (request
+// stages) and session.fit.last_photo_timing_ms (the fit's stages).
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <regex>
+#include <sstream>
+#include <thread>
+
+#include "core/mesh/mesh_io.h"
+#include "core/sim/builtin_meshes.h"
+#include "core/sim/simulator.h"
+#include "core/util/error.h"
+#include "proto/scene_json.h"
+#include "proto/strict_json.h"
+#include "server/camera/camera_device.h"
+#include "server/camera/frame_convert.h"
+#include "server/cli/args.h"
+#include "server/cli/commands.h"
+
+// After Eigen's headers: httplib.h brings <resolv.h>, whose _res macro breaks them.
+#include <httplib.h>
+
+namespace glint::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using proto::Json;
+
+constexpr const char* kToken = "bench-daemon-operator-token-0123456789";
+
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t i = std::min(v.size() - 1, static_cast<std::size_t>(q * (v.size() - 1) + 0.5));
+  return v[i];
+}
+
+std::vector<std::string> SplitList(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+// "5", "12", "20" (MP, 4:3, the usual sensor sizes for those) or "WxH".
+struct FrameSize {
+  std::string name;
+  int width = 0, height = 0;
+};
+FrameSize ParseFrameSize(const std::string& text) {
+  static const std::map<std::string, std::pair<int, int>> known = {
+      {"5", {2592, 1944}}, {"12", {4000, 3000}}, {"20", {5472, 3648}}};
+  FrameSize f;
+  f.name = text;
+  if (auto it = known.find(text); it != known.end()) {
+    f.width = it->second.first;
+    f.height = it->second.second;
+    f.name = text + " MP";
+    return f;
+  }
+  const std::smatch m = [&] {
+    std::smatch r;
+    std::regex_match(text, r, std::regex("([0-9]+)x([0-9]+)"));
+    return r;
+  }();
+  GLINT_CHECK_INPUT(!m.empty(), "--sizes: " << text << " is neither 5, 12, 20 (MP) nor WIDTHxHEIGHT");
+  f.width = std::stoi(m[1]);
+  f.height = std::stoi(m[2]);
+  GLINT_CHECK_INPUT(f.width >= 16 && f.height >= 16 && f.width <= 20000 && f.height <= 20000 && f.width % 2 == 0 &&
+                        f.height % 2 == 0,
+                    "--sizes: " << text << ": width and height must be even, in [16, 20000]");
+  return f;
+}
+
+// glintd as a child process: stdout to a file that is read for its port.
+class DaemonProcess {
+ public:
+  DaemonProcess(const std::string& binary, const std::vector<std::string>& args, const std::string& log_dir) {
+    out_path_ = log_dir + "/glintd.out";
+    err_path_ = log_dir + "/glintd.err";
+    pid_ = ::fork();
+    GLINT_CHECK_INPUT(pid_ >= 0, "bench-daemon: fork failed");
+    if (pid_ == 0) {
+      const int out = ::open(out_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      const int err = ::open(err_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      if (out >= 0) ::dup2(out, 1);
+      if (err >= 0) ::dup2(err, 2);
+      std::vector<std::string> a = args;
+      std::vector<char*> argv;
+      std::string b = binary;
+      argv.push_back(b.data());
+      for (auto& s : a) argv.push_back(s.data());
+      argv.push_back(nullptr);
+      ::execv(binary.c_str(), argv.data());
+      ::_exit(127);
+    }
+    const std::regex re("listening on http://127\\.0\\.0\\.1:([0-9]+)");
+    for (int i = 0; i < 1200; ++i) {  // up to 120 s (the demo scene's mesh is read at start)
+      std::ifstream f(out_path_);
+      const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+      std::smatch m;
+      if (std::regex_search(text, m, re)) {
+        port_ = std::stoi(m[1]);
+        return;
+      }
+      int status = 0;
+      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = -1;
+        GLINT_THROW_INPUT("bench-daemon: glintd exited at start: " << Tail(err_path_));
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    GLINT_THROW_INPUT("bench-daemon: glintd did not say where it listens: " << Tail(err_path_));
+  }
+  ~DaemonProcess() {
+    if (pid_ > 0) {
+      ::kill(pid_, SIGTERM);
+      int status = 0;
+      ::waitpid(pid_, &status, 0);
+    }
+  }
+  int Port() const { return port_; }
+  std::string ErrTail() const { return Tail(err_path_); }
+
+ private:
+  static std::string Tail(const std::string& path) {
+    std::ifstream f(path);
+    const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    return text.size() > 2000 ? text.substr(text.size() - 2000) : text;
+  }
+  pid_t pid_ = -1;
+  int port_ = -1;
+  std::string out_path_, err_path_;
+};
+
+// One photo's figures, ms.
+struct PhotoTimes {
+  double to_suggestion = 0;  // the rig's wait: request to answer, less the camera's own time (camera path)
+  double camera = 0;         // the sim camera's render (camera path)
+  double receive = 0;        // the request's time outside the handler's stages (body transfer, answer)
+  double decode = 0;         // frame as stored (camera) or body decoded (upload), and the request's parsing
+  double prepare = 0, store = 0, fit_wait = 0;
+  double queued = 0, sample = 0, refine = 0, coverage = 0, plan = 0;
+};
+
+double Num(const Json& j, const char* key) { return j.contains(key) && j[key].is_number() ? j[key].get<double>() : 0; }
+
+struct Run {
+  std::string path, size, format;
+  int width = 0, height = 0, vertices = 0, photos = 0;
+  double setup_s = 0;
+  std::vector<PhotoTimes> times;
+};
+
+struct Config {
+  std::string glintd;
+  std::string work;
+  int photos = 64;
+};
+
+std::string SceneJson(const FrameSize& size, const std::string& mesh_file, int bits) {
+  std::ostringstream s;
+  s << R"({"version": 1, "seed": 3, "mesh": {"file": ")" << mesh_file << R"("},
+ "material": {"type": "patches", "axis": "y", "bands": 2, "materials": [
+   {"kd": 0.7, "color": [1.0, 0.55, 0.35], "ks": 0.4, "shininess": 40},
+   {"kd": 0.5, "color": [0.4, 0.7, 1.0], "ks": 0.3, "shininess": 20}]},
+ "camera": {"width": )" << size.width << R"(, "height": )" << size.height << R"(, "hfov_deg": 25},
+ "lights": {"pattern": "spiral", "count": 12, "min_elevation_deg": 15},
+ "effects": {"cast_shadows": {}, "specular": {}, "sensor_noise": {"read_sigma": 0.01},
+             "quantization": {"bits": )" << bits << R"(}}})";
+  return s.str();
+}
+
+Json Checked(const httplib::Result& r, int want, const std::string& what, const DaemonProcess& d) {
+  if (!r) GLINT_THROW_INPUT("bench-daemon: " << what << ": no answer (" << httplib::to_string(r.error()) << "): " << d.ErrTail());
+  if (r->status != want)
+    GLINT_THROW_INPUT("bench-daemon: " << what << ": HTTP " << r->status << " " << r->body.substr(0, 500));
+  return proto::ParseJson(r->body, what);
+}
+
+// One configuration on one path, on a fresh daemon.
+Run RunPath(const Config& c, const std::string& path, const FrameSize& size, int bits, bool bayer,
+            const std::string& mesh_file, int vertices, std::ostream& err) {
+  Run run;
+  run.path = path;
+  run.size = size.name;
+  run.width = size.width;
+  run.height = size.height;
+  run.photos = c.photos;
+  run.vertices = vertices;
+  const PixelFormat format = bayer ? (bits == 8 ? PixelFormat::kBayerRg8 : PixelFormat::kBayerRg16)
+                                   : (bits == 8 ? PixelFormat::kMono8 : PixelFormat::kMono16);
+  run.format = PixelFormatName(format);
+  const std::string dir = c.work + "/" + path + "-" + std::to_string(size.width) + "x" + std::to_string(size.height) +
+                          "-" + run.format + "-" + std::to_string(vertices);
+  fs::create_directories(dir);
+  const std::string scene_text = SceneJson(size, mesh_file, bits);
+  {
+    std::ofstream(dir + "/scene.json") << scene_text;
+  }
+  DaemonProcess daemon(c.glintd,
+                       {"--port", "0", "--data-dir", dir + "/data", "--demo-scene", dir + "/scene.json", "--min-free-mb",
+                        "0", "--camera", "sim", "--pixel-format", run.format, "--store-format", "tiff",
+                        "--max-photo-mb", "1024", "--tokens", std::string("operator:") + kToken},
+                       dir);
+  httplib::Client http("127.0.0.1", daemon.Port());
+  http.set_read_timeout(600, 0);
+  http.set_write_timeout(600, 0);
+  http.set_connection_timeout(10, 0);
+  const httplib::Headers auth = {{"Authorization", std::string("Bearer ") + kToken}};
+  const auto s0 = Clock::now();
+  Checked(http.Post("/api/v1/sessions", auth, R"({"source": "demo", "id": "bench"})", "application/json"), 201,
+          "create the session", daemon);
+  // Session set-up (the camera's depth test, the planner's first suggestion) before the first photo.
+  for (int i = 0;; ++i) {
+    const Json s = Checked(http.Get("/api/v1/sessions/bench", auth), 200, "read the session", daemon);
+    if (s.contains("fit") && s["fit"].is_object() && Num(s["fit"], "version") >= 2) break;
+    GLINT_CHECK_INPUT(i < 6000, "bench-daemon: the session's fit did not start within 600 s");
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  run.setup_s = std::chrono::duration<double>(Clock::now() - s0).count();
+
+  LightsSpec lights;  // a spiral as the rig's lamp would take
+  lights.count = c.photos;
+  const std::vector<Eigen::Vector3d> dirs = SceneLightDirections(lights, 1);
+  std::unique_ptr<CaptureRenderer> renderer;
+  if (path != "camera") {
+    const Scene scene = proto::SceneFromJson(proto::ParseJson(scene_text, "scene"), dir, "scene");
+    renderer = std::make_unique<CaptureRenderer>(scene);
+  }
+  for (int i = 0; i < c.photos; ++i) {
+    char light[128];
+    std::snprintf(light, sizeof light, "%.9f,%.9f,%.9f", dirs[i].x(), dirs[i].y(), dirs[i].z());
+    std::string url, body, content_type;
+    if (path == "camera") {
+      url = "/api/v1/sessions/bench/capture?wait=fit";
+      body = std::string("{\"light_dir_rti\": [") + light + "]}";
+      content_type = "application/json";
+    } else {
+      // The frame a sensor of this format reads, as the rig would send it.
+      const cv::Mat render = renderer->Render(dirs[i], i).image;
+      std::string query = std::string("?wait=fit&light=") + light;
+      if (path == "raw") {
+        const cv::Mat frame = bayer ? MosaicBayer(render, format) : ConvertFrameImage(render, format);
+        body.assign(reinterpret_cast<const char*>(frame.data), frame.total() * frame.elemSize());
+        content_type = "application/octet-stream";
+        query += "&width=" + std::to_string(frame.cols) + "&height=" + std::to_string(frame.rows) +
+                 "&pixel_format=" + run.format;
+      } else {
+        // TIFF: a Bayer rig demosaics before it writes one.
+        cv::Mat frame = ConvertFrameImage(render, format == PixelFormat::kBayerRg8    ? PixelFormat::kRgb8
+                                                  : format == PixelFormat::kBayerRg16 ? PixelFormat::kRgb16
+                                                                                      : format);
+        std::vector<uint8_t> bytes;
+        GLINT_CHECK_INPUT(cv::imencode(".tif", frame, bytes, {cv::IMWRITE_TIFF_COMPRESSION, 1}),
+                          "bench-daemon: could not encode a TIFF");
+        body.assign(bytes.begin(), bytes.end());
+        content_type = "image/tiff";
+      }
+      url = "/api/v1/sessions/bench/photos" + query;
+    }
+    const auto t0 = Clock::now();
+    const httplib::Result r = http.Post(url, auth, body, content_type);
+    const auto t1 = Clock::now();
+    Json j = Checked(r, 201, path + " photo " + std::to_string(i), daemon);
+    const Json& t = j["timing_ms"];
+    const Json& f = j["session"]["fit"]["last_photo_timing_ms"];
+    PhotoTimes p;
+    const double wall = std::chrono::duration<double, std::milli>(t1 - t0).count();
+    p.camera = Num(t, "camera");
+    p.decode = path == "camera" ? Num(t, "frame") : Num(t, "parse") + Num(t, "decode");
+    p.prepare = Num(t, "prepare");
+    p.store = Num(t, "store");
+    p.fit_wait = Num(t, "fit_wait");
+    p.to_suggestion = wall - p.camera;
+    p.receive = std::max(0.0, p.to_suggestion - p.decode - p.prepare - p.store - p.fit_wait);
+    p.queued = Num(f, "queued");
+    p.sample = Num(f, "sample");
+    p.refine = Num(f, "refine");
+    p.coverage = Num(f, "coverage");
+    p.plan = Num(f, "plan");
+    run.times.push_back(p);
+    err << "\r" << path << " " << size.name << " " << run.format << " " << vertices << " vertices: photo " << (i + 1)
+        << "/" << c.photos << std::flush;
+  }
+  err << "\n";
+  return run;
+}
+
+}  // namespace
+
+int RunBenchDaemon(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
+  Args args(argv, {"sizes", "depths", "colors", "vertices", "photos", "paths", "glintd", "work-dir"}, {"keep"});
+  Config c;
+  c.photos = args.GetInt("photos", 64);
+  GLINT_CHECK_INPUT(c.photos >= 2 && c.photos <= 10000, "--photos must be in [2, 10000]");
+  const std::vector<std::string> sizes = SplitList(args.Get("sizes", "12"));
+  const std::vector<std::string> depths = SplitList(args.Get("depths", "16"));
+  const std::vector<std::string> colors = SplitList(args.Get("colors", "mono"));
+  const std::vector<std::string> vertex_list = SplitList(args.Get("vertices", "250000"));
+  const std::vector<std::string> paths = SplitList(args.Get("paths", "camera,raw,tiff"));
+  for (const auto& d : depths) GLINT_CHECK_INPUT(d == "8" || d == "16", "--depths: 8 or 16 (got '" << d << "')");
+  for (const auto& k : colors) GLINT_CHECK_INPUT(k == "mono" || k == "bayer", "--colors: mono or bayer (got '" << k << "')");
+  for (const auto& p : paths)
+    GLINT_CHECK_INPUT(p == "camera" || p == "raw" || p == "tiff", "--paths: camera, raw or tiff (got '" << p << "')");
+  std::vector<FrameSize> frame_sizes;
+  for (const auto& s : sizes) frame_sizes.push_back(ParseFrameSize(s));
+  std::vector<int> resolutions;
+  for (const auto& v : vertex_list) {
+    const long n = std::stol(v);
+    GLINT_CHECK_INPUT(n >= 64 && n <= 4'000'000, "--vertices: " << v << " is not in [64, 4000000]");
+    resolutions.push_back(static_cast<int>(std::lround(std::sqrt(static_cast<double>(n)))));
+  }
+  // glintd beside this binary unless given.
+  std::string glintd = args.Get("glintd", "");
+  if (glintd.empty()) {
+    std::error_code ec;
+    const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+    glintd = (self.parent_path() / "glintd").string();
+  }
+  GLINT_CHECK_INPUT(fs::exists(glintd), "bench-daemon: no glintd at " << glintd << " (give --glintd PATH)");
+  c.glintd = glintd;
+  const bool own_work = !args.Has("work-dir");
+  c.work = own_work ? (fs::temp_directory_path() / ("glint-bench-daemon-" + std::to_string(::getpid()))).string()
+                    : args.Get("work-dir");
+  fs::create_directories(c.work);
+
+  std::vector<Run> runs;
+  try {
+    for (const int res : resolutions) {
+      const Mesh mesh = MakeConcaveRelief(res, 1.0);
+      const std::string mesh_file = c.work + "/relief-" + std::to_string(res) + ".ply";
+      WritePly(mesh_file, mesh, PlyVertexProperties{});
+      for (const FrameSize& size : frame_sizes)
+        for (const auto& d : depths)
+          for (const auto& k : colors)
+            for (const auto& p : paths)
+              runs.push_back(RunPath(c, p, size, std::stoi(d), k == "bayer", mesh_file, mesh.NumVertices(), err));
+    }
+  } catch (...) {
+    if (own_work && !args.Has("keep")) fs::remove_all(c.work);
+    throw;
+  }
+  if (own_work && !args.Has("keep")) fs::remove_all(c.work);
+
+  out << "glint bench-daemon";
+  for (const auto& a : argv) out << " " << a;
+  out << "\n\nphoto-to-suggestion through glintd (a subprocess, HTTP on 127.0.0.1, ?wait=fit), ms; "
+         "the stage columns are medians (receive: the request's time outside the handler's stages; decode: the frame "
+         "as stored (camera) or the body decoded; prepare: the fit's photo and light; store: encode, SHA-256, durable "
+         "write, while the fit runs; queued ... plan: the fit's own stages; camera: the simulated camera's render, "
+         "not counted)\n\n";
+  out << "| path | frame | pixel format | vertices | photos | median | p95 | max | receive | decode | prepare | store | "
+         "queued | sample | refine | coverage | plan | camera | session setup s |\n"
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  char buf[512];
+  for (const Run& r : runs) {
+    auto col = [&](double PhotoTimes::*m) {
+      std::vector<double> v;
+      for (const auto& t : r.times) v.push_back(t.*m);
+      return v;
+    };
+    const std::vector<double> total = col(&PhotoTimes::to_suggestion);
+    auto med = [&](double PhotoTimes::*m) { return Percentile(col(m), 0.5); };
+    std::snprintf(buf, sizeof buf,
+                  "| %s | %s (%dx%d) | %s | %d | %d | %.0f | %.0f | %.0f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | "
+                  "%.1f | %.1f | %.1f | %.1f | %.1f |\n",
+                  r.path.c_str(), r.size.c_str(), r.width, r.height, r.format.c_str(), r.vertices, r.photos,
+                  Percentile(total, 0.5), Percentile(total, 0.95), *std::max_element(total.begin(), total.end()),
+                  med(&PhotoTimes::receive), med(&PhotoTimes::decode), med(&PhotoTimes::prepare),
+                  med(&PhotoTimes::store), med(&PhotoTimes::queued), med(&PhotoTimes::sample),
+                  med(&PhotoTimes::refine), med(&PhotoTimes::coverage), med(&PhotoTimes::plan),
+                  med(&PhotoTimes::camera), r.setup_s);
+    out << buf;
+  }
+  return 0;
+}
+
+}  // namespace glint::cli
