@@ -719,6 +719,7 @@ struct GlintdServer::Impl {
                             {"decode", ms(t1, t2)},
                             {"prepare", added.prepare_ms},
                             {"store", added.store_ms},
+                            {"encode", added.encode_ms},
                             {"fit_wait", ms(t3, std::chrono::steady_clock::now())}};
       res.set_header("Location", "/api/v1/sessions/" + s->Id() + "/photos/" + std::to_string(rec.number));
       SendJson(res, 201, j);
@@ -816,6 +817,7 @@ struct GlintdServer::Impl {
                             {"frame", ms(t1, t2)},
                             {"prepare", added.prepare_ms},
                             {"store", added.store_ms},
+                            {"encode", added.encode_ms},
                             {"fit_wait", ms(t3, std::chrono::steady_clock::now())}};
       res.set_header("Location", "/api/v1/sessions/" + s->Id() + "/photos/" + std::to_string(rec.number));
       SendJson(res, 201, j);

@@ -431,13 +431,20 @@ proto::PhotoRecord Session::AddPhoto(const IncomingPhoto& in, std::shared_future
   std::shared_future<int> f;
   const bool fit_first = rec.Fittable();
   if (fit_first) f = fit_->AddPhoto(std::move(photo), FitLight(rec, image_path)).share();
+  double encode_ms = 0;
   try {
-    store_->StorePhoto(id_, in.encode ? EncodePhotoFile(in.image, *in.encode) : in.bytes, ext, &rec);
+    std::string encoded;
+    if (in.encode) {
+      const auto e0 = Clock::now();
+      encoded = EncodePhotoFile(in.image, *in.encode);
+      encode_ms = ms(e0, Clock::now());
+    }
+    store_->StorePhoto(id_, in.encode ? encoded : in.bytes, ext, &rec);
   } catch (...) {
     if (fit_first) WithdrawFromFitLocked(f);
     throw;
   }
-  if (timing) *timing = AddPhotoTiming{ms(t0, t1), ms(t1, Clock::now())};
+  if (timing) *timing = AddPhotoTiming{ms(t0, t1), ms(t1, Clock::now()), encode_ms};
   ++next_number_;
   photos_.push_back(SessionStore::StoredPhoto{rec, image_path});
   ++metrics_->photos_stored;

@@ -56,7 +56,8 @@ struct IncomingPhoto {
 // Where AddPhoto's time went, in milliseconds (for the capture's answer and benchmarks).
 struct AddPhotoTiming {
   double prepare_ms = 0;  // the frame as the fit's photo (linearised, flagged) and its light
-  double store_ms = 0;    // encode and durable write (the fit runs meanwhile for camera frames)
+  double store_ms = 0;    // encode and durable write (the fit runs meanwhile)
+  double encode_ms = 0;   // of store_ms: the frame encoded as its file (camera and raw frames)
 };
 
 class Session {
