@@ -162,7 +162,7 @@ struct PhotoTimes {
   double camera = 0;         // the sim camera's render (camera path)
   double receive = 0;        // the request's time outside the handler's stages (body transfer, answer)
   double decode = 0;         // frame as stored (camera) or body decoded (upload), and the request's parsing
-  double prepare = 0, store = 0, fit_wait = 0;
+  double prepare = 0, store = 0, encode = 0, fit_wait = 0;
   double queued = 0, sample = 0, refine = 0, coverage = 0, plan = 0;
 };
 
@@ -220,9 +220,12 @@ Run RunPath(const Config& c, const std::string& path, const FrameSize& size, int
   const std::string scene_text = SceneJson(size, mesh_file, bits);
   {
     std::ofstream(dir + "/scene.json") << scene_text;
+    // The simulated camera renders each frame (seconds at 12 MP on a loaded 2-core machine):
+    // a real camera's frame timeout would cut it off.
+    std::ofstream(dir + "/glintd.json") << R"({"camera": {"frame_timeout_ms": 300000}})";
   }
   DaemonProcess daemon(c.glintd,
-                       {"--port", "0", "--data-dir", dir + "/data", "--demo-scene", dir + "/scene.json", "--min-free-mb",
+                       {"--config", dir + "/glintd.json", "--port", "0", "--data-dir", dir + "/data", "--demo-scene", dir + "/scene.json", "--min-free-mb",
                         "0", "--camera", "sim", "--pixel-format", run.format, "--store-format", "tiff",
                         "--max-photo-mb", "1024", "--tokens", std::string("operator:") + kToken},
                        dir);
@@ -294,6 +297,7 @@ Run RunPath(const Config& c, const std::string& path, const FrameSize& size, int
     p.decode = path == "camera" ? Num(t, "frame") : Num(t, "parse") + Num(t, "decode");
     p.prepare = Num(t, "prepare");
     p.store = Num(t, "store");
+    p.encode = Num(t, "encode");
     p.fit_wait = Num(t, "fit_wait");
     p.to_suggestion = wall - p.camera;
     p.receive = std::max(0.0, p.to_suggestion - p.decode - p.prepare - p.store - p.fit_wait);
@@ -371,11 +375,11 @@ int RunBenchDaemon(const std::vector<std::string>& argv, std::ostream& out, std:
   out << "\n\nphoto-to-suggestion through glintd (a subprocess, HTTP on 127.0.0.1, ?wait=fit), ms; "
          "the stage columns are medians (receive: the request's time outside the handler's stages; decode: the frame "
          "as stored (camera) or the body decoded; prepare: the fit's photo and light; store: encode, SHA-256, durable "
-         "write, while the fit runs; queued ... plan: the fit's own stages; camera: the simulated camera's render, "
+         "write, while the fit runs; encode: of store, the frame encoded as its file; queued ... plan: the fit's own stages; camera: the simulated camera's render, "
          "not counted)\n\n";
   out << "| path | frame | pixel format | vertices | photos | median | p95 | max | receive | decode | prepare | store | "
-         "queued | sample | refine | coverage | plan | camera | session setup s |\n"
-         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+         "encode | queued | sample | refine | coverage | plan | camera | session setup s |\n"
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   char buf[512];
   for (const Run& r : runs) {
     auto col = [&](double PhotoTimes::*m) {
@@ -387,11 +391,11 @@ int RunBenchDaemon(const std::vector<std::string>& argv, std::ostream& out, std:
     auto med = [&](double PhotoTimes::*m) { return Percentile(col(m), 0.5); };
     std::snprintf(buf, sizeof buf,
                   "| %s | %s (%dx%d) | %s | %d | %d | %.0f | %.0f | %.0f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | "
-                  "%.1f | %.1f | %.1f | %.1f | %.1f |\n",
+                  "%.1f | %.1f | %.1f | %.1f | %.1f | %.1f |\n",
                   r.path.c_str(), r.size.c_str(), r.width, r.height, r.format.c_str(), r.vertices, r.photos,
                   Percentile(total, 0.5), Percentile(total, 0.95), *std::max_element(total.begin(), total.end()),
                   med(&PhotoTimes::receive), med(&PhotoTimes::decode), med(&PhotoTimes::prepare),
-                  med(&PhotoTimes::store), med(&PhotoTimes::queued), med(&PhotoTimes::sample),
+                  med(&PhotoTimes::store), med(&PhotoTimes::encode), med(&PhotoTimes::queued), med(&PhotoTimes::sample),
                   med(&PhotoTimes::refine), med(&PhotoTimes::coverage), med(&PhotoTimes::plan),
                   med(&PhotoTimes::camera), r.setup_s);
     out << buf;

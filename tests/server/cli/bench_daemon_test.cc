@@ -44,7 +44,7 @@ TEST(BenchDaemon, EveryPathAndFormatGetsARowOfFiguresThatHangTogether) {
     else if (line.rfind("| camera |", 0) == 0 || line.rfind("| raw |", 0) == 0 || line.rfind("| tiff |", 0) == 0)
       rows.push_back(Cells(line));
   }
-  ASSERT_EQ(header.size(), 19u) << t;
+  ASSERT_EQ(header.size(), 20u) << t;
   ASSERT_EQ(rows.size(), 12u) << "3 paths x 2 depths x mono and Bayer\n" << t;
   auto col = [&](const char* name) {
     for (std::size_t i = 0; i < header.size(); ++i)
@@ -69,6 +69,8 @@ TEST(BenchDaemon, EveryPathAndFormatGetsARowOfFiguresThatHangTogether) {
     EXPECT_GE(median + 1, sample) << "the answer waited for the fit (?wait=fit)";
     EXPECT_GE(median + 1, plan) << "the answer waited for the suggestion";
     EXPECT_GT(std::stod(r[col("store")]), 0) << "each photo was stored";
+    EXPECT_LE(std::stod(r[col("encode")]), std::stod(r[col("store")]) + 0.1);
+    if (r[0] == "tiff") EXPECT_EQ(std::stod(r[col("encode")]), 0) << "an uploaded file is stored as sent";
     EXPECT_GE(std::stod(r[col("session setup s")]), 0);
     if (r[0] == "camera") EXPECT_GT(std::stod(r[col("camera")]), 0) << "the sim camera rendered each frame";
     else EXPECT_EQ(std::stod(r[col("camera")]), 0) << "uploads have no camera time";
