@@ -242,7 +242,10 @@ struct PlyBody {
   bool has_strips = false;
 };
 
-PlyBody ReadPlyBody(const std::string& path) {
+// `store` false: the body is only walked and checked (every list count against what is
+// left of the file), nothing is kept: ReadMesh does this before OpenMesh sees a PLY,
+// whose readers reserve and loop over a list count as the file states it.
+PlyBody ReadPlyBody(const std::string& path, bool store = true) {
   std::ifstream in(path, std::ios::binary);
   GLINT_CHECK_INPUT(in, path << ": cannot open");
   // The header is checked (counts the file cannot hold are refused before anything
@@ -255,6 +258,7 @@ PlyBody ReadPlyBody(const std::string& path) {
     GLINT_CHECK_INPUT(e.count < (1LL << 31), path << ": bad element count for " << e.name);
   const bool ascii = format == "ascii";
   const bool swap = format == "binary_big_endian";  // this code runs on little-endian hosts only
+  const double file_size = static_cast<double>(std::filesystem::file_size(path));
   PlyBody body;
   auto read_value = [&](const std::string& type) {
     double v = 0;
@@ -277,7 +281,7 @@ PlyBody ReadPlyBody(const std::string& path) {
     return v >= -2147483647.0 && v <= 2147483647.0 ? static_cast<int>(v) : std::numeric_limits<int>::min();
   };
   for (const auto& e : elements) {
-    const bool is_vertex = e.name == "vertex";
+    const bool is_vertex = store && e.name == "vertex";
     if (is_vertex) {
       body.num_vertices = e.count;
       for (const auto& p : e.props)
@@ -295,13 +299,24 @@ PlyBody ReadPlyBody(const std::string& path) {
         GLINT_CHECK_INPUT(in && count_value >= 0 && count_value < static_cast<double>(1LL << 31),
                           path << ": truncated or corrupt PLY body in element " << e.name);
         const long long count = static_cast<long long>(count_value);
-        const bool keep = p.name == "vertex_indices" || p.name == "vertex_index";
+        // A list longer than what is left of the file is corrupt: refused before
+        // anything is reserved or read for it (ascii: one digit and one separator per
+        // entry, the last without; binary: the item type's size).
+        if (count > 64) {
+          const double left = file_size - static_cast<double>(in.tellg());
+          const double least = ascii ? 2.0 * static_cast<double>(count) - 1 : double(TypeSize(p.type)) * count;
+          GLINT_CHECK_INPUT(least <= left, path << ": PLY element " << e.name << " item " << i << " declares a list of "
+                                                << count << " entries but the file holds only " << left
+                                                << " more bytes (truncated or corrupt)");
+        }
+        const bool keep = store && (p.name == "vertex_indices" || p.name == "vertex_index");
         std::vector<int> idx;
         if (keep) idx.reserve(count);
-        for (long long k = 0; k < count; ++k) {
+        for (long long k = 0; k < count && in; ++k) {
           const double v = read_value(p.type);
           if (keep) idx.push_back(as_index(v));
         }
+        GLINT_CHECK_INPUT(in, path << ": truncated or corrupt PLY body in element " << e.name << " item " << i);
         if (!keep) continue;
         if (e.name == "face") body.faces.push_back(std::move(idx));
         else if (e.name == "tristrips") body.strips.push_back(std::move(idx));
@@ -462,6 +477,11 @@ Mesh ReadMesh(const std::string& path, MeshReport* report) {
     // cannot hold makes OpenMesh loop or allocate without bound.
     std::ifstream check(path, std::ios::binary);
     GLINT_CHECK_INPUT(ParsePlyHeader(check, path, &ply_header), path << ": not a PLY file");
+    // So is every list's count (a face of two billion indices in a small file).
+    bool lists = false;
+    for (const auto& e : ply_header.elements)
+      for (const auto& p : e.props) lists |= !p.count_type.empty() && e.count > 0;
+    if (lists) ReadPlyBody(path, /*store=*/false);
   }
   // A text PLY body holds only numbers: a letter ("nan", "inf") derails OpenMesh's
   // parser (it stops, or loops on the failed stream), so such files go straight to

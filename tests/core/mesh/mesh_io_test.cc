@@ -399,6 +399,36 @@ TEST(ReadMeshErrors, CountsNoFileCanBackAreRefused) {
   ExpectReadMeshInputError(over);
 }
 
+TEST(ReadMeshErrors, AListLongerThanTheFileIsRefusedBeforeItIsRead) {
+  // A face whose list declares two billion indices: refused from the file's size, with
+  // nothing reserved for it and no two billion failed reads (as a garbled file had it).
+  TempDir dir;
+  for (const char* format : {"ascii", "binary_little_endian"}) {
+    SCOPED_TRACE(format);
+    const std::string path = dir.File(std::string("longlist_") + format + ".ply");
+    std::string body = std::string(format) == "ascii" ? "0 0 0\n1 0 0\n0 1 0\n2000000000 0 1 2\n3 0 1 2\n" : "";
+    if (body.empty()) {
+      const float v[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+      body.assign(reinterpret_cast<const char*>(v), sizeof(v));
+      const int32_t count = 2000000000, idx[3] = {0, 1, 2};
+      body.append(reinterpret_cast<const char*>(&count), 4);
+      body.append(reinterpret_cast<const char*>(idx), sizeof(idx));
+      body.append(reinterpret_cast<const char*>(&count), 4);
+      body.append(reinterpret_cast<const char*>(idx), sizeof(idx));
+    }
+    WriteTextFile(path, std::string("ply\nformat ") + format + " 1.0\nelement vertex 3\nproperty float x\n"
+                        "property float y\nproperty float z\nelement face 2\nproperty list int int vertex_indices\n"
+                        "end_header\n" + body);
+    try {
+      ReadMesh(path);
+      ADD_FAILURE() << "accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    }
+    EXPECT_THROW(ReadPlyProperties(path, {}, {}), InputError);
+  }
+}
+
 TEST(ReadMeshErrors, PlyWithoutEndHeader) {
   TempDir dir;
   const std::string path = dir.File("noend.ply");
