@@ -29,6 +29,14 @@ Eigen::Vector3d CheckedLightDir(const Eigen::Vector3d& v, const std::string& wha
   return WithCode("invalid_light_direction", [&] { return ValidateLightDir(v, what); });
 }
 
+// A stored direction, checked like any other but kept as written when it is already a
+// unit vector: normalising it again moves its last bits, so the record (and the fit)
+// after a restart would differ from the acknowledged one.
+Eigen::Vector3d StoredLightDir(const Eigen::Vector3d& v, const std::string& what) {
+  const Eigen::Vector3d u = CheckedLightDir(v, what);
+  return std::abs(v.norm() - 1) < 1e-12 ? v : u;
+}
+
 std::vector<double> AsNumbers(const Json& j, const std::string& what) {
   GLINT_CHECK_INPUT(j.is_array(), what << ": expected an array of numbers");
   std::vector<double> out;
@@ -248,7 +256,7 @@ PhotoRecord PhotoRecordFromJson(const Json& j, const std::string& what) {
   p.source = ParsePhotoSource(r.String("source"), r.Path("source"));
   p.light_flag = r.String("light_flag", "");
   if (p.light_flag.empty() || !r.Raw("light_dir_rti").is_null())
-    p.light_dir_rti = CheckedLightDir(r.Vec3("light_dir_rti"), r.Path("light_dir_rti"));
+    p.light_dir_rti = StoredLightDir(r.Vec3("light_dir_rti"), r.Path("light_dir_rti"));
   p.light_origin = ParseLightOrigin(r.String("light_origin", "given"), r.Path("light_origin"));
   if (r.Has("detection")) {
     ObjectReader d(r.Raw("detection"), r.Path("detection"));
@@ -261,7 +269,7 @@ PhotoRecord PhotoRecordFromJson(const Json& j, const std::string& what) {
       det.highlight_px = Eigen::Vector2d(v[0], v[1]);
     }
     if (!d.Raw("light_dir_rti").is_null())
-      det.light_dir_rti = CheckedLightDir(d.Vec3("light_dir_rti"), d.Path("light_dir_rti"));
+      det.light_dir_rti = StoredLightDir(d.Vec3("light_dir_rti"), d.Path("light_dir_rti"));
     det.peak = d.Number("peak", 0);
     det.spot_pixels = d.Int("spot_pixels", 0);
     det.candidates = d.Int("candidates", 0);

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include <cmath>
 
 #include "tests/proto/proto_test_util.h"
@@ -121,6 +123,31 @@ TEST(PhotoRecord, RoundTripsAndIsStrict) {
   j = PhotoRecordToJson(p);
   j["extra"] = 1;
   EXPECT_TRUE(ThrowsInputError([&] { PhotoRecordFromJson(j, "r"); }, {"r.extra"}));
+}
+
+// A stored record reads back bit for bit (scripts/crash-loop.sh found the light direction
+// renormalised on reading: its last bits moved, so the record after a restart was not the
+// acknowledged one). A direction that is not unit length is still normalised.
+TEST(PhotoRecord, AStoredDirectionReadsBackBitForBit) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-0.6, 0.6);
+  int moved_by_normalising = 0;
+  for (int i = 0; i < 200; ++i) {
+    PhotoRecord p;
+    p.file = "0000.png";
+    p.sha256 = "ab";
+    p.light_dir_rti = Eigen::Vector3d(u(rng), u(rng), 1).normalized();
+    moved_by_normalising += p.light_dir_rti.normalized() != p.light_dir_rti;
+    const Json j = PhotoRecordToJson(p);
+    const PhotoRecord q = PhotoRecordFromJson(j, "r");
+    EXPECT_EQ(q.light_dir_rti, p.light_dir_rti) << i;
+    EXPECT_EQ(PhotoRecordToJson(q).dump(), j.dump()) << i;
+  }
+  EXPECT_GT(moved_by_normalising, 0) << "no direction here would show the difference";
+  PhotoRecord p;
+  p.file = "0000.png";
+  p.light_dir_rti = Eigen::Vector3d(0, 0, 2);
+  EXPECT_EQ(PhotoRecordFromJson(PhotoRecordToJson(p), "r").light_dir_rti, Eigen::Vector3d(0, 0, 1));
 }
 
 TEST(PhotoRecord, FlaggedAndDetectedLightsRoundTrip) {
