@@ -44,6 +44,9 @@ void GlintdOptions::Check() const {
   align.Check();
   GLINT_CHECK_INPUT(max_photo_bytes >= 1024, "max_photo_mb: too small");
   GLINT_CHECK_INPUT(max_mesh_bytes >= 1024, "max_mesh_mb: too small");
+  GLINT_CHECK_INPUT(max_body_bytes >= 1024, "max_body_kb: at least 1");
+  GLINT_CHECK_INPUT(read_timeout_s >= 1 && read_timeout_s <= 3600,
+                    "read_timeout_s: must be 1-3600 (got " << read_timeout_s << ")");
   GLINT_CHECK_INPUT(http_threads >= 4 && http_threads <= 1024, "http_threads: must be 4-1024 (got " << http_threads << ")");
   GLINT_CHECK_INPUT(planner_candidates >= 8, "planner_candidates: at least 8 (got " << planner_candidates << ")");
   GLINT_CHECK_INPUT(min_elevation_deg >= 0 && min_elevation_deg < max_elevation_deg && max_elevation_deg <= 90,
@@ -56,10 +59,13 @@ std::vector<TokenEntry> ParseTokenList(const std::string& text, const std::strin
   std::vector<TokenEntry> out;
   std::stringstream ss(text);
   std::string item;
+  int index = 0;
   while (std::getline(ss, item, ',')) {
+    ++index;
     if (item.empty()) continue;
     const std::size_t a = item.find(':');
-    GLINT_CHECK_INPUT(a != std::string::npos, what << ": \"" << item.substr(0, 12) << "...\" is not role:token[:name]");
+    // Named by its place, never quoted: the entry may be a bare token.
+    GLINT_CHECK_INPUT(a != std::string::npos, what << ": entry " << index << " is not role:token[:name]");
     const std::size_t b = item.find(':', a + 1);
     TokenEntry t;
     const auto role = ParseRole(item.substr(0, a));
@@ -170,6 +176,8 @@ GlintdOptions OptionsFromJson(const proto::Json& j, const std::string& what, Gli
     if (l.Has("max_photo_mb")) o.max_photo_bytes = Megabytes(l.Number("max_photo_mb"), l.Path("max_photo_mb"));
     if (l.Has("max_mesh_mb")) o.max_mesh_bytes = Megabytes(l.Number("max_mesh_mb"), l.Path("max_mesh_mb"));
     if (l.Has("min_free_mb")) o.min_free_bytes = Megabytes(l.Number("min_free_mb"), l.Path("min_free_mb"));
+    if (l.Has("max_body_kb")) o.max_body_bytes = Megabytes(l.Number("max_body_kb") / 1024, l.Path("max_body_kb"));
+    o.read_timeout_s = l.Int("read_timeout_s", o.read_timeout_s);
     l.Finish();
   }
   if (r.Has("camera")) {

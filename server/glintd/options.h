@@ -58,6 +58,10 @@ struct GlintdOptions {
                                            // uncompressed TIFF: no encode wait, see server/glintd/photo_file.h)
   uint64_t max_photo_bytes = 256ull << 20; // largest photo upload
   uint64_t max_mesh_bytes = 1024ull << 20; // largest mesh upload
+  uint64_t max_body_bytes = 1ull << 20;    // largest body of every other route (JSON requests); each route's
+                                           // limit is checked against Content-Length before the body is read
+  int read_timeout_s = 10;                 // a request whose next bytes do not arrive within this is dropped
+                                           // (the connection closed); also bounds a stalled upload
   uint64_t min_free_bytes = 64ull << 20;   // photos are refused (507) when less would stay free
   int http_threads = 24;                   // request threads (each open event stream holds one)
   PlannerMethod planner = PlannerMethod::kUncertainty;  // next-light method

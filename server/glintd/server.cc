@@ -226,15 +226,22 @@ uint64_t EventIdParam(const std::string& text, const std::string& what) {
 
 }  // namespace
 
+// httplib's server with its request processing reachable without a socket
+// (GlintdServer::HandleRawRequest).
+struct HttpServer : httplib::Server {
+  using httplib::Server::process_request;
+};
+
 struct GlintdServer::Impl {
   GlintdOptions options;
   ServerHooks hooks;
   Metrics metrics;
   std::unique_ptr<SessionStore> store;
   std::unique_ptr<Authenticator> auth;
+  TicketBook tickets;  // ?ticket= for the event stream (an EventSource sends no header)
   std::unique_ptr<CaptureService> camera;
   std::unique_ptr<AlignService> aligner;
-  httplib::Server http;
+  HttpServer http;
   Scene demo_scene;
   std::string demo_scene_text;
   std::once_flag demo_once;
@@ -459,6 +466,23 @@ struct GlintdServer::Impl {
     return in;
   }
 
+  // The largest body a route takes: photo uploads max_photo_bytes (and a multipart
+  // form's framing), a mesh max_mesh_bytes, every other route max_body_bytes.
+  uint64_t BodyLimit(const httplib::Request& req) const {
+    const std::string name = BodyLimitName(req);
+    if (name == "max_photo_mb") return options.max_photo_bytes + (64 << 10);
+    if (name == "max_mesh_mb") return options.max_mesh_bytes + (64 << 10);
+    return options.max_body_bytes;
+  }
+  static std::string BodyLimitName(const httplib::Request& req) {
+    auto ends_with = [&](const std::string& tail) {
+      return req.path.size() >= tail.size() && req.path.compare(req.path.size() - tail.size(), tail.size(), tail) == 0;
+    };
+    if (req.method == "POST" && ends_with("/photos")) return "max_photo_mb";
+    if (req.method == "PUT" && ends_with("/mesh")) return "max_mesh_mb";
+    return "max_body_kb";
+  }
+
   static bool IsRawBody(const httplib::Request& req) {
     const std::string type = req.get_header_value("Content-Type");
     return type.compare(0, 24, "application/octet-stream") == 0;
@@ -486,11 +510,24 @@ struct GlintdServer::Impl {
         pattern += path[i++];
       }
     }
-    auto wrapped = [this, needed, h](const httplib::Request& req, httplib::Response& res) {
+    // The event stream also takes ?ticket= (POST .../events/ticket) instead of the header.
+    const bool takes_ticket = path == "/api/v1/sessions/{id}/events";
+    auto wrapped = [this, needed, h, takes_ticket](const httplib::Request& req, httplib::Response& res) {
       std::optional<Role> have;
       const Role role = needed.value_or(Role::kViewer);
-      const AuthOutcome outcome =
-          needed ? auth->Check(req.get_header_value("Authorization"), role, &have) : AuthOutcome::kAllowed;
+      const std::string authorization = req.get_header_value("Authorization");
+      AuthOutcome outcome =
+          needed ? auth->Check(authorization, role, &have) : AuthOutcome::kAllowed;
+      if (takes_ticket && authorization.empty() && req.has_param("ticket")) {
+        have = tickets.Check(req.get_param_value("ticket"), req.matches[1]);
+        if (!have) {
+          return SendError(res, 401, "invalid_ticket",
+                           "ticket: unknown or expired (POST .../events/ticket with a token gives one, valid " +
+                               std::to_string(tickets.Lifetime().count()) + " s)");
+        }
+        outcome = static_cast<int>(*have) >= static_cast<int>(role) ? AuthOutcome::kAllowed
+                                                                     : AuthOutcome::kInsufficientRole;
+      }
       switch (outcome) {
         case AuthOutcome::kAllowed: break;
         case AuthOutcome::kNoToken:
@@ -506,6 +543,11 @@ struct GlintdServer::Impl {
                            std::string("Authorization: role ") + RoleName(*have) + " may not " + req.method + " " +
                                req.path + " (needs " + RoleName(role) + ")");
       }
+      if (req.body.size() > BodyLimit(req))
+        return SendError(res, 413, "payload_too_large",
+                         "request body: " + std::to_string(req.body.size()) + " bytes, above the limit of " +
+                             std::to_string(BodyLimit(req)) + " bytes for " + req.method + " " + req.path + " (" +
+                             BodyLimitName(req) + ")");
       try {
         h(req, res);
       } catch (const ApiError& e) {
@@ -550,6 +592,25 @@ struct GlintdServer::Impl {
 
     Route("GET", "/api/v1/openapi.json", std::nullopt, [](const auto& req, auto& res) {
       res.set_content(proto::OpenApiDocument(), "application/json");
+    });
+
+    // What the request's token may do, so a client need not probe with refused requests.
+    // No token: "role": null (reads open unless read_requires_token); a token that is
+    // not configured: 401 invalid_token, as on every route.
+    Route("GET", "/api/v1/auth", std::nullopt, [this](const auto& req, auto& res) {
+      const std::string authorization = req.get_header_value("Authorization");
+      std::optional<Role> role;
+      if (!authorization.empty() && auth->Check(authorization, Role::kViewer, &role) == AuthOutcome::kBadToken) {
+        res.set_header("WWW-Authenticate", "Bearer error=\"invalid_token\"");
+        return SendError(res, 401, "invalid_token", "Authorization: the bearer token is not valid");
+      }
+      const bool read = role.has_value() || !auth->ReadRequiresToken();
+      const auto at_least = [&](Role r) { return role && static_cast<int>(*role) >= static_cast<int>(r); };
+      SendJson(res, 200, Json{{"role", role ? Json(RoleName(*role)) : Json(nullptr)},
+                              {"tokens_configured", auth->HasTokens()},
+                              {"read_requires_token", auth->ReadRequiresToken()},
+                              {"can", Json{{"read", read}, {"operate", at_least(Role::kOperator)},
+                                           {"admin", at_least(Role::kAdmin)}}}});
     });
 
     Route("GET", "/metrics", Role::kViewer, [this](const auto& req, auto& res) {
@@ -1018,6 +1079,18 @@ struct GlintdServer::Impl {
     });
 
 
+    // A ticket for `.../events?ticket=T` (a browser's EventSource cannot send the
+    // Authorization header): the token's role, this session only, for a minute.
+    Route("POST", S + "/events/ticket", Role::kViewer, [this](const auto& req, auto& res) {
+      auto s = FindSession(req.matches[1]);
+      std::optional<Role> role;
+      auth->Check(req.get_header_value("Authorization"), Role::kViewer, &role);
+      const std::string ticket = tickets.Issue(s->Id(), role.value_or(Role::kViewer));
+      res.set_header("Cache-Control", "no-store");
+      SendJson(res, 201, Json{{"ticket", ticket}, {"expires_in_s", tickets.Lifetime().count()},
+                              {"events", "/api/v1/sessions/" + s->Id() + "/events?ticket=" + ticket}});
+    });
+
     // Aligning the mesh to a photo (issue 9). The clicks' camera is computed here (fast)
     // so bad pairs are answered at once; the refinement runs on the align worker.
     Route("POST", S + "/align", Role::kOperator, [this](const auto& req, auto& res) {
@@ -1078,7 +1151,9 @@ struct GlintdServer::Impl {
 
     Route("GET", S + "/align", Role::kViewer, [this](const auto& req, auto& res) {
       auto s = FindSession(req.matches[1]);
-      SendJson(res, 200, Json{{"align", RequireAlignment(*s)->ToJson()}, {"adopted", s->Adoption()}});
+      // No alignment yet is a state, not a missing resource: "align": null.
+      const auto job = s->Alignment();
+      SendJson(res, 200, Json{{"align", job ? job->ToJson() : Json(nullptr)}, {"adopted", s->Adoption()}});
     });
 
     // The mesh's edges over the aligned photo, the clicks and where their points land:
@@ -1201,10 +1276,31 @@ struct GlintdServer::Impl {
   void InstallHandlers() {
     http.new_task_queue = [n = options.http_threads] { return new httplib::ThreadPool(n); };
     http.set_payload_max_length(std::max(options.max_photo_bytes, options.max_mesh_bytes) + (1 << 20));
-    http.set_read_timeout(60, 0);
+    http.set_read_timeout(options.read_timeout_s, 0);
     http.set_write_timeout(60, 0);
     http.set_keep_alive_max_count(1000);
-    http.set_pre_routing_handler([](const httplib::Request& req, httplib::Response& res) {
+    http.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+      // Each route's body limit, from Content-Length, before a byte of the body is read:
+      // a body far above it (a 10 GB Content-Length) is answered at once and the
+      // connection closed, nothing reserved for it. One at most kDrainBytes above is
+      // read and then refused (Route), so that a client that writes its whole body
+      // before reading (most do) gets the 413 rather than a reset; so are bodies
+      // without a length (chunked).
+      if (req.has_header("Content-Length")) {
+        constexpr uint64_t kDrainBytes = 8 << 20;
+        const std::string text = req.get_header_value("Content-Length");
+        uint64_t length = 0;
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), length);
+        const uint64_t limit = BodyLimit(req);
+        if (ec != std::errc() || end != text.data() + text.size() || length > limit + kDrainBytes) {
+          res.set_header("Connection", "close");
+          SendError(res, 413, "payload_too_large",
+                    "Content-Length: " + proto::Quoted(text.substr(0, 32)) + " bytes, above the limit of " +
+                        std::to_string(limit) + " bytes for " + req.method + " " + proto::Quoted(req.path) + " (" +
+                        BodyLimitName(req) + ")");
+          return httplib::Server::HandlerResponse::Handled;
+        }
+      }
       // Every session id is checked before any route sees it (req.path is URL-decoded,
       // so %2e%2e%2f arrives as ../).
       static const std::string kPrefix = "/api/v1/sessions/";
@@ -1351,5 +1447,13 @@ void GlintdServer::Stop() {
 }
 
 std::vector<RouteInfo> GlintdServer::Routes() const { return impl_->routes; }
+
+std::string GlintdServer::HandleRawRequest(const std::string& request) {
+  httplib::detail::BufferStream stream;
+  stream.write(request.data(), request.size());
+  bool connection_closed = false;
+  impl_->http.process_request(stream, /*close_connection=*/true, connection_closed, nullptr);
+  return stream.get_buffer().substr(request.size());
+}
 
 }  // namespace glint::glintd

@@ -64,6 +64,10 @@ class GlintdServer {
   // Every route, as registered (after Start()).
   std::vector<RouteInfo> Routes() const;
   int Port() const { return port_; }
+  // One raw HTTP request through the same parsing, routes and handlers, in this thread
+  // and without a socket; returns the raw answer (the fuzz targets). After Start().
+  // A request that streams (.../events) or waits (?wait=fit) does not return soon.
+  std::string HandleRawRequest(const std::string& request);
 
  private:
   struct Impl;

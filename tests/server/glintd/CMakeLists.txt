@@ -38,3 +38,6 @@ target_compile_definitions(glintd_standalone_gige_test PRIVATE GLINTD_BINARY="$<
 add_dependencies(glintd_standalone_gige_test glintd)
 gtest_discover_tests(glintd_standalone_gige_test DISCOVERY_TIMEOUT 60
   PROPERTIES RESOURCE_LOCK gige_fake_camera TIMEOUT 300)
+# Security basics over HTTP: tokens never echoed or logged, per-route body limits, stalled
+# clients dropped, GET /api/v1/auth, the event stream's ticket.
+glint_add_test(glintd_server_security_test SRCS server_security_test.cc DEPS glint_glintd glint_sim PkgConfig::HTTPLIB)

@@ -53,5 +53,19 @@ TEST(Authenticator, RefusesWeakOrDuplicateTokens) {
   EXPECT_THROW(Authenticator{o}, InputError);
 }
 
+TEST(TicketBook, ATicketIsForOneSessionAndExpires) {
+  TicketBook book(std::chrono::seconds(60));
+  const std::string t = book.Issue("s1", Role::kOperator);
+  EXPECT_EQ(t.size(), 64u);
+  EXPECT_EQ(book.Check(t, "s1"), Role::kOperator);
+  EXPECT_EQ(book.Check(t, "s1"), Role::kOperator);  // reusable while it lives (EventSource reconnects)
+  EXPECT_EQ(book.Check(t, "s2"), std::nullopt);
+  EXPECT_EQ(book.Check(t + "0", "s1"), std::nullopt);
+  EXPECT_EQ(book.Check("", "s1"), std::nullopt);
+  EXPECT_NE(book.Issue("s1", Role::kViewer), t);
+  TicketBook expired(std::chrono::seconds(0));  // expires as it is issued
+  EXPECT_EQ(expired.Check(expired.Issue("s1", Role::kAdmin), "s1"), std::nullopt);
+}
+
 }  // namespace
 }  // namespace glint::glintd

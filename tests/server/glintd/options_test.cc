@@ -135,6 +135,17 @@ TEST(GlintdOptions, BadInputNamesTheField) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("align.levels"), std::string::npos) << e.what();
   }
+  // A malformed token list never quotes what might be a token.
+  for (const char* list : {"abcdefghijklmnopqrstuvwxyz0123", "viewer:abcdefghijklmnopqrstuv,abcdefghijklmnopqrstuvwxyz0123"}) {
+    try {
+      ParseGlintdArgs({"--tokens", list}, nullptr, &help);
+      ADD_FAILURE() << "accepted " << list;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("is not role:token"), std::string::npos) << e.what();
+      EXPECT_EQ(std::string(e.what()).find("abcdefgh"), std::string::npos) << "echoed: " << e.what();
+    }
+  }
+  expect_error({"--tokens", "operator:0123456789abcdef", "--help"}, "x", "entry 1");  // the environment's list
   ParseGlintdArgs({"--help"}, nullptr, &help);
   EXPECT_TRUE(help);
   EXPECT_NE(std::string(GlintdUsage()).find("--data-dir"), std::string::npos);

@@ -157,7 +157,7 @@ TEST_P(GlintdAlignTest, AlignAdoptRefitAndRestart) {
   }
   ASSERT_TRUE(WaitReady("u1", n_photos, /*converged=*/true));
   const double rms_wrong = Get("/api/v1/sessions/u1")["fit"]["rms_residual"].get<double>();
-  EXPECT_EQ(Client().Get("/api/v1/sessions/u1/align", Bearer(kViewerToken))->status, 404);
+  EXPECT_TRUE(Get("/api/v1/sessions/u1/align")["align"].is_null());  // none yet: a state, not a 404
 
   // The mesh view from the session's camera and a vertex picked on it.
   auto view = Client().Get("/api/v1/sessions/u1/align/view.png", Bearer(kViewerToken));
@@ -293,8 +293,15 @@ TEST_P(GlintdAlignTest, BadRequestsAreClearAndChangeNothing) {
     return p;
   };
 
-  // Nothing to read or adopt before an alignment.
-  expect(Client().Get(A.c_str()), 404, "no_alignment", "no alignment");
+  // Nothing to read or adopt before an alignment: the state reads "align": null (a page
+  // asking is not an error), what needs one is a 404.
+  {
+    auto r = Client().Get(A.c_str());
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 200) << r->body;
+    const Json j = JsonOf(r);
+    EXPECT_TRUE(j.contains("align") && j["align"].is_null()) << r->body;
+  }
   expect(Client().Get((A + "/overlay.png").c_str()), 404, "no_alignment", "no alignment");
   expect(Post(A + "/adopt", Json::object()), 404, "no_alignment", "no alignment");
   expect(Client().Get((A + "/view.png?camera=final").c_str()), 404, "no_alignment", "no alignment");

@@ -1,0 +1,324 @@
+// Security basics over real HTTP on 127.0.0.1:
+//   - tokens are never echoed in an answer nor written to the log, whatever the request;
+//   - each route's body limit is checked against Content-Length before the body is read
+//     (a 10 GB Content-Length is a 413 at once, the process does not grow), and a client
+//     that stops sending mid-request is dropped after read_timeout_s (slow loris);
+//   - GET /api/v1/auth names a token's role;
+//   - read_requires_token holds for the event stream, which a browser's EventSource
+//     opens with a short-lived ticket (?ticket=) instead of the Authorization header.
+#include <gtest/gtest.h>
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "proto/strict_json.h"
+#include "server/glintd/server.h"
+#include "tests/server/glintd/glintd_http_test.h"
+#include "tests/server/glintd/glintd_test_util.h"
+
+namespace glint::glintd {
+namespace {
+
+using namespace glint::glintd::testing;
+using proto::Json;
+
+// A raw TCP connection to 127.0.0.1:port (what httplib's client would not send).
+class RawConnection {
+ public:
+  explicit RawConnection(int port) {
+    fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<uint16_t>(port));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    connected_ = fd_ >= 0 && ::connect(fd_, reinterpret_cast<sockaddr*>(&a), sizeof(a)) == 0;
+  }
+  ~RawConnection() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  bool Connected() const { return connected_; }
+  bool Send(const std::string& bytes) {
+    std::size_t sent = 0;
+    while (sent < bytes.size()) {
+      const ssize_t n = ::send(fd_, bytes.data() + sent, bytes.size() - sent, MSG_NOSIGNAL);
+      if (n <= 0) return false;
+      sent += static_cast<std::size_t>(n);
+    }
+    return true;
+  }
+  // Everything the server sends until it closes the connection (or `limit_s` passes,
+  // a bound for a broken server, not a measurement). *closed: the server closed it.
+  std::string ReadUntilClosed(int limit_s, bool* closed) {
+    std::string out;
+    *closed = false;
+    for (int waited_ms = 0; waited_ms < limit_s * 1000;) {
+      pollfd p{fd_, POLLIN, 0};
+      const int r = ::poll(&p, 1, 100);
+      if (r == 0) {
+        waited_ms += 100;
+        continue;
+      }
+      char buf[4096];
+      const ssize_t n = ::recv(fd_, buf, sizeof(buf), 0);
+      if (n <= 0) {
+        *closed = true;
+        break;
+      }
+      out.append(buf, static_cast<std::size_t>(n));
+    }
+    return out;
+  }
+  // The first answer's head and as much of its body as arrives within `limit_s`.
+  std::string ReadAnswer(int limit_s) {
+    std::string out;
+    for (int waited_ms = 0; waited_ms < limit_s * 1000;) {
+      pollfd p{fd_, POLLIN, 0};
+      if (::poll(&p, 1, 100) == 0) {
+        waited_ms += 100;
+        if (out.find("\r\n\r\n") != std::string::npos) break;
+        continue;
+      }
+      char buf[4096];
+      const ssize_t n = ::recv(fd_, buf, sizeof(buf), 0);
+      if (n <= 0) break;
+      out.append(buf, static_cast<std::size_t>(n));
+    }
+    return out;
+  }
+
+ private:
+  int fd_ = -1;
+  bool connected_ = false;
+};
+
+// The process's resident set (VmRSS) in bytes.
+int64_t ResidentBytes() {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("VmRSS:", 0) == 0) return std::stoll(line.substr(6)) * 1024;
+  return -1;
+}
+
+class GlintdSecurityTest : public GlintdHttpTest<> {
+ protected:
+  void SetUp() override {
+    SetUpDaemon("security", SmallSceneJson());
+    options_.auth.tokens.push_back({kAdminToken, Role::kAdmin, "lead"});
+  }
+  void CreateSession(const std::string& id) {
+    auto r = Client().Post("/api/v1/sessions", Bearer(kOperatorToken), R"({"source": "demo", "id": ")" + id + R"("})",
+                           "application/json");
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 201) << r->body;
+  }
+};
+
+// Everything a client gets back, for the search below.
+std::string Everything(const httplib::Result& r) {
+  if (!r) return "";
+  std::string all = std::to_string(r->status) + "\n" + r->body;
+  for (const auto& [k, v] : r->headers) all += "\n" + k + ": " + v;
+  return all;
+}
+
+TEST_F(GlintdSecurityTest, TokensAreNeverEchoedNorLogged) {
+  std::ostringstream log;
+  std::streambuf* const old_cerr = std::cerr.rdbuf(log.rdbuf());
+  std::streambuf* const old_clog = std::clog.rdbuf(log.rdbuf());
+  const std::string wrong = "wrong-token-that-looks-real-0123456789";
+  std::vector<std::string> answers;
+  {
+    StartServer();
+    CreateSession("s1");
+    auto c = Client();
+    const httplib::Headers bad = {{"Authorization", "Bearer " + wrong}};
+    const httplib::Headers not_bearer = {{"Authorization", std::string("Token ") + kOperatorToken}};
+    answers.push_back(Everything(c.Get("/api/v1/health", Bearer(kAdminToken))));
+    answers.push_back(Everything(c.Get("/api/v1/auth", Bearer(kOperatorToken))));
+    answers.push_back(Everything(c.Get("/api/v1/auth", bad)));
+    answers.push_back(Everything(c.Get("/api/v1/sessions", bad)));
+    answers.push_back(Everything(c.Post("/api/v1/sessions", not_bearer, "{}", "application/json")));
+    answers.push_back(Everything(c.Post("/api/v1/sessions", Bearer(kViewerToken), "{}", "application/json")));
+    answers.push_back(Everything(c.Delete("/api/v1/sessions/s1", Bearer(kOperatorToken))));  // 403
+    answers.push_back(Everything(c.Get("/metrics", Bearer(kViewerToken))));
+    answers.push_back(Everything(c.Get("/api/v1/sessions/s1", Bearer(kViewerToken))));
+    answers.push_back(Everything(c.Get("/api/v1/sessions/s1/photos/x", bad)));  // no route
+    answers.push_back(Everything(c.Post("/api/v1/sessions/s1/events/ticket", Bearer(kOperatorToken), "", "text/plain")));
+    answers.push_back(Everything(c.Post("/api/v1/sessions/s1/capture", bad, "{\"light_dir_rti\": [0, 0, 1]}",
+                                        "application/json")));
+    // A handler error (unknown key) with a valid token, and a malformed body.
+    answers.push_back(Everything(c.Post("/api/v1/sessions", Bearer(kOperatorToken), "{\"nope\": 1}", "application/json")));
+    answers.push_back(Everything(c.Post("/api/v1/sessions", Bearer(kOperatorToken), "{", "application/json")));
+    // A restart logs the sessions it reopens (so the log searched below has lines).
+    server_.reset();
+    StartServer();
+    answers.push_back(Everything(Client().Get("/api/v1/sessions/s1", Bearer(kAdminToken))));
+    server_.reset();
+  }
+  std::cerr.rdbuf(old_cerr);
+  std::clog.rdbuf(old_clog);
+  ASSERT_GE(answers.size(), 14u);
+  EXPECT_NE(answers[1].find("\"operator\""), std::string::npos) << answers[1];  // the role, not the token
+  for (const char* token : {kViewerToken, kOperatorToken, kAdminToken, wrong.c_str()}) {
+    for (const auto& a : answers) EXPECT_EQ(a.find(token), std::string::npos) << "echoed: " << a;
+    EXPECT_EQ(log.str().find(token), std::string::npos) << "logged: " << log.str();
+  }
+  // The log did get lines (so the search above looked at something).
+  EXPECT_FALSE(log.str().empty());
+}
+
+TEST_F(GlintdSecurityTest, EachRouteRefusesABodyAboveItsLimitBeforeReadingIt) {
+  options_.max_photo_bytes = 2 << 20;
+  options_.max_body_bytes = 64 << 10;
+  options_.read_timeout_s = 2;  // the refused body's rest is not awaited longer than this
+  StartServer();
+  CreateSession("s1");
+  const int64_t before = ResidentBytes();
+  ASSERT_GT(before, 0);
+  // 10 GB declared, a few kilobytes sent: the answer comes before the body.
+  for (const char* path : {"/api/v1/sessions/s1/photos?light=0,0,1", "/api/v1/sessions/s1/mesh", "/api/v1/sessions"}) {
+    RawConnection raw(port_);
+    ASSERT_TRUE(raw.Connected());
+    const std::string method = std::string(path).find("/mesh") != std::string::npos ? "PUT" : "POST";
+    ASSERT_TRUE(raw.Send(method + " " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\nAuthorization: Bearer " +
+                         kOperatorToken + "\r\nContent-Type: image/png\r\nContent-Length: 10737418240\r\n\r\n" +
+                         std::string(4096, 'x')));
+    bool closed = false;
+    const std::string answer = raw.ReadUntilClosed(60, &closed);
+    EXPECT_TRUE(closed) << path << ": the connection stays open for the rest of the body";
+    EXPECT_EQ(answer.rfind("HTTP/1.1 413", 0), 0u) << path << ": " << answer;
+    EXPECT_NE(answer.find("payload_too_large"), std::string::npos) << answer;
+    EXPECT_NE(answer.find("10737418240"), std::string::npos) << answer;  // names what was refused
+    EXPECT_NE(answer.find("Connection: close"), std::string::npos) << answer;
+  }
+  // A JSON route's limit is its own (64 KiB here), well below the photo's.
+  auto c = Client();
+  auto r = c.Post("/api/v1/sessions", Bearer(kOperatorToken), std::string(100 << 10, ' '), "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 413);
+  EXPECT_EQ(ErrorCode(r), "payload_too_large");
+  EXPECT_NE(ErrorMessage(r).find("max_body_kb"), std::string::npos) << r->body;
+  // A body without a length (chunked) is held to the same limit once read.
+  r = c.Post("/api/v1/sessions", Bearer(kOperatorToken),
+             [](size_t offset, httplib::DataSink& sink) {
+               const std::string chunk(16 << 10, ' ');
+               if (offset < (100u << 10)) sink.write(chunk.data(), chunk.size());
+               else sink.done();
+               return true;
+             },
+             "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 413) << r->body;
+  EXPECT_NE(ErrorMessage(r).find("max_body_kb"), std::string::npos) << r->body;
+  // Nothing was reserved for the 10 GB (generous: far below one refused body).
+  EXPECT_LT(ResidentBytes() - before, int64_t(256) << 20);
+  // The daemon still serves, and an upload within the limit still works.
+  EXPECT_EQ(c.Get("/api/v1/health")->status, 200);
+}
+
+TEST_F(GlintdSecurityTest, AClientThatStopsSendingIsDropped) {
+  options_.read_timeout_s = 1;
+  StartServer();
+  // As many stalled clients as request threads, each mid-header or mid-body.
+  std::vector<std::unique_ptr<RawConnection>> slow;
+  for (int i = 0; i < options_.http_threads; ++i) {
+    slow.push_back(std::make_unique<RawConnection>(port_));
+    ASSERT_TRUE(slow.back()->Connected());
+    ASSERT_TRUE(slow.back()->Send(i % 2 ? "GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Slow: "
+                                        : "POST /api/v1/sessions HTTP/1.1\r\nHost: 127.0.0.1\r\nAuthorization: Bearer " +
+                                              std::string(kOperatorToken) +
+                                              "\r\nContent-Type: application/json\r\nContent-Length: 100\r\n\r\n{\"so"));
+  }
+  // Each is closed by the daemon (after read_timeout_s), none gets an answer that
+  // acts on a partial request.
+  for (auto& s : slow) {
+    bool closed = false;
+    const std::string answer = s->ReadUntilClosed(60, &closed);
+    EXPECT_TRUE(closed) << "a stalled client is still connected";
+    EXPECT_EQ(answer.find("201"), std::string::npos) << answer;
+  }
+  // And the daemon serves the next client, and created nothing from the partial bodies.
+  auto r = Client().Get("/api/v1/sessions");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200);
+  EXPECT_EQ(JsonOf(r)["sessions"].size(), 0u) << r->body;
+}
+
+TEST_F(GlintdSecurityTest, AuthNamesTheRole) {
+  StartServer();
+  auto c = Client();
+  auto role_of = [&](const httplib::Headers& h) { return JsonOf(c.Get("/api/v1/auth", h)); };
+  const Json none = role_of({});
+  EXPECT_TRUE(none["role"].is_null()) << none.dump();
+  EXPECT_TRUE(none["can"]["read"].get<bool>());
+  EXPECT_FALSE(none["can"]["operate"].get<bool>());
+  EXPECT_TRUE(none["tokens_configured"].get<bool>());
+  EXPECT_EQ(role_of(Bearer(kViewerToken))["role"], "viewer");
+  const Json op = role_of(Bearer(kOperatorToken));
+  EXPECT_EQ(op["role"], "operator");
+  EXPECT_TRUE(op["can"]["operate"].get<bool>());
+  EXPECT_FALSE(op["can"]["admin"].get<bool>());
+  const Json admin = role_of(Bearer(kAdminToken));
+  EXPECT_EQ(admin["role"], "admin");
+  EXPECT_TRUE(admin["can"]["admin"].get<bool>());
+  auto bad = c.Get("/api/v1/auth", {{"Authorization", "Bearer not-a-configured-token-0123"}});
+  ASSERT_TRUE(bad);
+  EXPECT_EQ(bad->status, 401);
+  EXPECT_EQ(ErrorCode(bad), "invalid_token");
+}
+
+// The first bytes of an event stream (or the error answer), read over a raw socket.
+std::string OpenStream(int port, const std::string& path, const std::string& headers = "") {
+  RawConnection raw(port);
+  if (!raw.Connected()) return "";
+  raw.Send("GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\nAccept: text/event-stream\r\n" + headers + "\r\n");
+  return raw.ReadAnswer(10);
+}
+
+TEST_F(GlintdSecurityTest, TheEventStreamNeedsATokenOrATicketWhenReadsDo) {
+  options_.auth.read_requires_token = true;
+  options_.event_keepalive_ms = 100;  // the stream's first bytes come at once
+  StartServer();
+  CreateSession("s1");
+  CreateSession("s2");
+  const std::string events = "/api/v1/sessions/s1/events";
+  // No token, no stream.
+  EXPECT_EQ(OpenStream(port_, events).rfind("HTTP/1.1 401", 0), 0u);
+  // A token in the header opens it.
+  const std::string with_token = OpenStream(port_, events, std::string("Authorization: Bearer ") + kViewerToken + "\r\n");
+  EXPECT_EQ(with_token.rfind("HTTP/1.1 200", 0), 0u) << with_token;
+  // A ticket: issued only with a token, for one session.
+  auto c = Client();
+  EXPECT_EQ(c.Post("/api/v1/sessions/s1/events/ticket", "", "text/plain")->status, 401);
+  auto issued = c.Post("/api/v1/sessions/s1/events/ticket", Bearer(kViewerToken), "", "text/plain");
+  ASSERT_TRUE(issued);
+  ASSERT_EQ(issued->status, 201) << issued->body;
+  const Json t = JsonOf(issued);
+  const std::string ticket = t["ticket"];
+  EXPECT_EQ(ticket.size(), 64u);
+  EXPECT_EQ(t["events"], events + "?ticket=" + ticket);
+  const std::string streamed = OpenStream(port_, events + "?ticket=" + ticket);
+  EXPECT_EQ(streamed.rfind("HTTP/1.1 200", 0), 0u) << streamed;
+  EXPECT_NE(streamed.find("text/event-stream"), std::string::npos) << streamed;
+  // Reconnects (EventSource reuses its URL) work while the ticket lives.
+  EXPECT_EQ(OpenStream(port_, events + "?ticket=" + ticket).rfind("HTTP/1.1 200", 0), 0u);
+  // Another session's stream, a made-up ticket, or a ticket on another route: refused.
+  const std::string other = OpenStream(port_, "/api/v1/sessions/s2/events?ticket=" + ticket);
+  EXPECT_EQ(other.rfind("HTTP/1.1 401", 0), 0u) << other;
+  EXPECT_NE(other.find("invalid_ticket"), std::string::npos) << other;
+  EXPECT_EQ(OpenStream(port_, events + "?ticket=" + std::string(64, 'a')).rfind("HTTP/1.1 401", 0), 0u);
+  auto session = c.Get(("/api/v1/sessions/s1?ticket=" + ticket).c_str());
+  ASSERT_TRUE(session);
+  EXPECT_EQ(session->status, 401) << "a ticket is for the event stream only";
+}
+
+}  // namespace
+}  // namespace glint::glintd
