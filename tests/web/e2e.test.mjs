@@ -116,8 +116,19 @@ async function newContext(viewport, token) {
   return ctx;
 }
 
-async function openPage(ctx, hash = '') {
+// Every answer of glintd to the page that was a 4xx or 5xx ("METHOD path -> status").
+function refusals(page) {
+  const list = [];
+  page.on('response', (r) => {
+    const u = new URL(r.url());
+    if (u.hostname === '127.0.0.1' && r.status() >= 400) list.push(`${r.request().method()} ${u.pathname}${u.search} -> ${r.status()}`);
+  });
+  return list;
+}
+
+async function openPage(ctx, hash = '', onPage = () => {}) {
   const page = await ctx.newPage();
+  onPage(page);
   page.on('pageerror', (e) => pageErrors.push(String(e)));
   page.on('console', (m) => { if (m.type() === 'error') pageErrors.push(`console: ${m.text()}`); });
   await page.goto(`${base}/${hash}`);
@@ -191,7 +202,8 @@ test("the page's GLSL Phong equals core/model/phong.h on sample values", async (
 
 test('an operator creates a demo session and captures from the page', async () => {
   const ctx = await newContext({ width: 1280, height: 800 });
-  const page = await openPage(ctx);
+  let refused = [];
+  const page = await openPage(ctx, '', (p) => { refused = refusals(p); });
   assert.equal(await page.isDisabled('#new-session'), true, 'no token: read-only');
   // Token entry.
   await page.click('#token-button');
@@ -265,6 +277,12 @@ test('an operator creates a demo session and captures from the page', async () =
   // Everything at the touch size.
   for (const sel of ['#capture', '#remove-photo', '#new-session', '#token-button', '#download-ply'])
     assert.ok((await page.locator(sel).boundingBox()).height >= 56, `${sel} is a big touch target`);
+  // "follow the fit" is ticked: the relight view loaded the model without a press.
+  assert.equal(await page.isChecked('#relight-auto'), true);
+  await page.waitForSelector('#relight[data-vertices]', { timeout: 30000 });
+  // A normal session (token entry, a new session, captures, the align panel's reads):
+  // no request of the page was refused (the role comes from GET /auth, not from probes).
+  assert.deepEqual(refused, [], 'requests of the page answered 4xx/5xx');
   await ctx.close();
 });
 
@@ -556,6 +574,53 @@ test('a full disk is shown as a storage problem, and the photo is refused whole'
     await ctx.close();
   } finally {
     await killDaemon(full.proc);
+    fs.rmSync(dir, { recursive: true, force: true });
+  }
+});
+
+test('with read_requires_token, a browser EventSource reads the stream with a ticket', async () => {
+  const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'glint-web-e2e-closed-'));
+  const closed = await spawnDaemon({ dir, extra: ['--read-requires-token'], logName: 'glintd-closed.log' });
+  try {
+    const b = `http://127.0.0.1:${closed.port}`;
+    const call = async (method, p, token, body) => {
+      const res = await fetch(`${b}/api/v1${p}`, {
+        method, headers: { ...(token ? { Authorization: `Bearer ${token}` } : {}), 'Content-Type': 'application/json' },
+        body: body ? JSON.stringify(body) : undefined,
+      });
+      return { status: res.status, json: await res.json().catch(() => null) };
+    };
+    assert.equal((await call('POST', '/sessions', OPERATOR, { source: 'demo', id: 'closed' })).status, 201);
+    const ctx = await newContext({ width: 800, height: 600 });
+    const page = await ctx.newPage();
+    page.on('pageerror', (e) => pageErrors.push(String(e)));
+    await page.goto(`${b}/api/v1/health`);
+    // Without a ticket the stream is refused (EventSource gives up on a 401).
+    const without = await page.evaluate(() => new Promise((resolve) => {
+      const es = new EventSource('/api/v1/sessions/closed/events');
+      es.onopen = () => { es.close(); resolve('open'); };
+      es.onerror = () => { const st = es.readyState; es.close(); resolve(st === EventSource.CLOSED ? 'refused' : 'retrying'); };
+    }));
+    assert.equal(without, 'refused');
+    // With one (fetched with the viewer's token), it opens and delivers a photo_stored event.
+    const got = page.evaluate(async (token) => {
+      const t = await (await fetch('/api/v1/sessions/closed/events/ticket',
+        { method: 'POST', headers: { Authorization: `Bearer ${token}` } })).json();
+      return await new Promise((resolve, reject) => {
+        const es = new EventSource(t.events);
+        const timer = setTimeout(() => { es.close(); reject(new Error('no photo_stored event')); }, 60000);
+        es.addEventListener('photo_stored', (e) => { clearTimeout(timer); es.close(); resolve(JSON.parse(e.data)); });
+        es.onopen = () => { window.__streamOpen = true; };
+      });
+    }, VIEWER);
+    await page.waitForFunction(() => window.__streamOpen === true, null, { timeout: 30000 });
+    assert.equal((await call('POST', '/sessions/closed/capture', OPERATOR, { light_dir_rti: [0, 0, 1] })).status, 201);
+    const stored = await got;
+    assert.equal(stored.number, 0, JSON.stringify(stored));
+    assert.equal(stored.session, 'closed');
+    await ctx.close();
+  } finally {
+    await killDaemon(closed.proc);
     fs.rmSync(dir, { recursive: true, force: true });
   }
 });

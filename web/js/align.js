@@ -80,11 +80,13 @@ export class AlignPanel {
     this.viewLoaded = true;
     await this.loadView();
     try {
-      const j = await this.api.get(`/sessions/${id}/align`);
-      if (id !== this.id || this.job) return;
+      const j = await this.api.get(`/sessions/${id}/align`);  // "align": null before the first
+      if (id !== this.id || this.job || !j.align) return;
       this.job = j.align;
       this.showJob();
-    } catch (_) { /* no alignment yet */ }
+    } catch (e) {
+      this.hooks.reportError('Alignment', e);
+    }
   }
 
   async loadView() {

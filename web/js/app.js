@@ -90,27 +90,16 @@ function setRole(role) {
   updateControls();
 }
 
-// The daemon has no "who am I" route: a change request whose body is empty is refused
-// by the role check (403) before the handler would refuse the body (400), so it tells
-// the role without changing anything.
+// GET /api/v1/auth names the token's role (null without one); an unknown token is a
+// 401 there, said once, and the page stays read-only.
 async function probeRole() {
-  if (!api.token) return setRole('viewer');
-  const probe = async (method, path) => {
-    try {
-      await api.request(method, path);
-      return true;
-    } catch (e) {
-      if (!(e instanceof ApiError)) throw e;
-      if (e.status === 401) throw e;
-      return e.status !== 403;
-    }
-  };
   try {
-    if (!(await probe('POST', '/sessions'))) return setRole('viewer');
-    setRole((await probe('PUT', '/camera/settings')) ? 'admin' : 'operator');
+    const who = await api.get('/auth');
+    setRole(who.role || 'viewer');
   } catch (e) {
     setRole('viewer');
     if (e instanceof ApiError && e.status === 401) toast(`Token: ${e.message}`, 'error');
+    else reportError('Role', e);
   }
 }
 
@@ -132,6 +121,11 @@ function updateControls() {
     a.setAttribute('download', state.id ? `${state.id}-${file}` : file);
   }
   $('relight-load').disabled = !hasFit || !relight.supported;
+  // "follow the fit": a session that has a fit shows its model without a press.
+  if (hasFit && relight.supported && $('relight-auto').checked && relightModelVersion < 0 && !relightPending && !relightAutoTried) {
+    relightAutoTried = true;  // once per session: a failure is reported, not retried in a loop
+    scheduleRelight(0);
+  }
   align.render();
   updateCaptureHint();
 }
@@ -180,6 +174,9 @@ async function openSession(id) {
     coverageVersion: -1, fit: null, picked: null, selected: null, stream: null });
   dome.setPicked(null);
   relightModelVersion = -1;  // the view shows the previous session's model until loaded again
+  clearTimeout(relightTimer);
+  relightPending = false;
+  relightAutoTried = false;
   relight.ready = false;
   $('relight-empty').hidden = false;
   $('relight').removeAttribute('data-vertices');
@@ -503,7 +500,8 @@ function onEvent(type, data) {
       }
       soon(() => refreshSession().catch(() => {}));
       if (data.plan_version !== state.planVersion) refreshSuggestions(false);
-      if (relightModelVersion >= 0 && $('relight-auto').checked) scheduleRelight();
+      // "follow the fit": the relight view reloads the model by itself (the first one too).
+      if ($('relight-auto').checked && relight.supported && data.num_photos > 0) scheduleRelight();
       break;
     case 'coverage_changed':
       ask('coverage');
@@ -625,9 +623,10 @@ async function liveTick() {
 // --- relight view ------------------------------------------------------------
 
 const relight = new RelightView($('relight'), { onLight: (d) => { $('relight-light').textContent = `light ${fmtDir(d)}`; } });
-let relightModelVersion = -1, relightTimer = null;
+let relightModelVersion = -1, relightTimer = null, relightPending = false, relightAutoTried = false;
 
 async function loadRelight() {
+  relightPending = false;
   if (!state.id) return;
   const id = state.id;
   $('relight-load').classList.add('busy');
@@ -646,9 +645,11 @@ async function loadRelight() {
   }
 }
 
-function scheduleRelight() {
+// Reloads the model after `ms` (fit updates come in bursts: the last one wins).
+function scheduleRelight(ms = 3000) {
   clearTimeout(relightTimer);
-  relightTimer = setTimeout(loadRelight, 3000);
+  relightPending = true;
+  relightTimer = setTimeout(loadRelight, ms);
 }
 
 // --- new session ---------------------------------------------------------------
