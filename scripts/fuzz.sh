@@ -15,7 +15,8 @@ seconds="${1:-60}"
 shift || true
 build="$root/build-fuzz"
 jobs="${GLINT_FUZZ_JOBS:-$(nproc)}"
-all=(mesh_ply mesh_obj lp_file lights_json camera_json scene_json color_json api_json photo_decode)
+all=(mesh_ply mesh_obj lp_file lights_json camera_json scene_json color_json api_json photo_decode http_multipart
+  http_path_query)
 targets=("$@")
 [ ${#targets[@]} -gt 0 ] || targets=("${all[@]}")
 command -v clang++-14 > /dev/null || { echo "fuzz: clang++-14 is missing (scripts/install-deps.sh)" >&2; exit 2; }
