@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Builds Glint with sanitizers into separate build folders and runs the tests they are for:
-#   asan: -DGLINT_SANITIZE=address,undefined in build-asan/: the parsers' tests (JSON, PLY/OBJ,
-#         .lp, photos, the API bodies, the daemon's bad-input test over HTTP) and the fuzz
-#         targets over their seed corpora and kept crashers;
+#   asan: ASan + UBSan: the parsers' tests (JSON, PLY/OBJ, .lp, photos, the API bodies, the
+#         daemon's bad-input and security tests over HTTP) and the fuzz targets over their seed
+#         corpora and kept crashers. With clang-14 it builds in build-fuzz/ (-DGLINT_FUZZ=ON,
+#         which is ASan + UBSan too), the folder scripts/fuzz.sh then reuses (one sanitizer
+#         build instead of two: CI's cold-build time); without, gcc in build-asan/;
 #   tsan: -DGLINT_SANITIZE=thread in build-tsan/: the daemon's, the live fit's and the
 #         cameras' tests (worker pools, HTTP threads, the camera thread).
 # Any finding fails the test that hit it. Usage: scripts/sanitize.sh [asan|tsan|all] (default all).
@@ -16,12 +18,13 @@ case "$which" in asan | tsan | all) ;; *) echo "usage: $0 [asan|tsan|all]" >&2; 
 # The tests of each kind, by executable (every test carries its executable's name as a label).
 asan_tests=(strict_json_test camera_json_test lights_json_test scene_json_test model_json_test rti_manifest_test
   color_correction_json_test align_json_test api_json_test demo_scene_test mesh_io_test lp_file_test photo_test
-  error_test glintd_options_test glintd_server_bad_input_test
-  fuzz_mesh_ply fuzz_mesh_obj fuzz_lp_file fuzz_lights_json fuzz_camera_json fuzz_scene_json fuzz_color_json
-  fuzz_api_json fuzz_photo_decode)
+  error_test glintd_options_test glintd_server_bad_input_test glintd_server_security_test)
+fuzz_targets=(mesh_ply mesh_obj lp_file lights_json camera_json scene_json color_json api_json photo_decode
+  http_multipart http_path_query)
 tsan_tests=(live_fit_test sim_camera_test camera_device_test frame_convert_test aravis_camera_test
   glintd_events_test glintd_store_test glintd_session_test glintd_capture_service_test glintd_server_test
-  glintd_server_bad_input_test glintd_server_sphere_test glintd_auth_test glintd_metrics_test)
+  glintd_server_bad_input_test glintd_server_sphere_test glintd_auth_test glintd_metrics_test
+  glintd_server_security_test)
 
 launcher=()
 if command -v ccache > /dev/null; then
@@ -34,19 +37,39 @@ fi
 run() {
   local kind="$1" sanitizers="$2"
   shift 2
-  local build="$root/build-$kind" start=$SECONDS
-  echo "sanitize: $kind ($sanitizers) in $build: building ${#} test programs"
+  local build="$root/build-$kind" start=$SECONDS config=(-DGLINT_SANITIZE="$sanitizers") compilers=()
+  local fuzz=0
+  if [ "$kind" = asan ] && command -v clang++-14 > /dev/null; then
+    build="$root/build-fuzz"  # scripts/fuzz.sh's configuration, exactly
+    config=(-DGLINT_FUZZ=ON)
+    compilers=(CC=clang-14 CXX=clang++-14)
+    fuzz=1
+  fi
+  local targets=("$@")
+  [ "$kind" = asan ] && targets+=("${fuzz_targets[@]/#/fuzz_}")
+  echo "sanitize: $kind ($sanitizers) in $build: building ${#targets[@]} test programs"
   # Ninja builds the listed targets as one graph (make would build them one after another).
   local generator=()
   [ ! -f "$build/CMakeCache.txt" ] && command -v ninja > /dev/null && generator=(-G Ninja)
-  cmake -S "$root" -B "$build" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGLINT_SANITIZE="$sanitizers" \
+  env "${compilers[@]}" cmake -S "$root" -B "$build" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo "${config[@]}" \
     "${launcher[@]}" \
     > /dev/null
-  cmake --build "$build" -j"$jobs" --target "$@"
+  cmake --build "$build" -j"$jobs" --target "${targets[@]}"
   local built=$SECONDS
   local labels
   labels="^($(IFS='|'; echo "$*"))\$"
+  [ "$kind" = asan ] && [ "$fuzz" -eq 0 ] && labels="^($(IFS='|'; echo "$*")|fuzz_corpus)\$"
   (cd "$build" && ctest --output-on-failure -j"$jobs" --timeout 900 -L "$labels")
+  if [ "$fuzz" -eq 1 ]; then
+    # libFuzzer binaries: each runs its seed corpus and kept crashers once (-runs=0).
+    for t in "${fuzz_targets[@]}"; do
+      local inputs=("$root/tests/fuzz/corpus/$t")
+      [ -d "$root/tests/fuzz/crashers/$t" ] && inputs+=("$root/tests/fuzz/crashers/$t")
+      OPENCV_IO_MAX_IMAGE_PIXELS=4000000 "$build/tests/fuzz/fuzz_$t" -runs=0 "${inputs[@]}" > "$build/fuzz_$t.replay.log" 2>&1 ||
+        { tail -40 "$build/fuzz_$t.replay.log"; echo "sanitize: fuzz_$t: a finding in its corpus" >&2; exit 1; }
+    done
+    echo "sanitize: ${#fuzz_targets[@]} fuzz targets replayed their corpora and crashers"
+  fi
   echo "sanitize: $kind: built in $((built - start)) s, tests ran in $((SECONDS - built)) s"
 }
 

@@ -605,8 +605,22 @@ __attribute__((always_inline)) inline void LogAtLeastOne(const v4d& x, v4d* out)
   *out = s * (hfsq + t2 + t1) + dk * 1.90821492927058770002e-10 - hfsq + f + dk * 6.93147180369123816490e-01;
 }
 
+// AVX2 where the CPU has it, chosen at load time by an ifunc resolver. Not under TSan:
+// it instruments the resolver, which runs before its runtime is up (every program that
+// links the planner crashed at load in the TSan build); that build takes the default.
+#if defined(__SANITIZE_THREAD__)  // gcc's -fsanitize=thread
+#define GLINT_AVX2_CLONES
+#elif defined(__has_feature)
+#if __has_feature(thread_sanitizer)  // clang's
+#define GLINT_AVX2_CLONES
+#endif
+#endif
+#if !defined(GLINT_AVX2_CLONES)
+#define GLINT_AVX2_CLONES __attribute__((target_clones("avx2", "default")))
+#endif
+
 // out[k] = weight * (score - score with a sample at N.L = nl[k]), n a multiple of 4.
-__attribute__((target_clones("avx2", "default"))) void OutsideConeGains(const OutsideCone& c, const double* nl,
+GLINT_AVX2_CLONES void OutsideConeGains(const OutsideCone& c, const double* nl,
                                                                           std::size_t n, double* out) {
   const v4d zero = {0, 0, 0, 0}, one = {1, 1, 1, 1};
   for (std::size_t i = 0; i < n; i += 4) {
