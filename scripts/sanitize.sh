@@ -2,9 +2,9 @@
 # Builds Glint with sanitizers into separate build folders and runs the tests they are for:
 #   asan: ASan + UBSan: the parsers' tests (JSON, PLY/OBJ, .lp, photos, the API bodies, the
 #         daemon's bad-input and security tests over HTTP) and the fuzz targets over their seed
-#         corpora and kept crashers. With clang-14 it builds in build-fuzz/ (-DGLINT_FUZZ=ON,
-#         which is ASan + UBSan too), the folder scripts/fuzz.sh then reuses (one sanitizer
-#         build instead of two: CI's cold-build time); without, gcc in build-asan/;
+#         corpora and kept crashers, gcc in build-asan/. GLINT_SANITIZE_ASAN_CLANG=1: clang-14
+#         in build-fuzz/ instead (-DGLINT_FUZZ=ON, ASan + UBSan too), the folder scripts/fuzz.sh
+#         then reuses (one sanitizer build instead of two);
 #   tsan: -DGLINT_SANITIZE=thread in build-tsan/: the daemon's, the live fit's and the
 #         cameras' tests (worker pools, HTTP threads, the camera thread).
 # Any finding fails the test that hit it. Usage: scripts/sanitize.sh [asan|tsan|all] (default all).
@@ -39,7 +39,7 @@ run() {
   shift 2
   local build="$root/build-$kind" start=$SECONDS config=(-DGLINT_SANITIZE="$sanitizers") compilers=()
   local fuzz=0
-  if [ "$kind" = asan ] && command -v clang++-14 > /dev/null; then
+  if [ "$kind" = asan ] && [ "${GLINT_SANITIZE_ASAN_CLANG:-0}" = 1 ] && command -v clang++-14 > /dev/null; then
     build="$root/build-fuzz"  # scripts/fuzz.sh's configuration, exactly
     config=(-DGLINT_FUZZ=ON)
     compilers=(CC=clang-14 CXX=clang++-14)
