@@ -7,13 +7,16 @@
 #         then reuses (one sanitizer build instead of two);
 #   tsan: -DGLINT_SANITIZE=thread in build-tsan/: the daemon's, the live fit's and the
 #         cameras' tests (worker pools, HTTP threads, the camera thread).
-# Any finding fails the test that hit it. Usage: scripts/sanitize.sh [asan|tsan|all] (default all).
+#   asan-parsers: the asan kind without glintd's tests and the request-path fuzz targets (no
+#         glintd to build: CI's bounded step).
+# Any finding fails the test that hit it. Usage: scripts/sanitize.sh [asan|asan-parsers|tsan|all]
+# (default all).
 # GLINT_SANITIZE_JOBS: build and test parallelism (default: nproc).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 which="${1:-all}"
 jobs="${GLINT_SANITIZE_JOBS:-$(nproc)}"
-case "$which" in asan | tsan | all) ;; *) echo "usage: $0 [asan|tsan|all]" >&2; exit 2 ;; esac
+case "$which" in asan | asan-parsers | tsan | all) ;; *) echo "usage: $0 [asan|asan-parsers|tsan|all]" >&2; exit 2 ;; esac
 
 # The tests of each kind, by executable (every test carries its executable's name as a label).
 asan_tests=(strict_json_test camera_json_test lights_json_test scene_json_test model_json_test rti_manifest_test
@@ -58,7 +61,10 @@ run() {
   local built=$SECONDS
   local labels
   labels="^($(IFS='|'; echo "$*"))\$"
-  [ "$kind" = asan ] && [ "$fuzz" -eq 0 ] && labels="^($(IFS='|'; echo "$*")|fuzz_corpus)\$"
+  if [ "$kind" = asan ] && [ "$fuzz" -eq 0 ]; then
+    local fuzz_labels=("${fuzz_targets[@]/#/fuzz_}")  # fuzz.NAME.corpus carries the label fuzz_NAME
+    labels="^($(IFS='|'; echo "$*")|$(IFS='|'; echo "${fuzz_labels[*]}"))\$"
+  fi
   (cd "$build" && ctest --output-on-failure -j"$jobs" --timeout 900 -L "$labels")
   if [ "$fuzz" -eq 1 ]; then
     # libFuzzer binaries: each runs its seed corpus and kept crashers once (-runs=0).
@@ -80,6 +86,16 @@ export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$suppressions/lsan.supp:print_
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 export TSAN_OPTIONS="${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1:suppressions=$suppressions/tsan.supp}"
 
+if [ "$which" = asan-parsers ]; then
+  parser_tests=()
+  for t in "${asan_tests[@]}"; do [[ "$t" == glintd_* ]] || parser_tests+=("$t"); done
+  asan_tests=("${parser_tests[@]}")
+  fuzz_targets=("${fuzz_targets[@]/http_*/}")
+  parser_fuzz=()
+  for t in "${fuzz_targets[@]}"; do [ -n "$t" ] && parser_fuzz+=("$t"); done
+  fuzz_targets=("${parser_fuzz[@]}")
+  run asan address,undefined "${asan_tests[@]}"
+fi
 if [ "$which" = asan ] || [ "$which" = all ]; then run asan address,undefined "${asan_tests[@]}"; fi
 if [ "$which" = tsan ] || [ "$which" = all ]; then run tsan thread "${tsan_tests[@]}"; fi
 echo "sanitize: no findings"
