@@ -11,6 +11,8 @@ packages=(build-essential cmake pkg-config ccache
 # scripts/fuzz.sh and scripts/sanitize.sh: libFuzzer comes with clang's runtime libraries; Ninja builds
 # their target lists in parallel.
 packages+=(clang-14 libclang-rt-14-dev ninja-build)
+# scripts/crash-loop.sh and scripts/read-bench.sh are Python (standard library only).
+packages+=(python3)
 # The web console's end-to-end tests (tests/web): node runs them, Debian's chromium is the browser
 # (nodejs and npm from Debian unless a node with its npm is already installed).
 packages+=(chromium)
