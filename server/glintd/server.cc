@@ -1279,6 +1279,10 @@ struct GlintdServer::Impl {
     http.set_read_timeout(options.read_timeout_s, 0);
     http.set_write_timeout(60, 0);
     http.set_keep_alive_max_count(1000);
+    // Answers leave at once: without it, Nagle holds a kept-alive connection's body
+    // behind its headers until the client's delayed ACK (40 ms on Linux) on every read
+    // (scripts/read-bench.sh: p50 45 ms).
+    http.set_tcp_nodelay(true);
     http.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
       // Each route's body limit, from Content-Length, before a byte of the body is read:
       // a body far above it (a 10 GB Content-Length) is answered at once and the
