@@ -256,6 +256,8 @@ struct PlyBody {
   bool has_strips = false;
 };
 
+// Every list count is checked against what is left of the file before anything is
+// reserved or read for it.
 PlyBody ReadPlyBody(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   GLINT_CHECK_INPUT(in, path << ": cannot open");
@@ -269,6 +271,7 @@ PlyBody ReadPlyBody(const std::string& path) {
     GLINT_CHECK_INPUT(e.count < (1LL << 31), path << ": bad element count for " << e.name);
   const bool ascii = format == "ascii";
   const bool swap = format == "binary_big_endian";  // this code runs on little-endian hosts only
+  const double file_size = static_cast<double>(std::filesystem::file_size(path));
   PlyBody body;
   auto read_value = [&](const std::string& type) {
     double v = 0;
@@ -309,13 +312,24 @@ PlyBody ReadPlyBody(const std::string& path) {
         GLINT_CHECK_INPUT(in && count_value >= 0 && count_value < static_cast<double>(1LL << 31),
                           path << ": truncated or corrupt PLY body in element " << e.name);
         const long long count = static_cast<long long>(count_value);
+        // A list longer than what is left of the file is corrupt: refused before
+        // anything is reserved or read for it (ascii: one digit and one separator per
+        // entry, the last without; binary: the item type's size).
+        if (count > 64) {
+          const double left = file_size - static_cast<double>(in.tellg());
+          const double least = ascii ? 2.0 * static_cast<double>(count) - 1 : double(TypeSize(p.type)) * count;
+          GLINT_CHECK_INPUT(least <= left, path << ": PLY element " << e.name << " item " << i << " declares a list of "
+                                                << count << " entries but the file holds only " << left
+                                                << " more bytes (truncated or corrupt)");
+        }
         const bool keep = p.name == "vertex_indices" || p.name == "vertex_index";
         std::vector<int> idx;
         if (keep) idx.reserve(count);
-        for (long long k = 0; k < count; ++k) {
+        for (long long k = 0; k < count && in; ++k) {
           const double v = read_value(p.type);
           if (keep) idx.push_back(as_index(v));
         }
+        GLINT_CHECK_INPUT(in, path << ": truncated or corrupt PLY body in element " << e.name << " item " << i);
         if (!keep) continue;
         if (e.name == "face") body.faces.push_back(std::move(idx));
         else if (e.name == "tristrips") body.strips.push_back(std::move(idx));
