@@ -15,6 +15,7 @@ double CosDeg(double deg) { return std::cos(deg * M_PI / 180.0); }
 
 void SamplerOptions::Check() const {
   GLINT_CHECK_INPUT(grazing_view_deg > 0 && grazing_view_deg <= 90, "sampler: grazing_view_deg must be in (0, 90]");
+  GLINT_CHECK_INPUT(max_view_deg > 0 && max_view_deg <= 90, "sampler: max_view_deg must be in (0, 90]");
   GLINT_CHECK_INPUT(grazing_light_deg > 0 && grazing_light_deg <= 90, "sampler: grazing_light_deg must be in (0, 90]");
   GLINT_CHECK_INPUT(highlight_deg >= 0 && highlight_deg < 90, "sampler: highlight_deg must be in [0, 90)");
   GLINT_CHECK_INPUT(depth_tolerance_px > 0, "sampler: depth_tolerance_px must be positive");
@@ -32,7 +33,7 @@ VertexGeometry ProjectVertexGeometry(const Mesh& mesh, const Camera& camera, con
   g.pixel.assign(n, Eigen::Vector2d(-1, -1));
   g.visible.assign(n, 0);
   probes->assign(n, DepthProbe{});
-  const double cos_view = CosDeg(options.grazing_view_deg);
+  const double cos_view = CosDeg(options.max_view_deg);
   ParallelFor(n, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       const Eigen::Vector3d p = mesh.positions[i].cast<double>();

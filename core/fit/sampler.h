@@ -9,7 +9,14 @@
 namespace glint {
 
 struct SamplerOptions {
-  double grazing_view_deg = 80.0;   // samples with angle(N, E) above this are grazing
+  double grazing_view_deg = 80.0;   // vertices seen beyond this angle(N, E) are grazing: sampled, and the shared
+                                    // model weighs their samples down (SharedLobeOptions::grazing_view_deg)
+  // Vertices seen beyond this angle(N, E) are not sampled: at the silhouette the 2x2
+  // bilinear footprint straddles the object's edge (the depth test drops most of them
+  // anyway). Between grazing_view_deg and this the pixel's footprint on the surface is
+  // up to 1 / cos(88 deg) = 29 times longer: the samples are kept, with the weight the
+  // shared model gives them, so that no vertex the camera sees renders black.
+  double max_view_deg = 88.0;
   double grazing_light_deg = 82.0;  // samples with angle(N, L) above this are grazing
   double highlight_deg = 20.0;      // angle(R, E) below this marks a highlight (seed's diffuse step)
   // Visibility: a vertex is seen when the camera depth at each of its bilinear taps

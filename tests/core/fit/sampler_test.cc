@@ -46,8 +46,9 @@ TEST(ComputeVertexGeometry, SphereFrontVisibleBackHidden) {
   const Camera cam = FrontCamera();
   const VertexGeometry g = ComputeVertexGeometry(m, cam, SamplerOptions());
   ASSERT_EQ(g.NumVertices(), m.NumVertices());
-  const double cos_grazing = std::cos(80 * M_PI / 180);
-  int front = 0;
+  // Seen beyond 80 degrees (grazing) a vertex is still sampled, up to max_view_deg (88).
+  const double cos_grazing = std::cos(80 * M_PI / 180), cos_max = std::cos(88 * M_PI / 180);
+  int front = 0, grazing = 0, grazing_seen = 0;
   for (int i = 0; i < m.NumVertices(); ++i) {
     const double c = ViewCos(m, cam, i);
     EXPECT_NEAR(g.normal_world[i].dot(m.normals[i].cast<double>()), 1.0, 1e-6);
@@ -57,11 +58,24 @@ TEST(ComputeVertexGeometry, SphereFrontVisibleBackHidden) {
       const Eigen::Vector2d px = *cam.ImgFromCam(cam.CamFromWorld(m.positions[i].cast<double>()));
       EXPECT_LT((g.pixel[i] - px).norm(), 1e-9);
       ++front;
-    } else if (c < cos_grazing) {
-      EXPECT_FALSE(g.visible[i]) << (c < 0 ? "back" : "grazing") << " vertex " << i << " n.e " << c;
+    } else if (c < cos_max) {
+      EXPECT_FALSE(g.visible[i]) << (c < 0 ? "back" : "beyond max_view_deg") << " vertex " << i << " n.e " << c;
+    } else if (c < cos_grazing - 0.005 && c > cos_max + 0.005) {
+      ++grazing;
+      grazing_seen += g.visible[i];
     }
   }
   EXPECT_GT(front, m.NumVertices() / 6);
+  // (Within a pixel of the silhouette the 2x2 read straddles the background and the
+  // depth test drops the vertex, whatever its angle.)
+  ASSERT_GT(grazing, 10);
+  EXPECT_GT(grazing_seen, 0) << "grazing vertices are seen, not dropped";
+  // With max_view_deg at 80 they are dropped, as before.
+  SamplerOptions cut;
+  cut.max_view_deg = 80;
+  const VertexGeometry gc = ComputeVertexGeometry(m, cam, cut);
+  for (int i = 0; i < m.NumVertices(); ++i)
+    if (ViewCos(m, cam, i) < cos_grazing) EXPECT_FALSE(gc.visible[i]) << i;
 }
 
 TEST(ComputeVertexGeometry, OccludedInvalidAndOffImageVerticesAreHidden) {
@@ -294,6 +308,8 @@ TEST(SamplerOptions, Check) {
   bad([](SamplerOptions& o) { o.grazing_view_deg = 0; });
   bad([](SamplerOptions& o) { o.grazing_view_deg = 91; });
   bad([](SamplerOptions& o) { o.grazing_light_deg = -1; });
+  bad([](SamplerOptions& o) { o.max_view_deg = 0; });
+  bad([](SamplerOptions& o) { o.max_view_deg = 90.5; });
   bad([](SamplerOptions& o) { o.highlight_deg = 90; });
   bad([](SamplerOptions& o) { o.depth_tolerance_px = 0; });
   bad([](SamplerOptions& o) { o.shadow.resolution = 2; });
