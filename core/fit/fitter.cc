@@ -63,6 +63,7 @@ Fitter::Fitter(Mesh mesh, Camera camera, FitterOptions options)
   if (mesh_.valid.size() != mesh_.positions.size()) mesh_.valid.assign(mesh_.positions.size(), 1);
   GLINT_CHECK_INPUT(mesh_.normals.size() == mesh_.positions.size(), "fitter: the mesh has no normals");
   geometry_ = ComputeVertexGeometry(mesh_, camera_, options_.sampler);
+  if (options_.model == ReflectanceModel::kShared) footprint_ = ComputePixelFootprints(mesh_, camera_, geometry_);
   model_.assign(mesh_.NumVertices(), UndeterminedVertex());
   shared_model_ = model_;
   touched_.assign(mesh_.NumVertices(), 0);
@@ -296,9 +297,11 @@ void Fitter::UpdateShared(RefineScope scope) {
     for (int p = shared_fit_.num_photos; p < np; ++p) {
       if (store_) {
         const PhotoSamples photo = store_->Decode(p);
-        UpdateSharedLobes(mesh_, geometry_, photo, options_.fit, options_.shared, &shared_fit_, &shared_model_);
+        UpdateSharedLobes(mesh_, geometry_, photo, options_.fit, options_.shared, &shared_fit_, &shared_model_,
+                          footprint_.empty() ? nullptr : &footprint_);
       } else {
-        UpdateSharedLobes(mesh_, geometry_, photos_[p], options_.fit, options_.shared, &shared_fit_, &shared_model_);
+        UpdateSharedLobes(mesh_, geometry_, photos_[p], options_.fit, options_.shared, &shared_fit_, &shared_model_,
+                          footprint_.empty() ? nullptr : &footprint_);
       }
     }
     return;
@@ -315,7 +318,8 @@ void Fitter::UpdateShared(RefineScope scope) {
   const SharedLobeFit* reuse = shared_fit_.materials_photos == np && shared_fit_.num_photos > 0 ? &shared_fit_ : nullptr;
   SharedLobeFit fit;
   std::vector<VertexModel> model =
-      FitSharedLobes(mesh_, geometry_, Photos(), model_, options_.fit, options_.shared, &fit, reuse);
+      FitSharedLobes(mesh_, geometry_, Photos(), model_, options_.fit, options_.shared, &fit, reuse,
+                     footprint_.empty() ? nullptr : &footprint_);
   shared_model_ = std::move(model);
   shared_fit_ = std::move(fit);
 }

@@ -143,6 +143,8 @@ class Fitter {
   std::unique_ptr<SampleStore> store_;    // the backend's compact store (with a backend only)
   std::vector<VertexModel> model_;         // the per-vertex fit
   std::vector<VertexModel> shared_model_;  // with ReflectanceModel::kShared: the shared model
+  std::vector<PixelFootprint> footprint_;  // per vertex: the pixels its samples are read from (the shared
+                                           // model's lobe; empty with a given geometry)
   SharedLobeFit shared_fit_;               // its materials
   void UpdateShared(RefineScope scope);
   // True when the shared model can take the photos since its last fit by the live

@@ -8,6 +8,9 @@
 #include <queue>
 
 #include "core/fit/robust_fit.h"
+#include "core/photo/photo.h"
+#include "core/render/raster.h"
+#include "core/render/renderer.h"
 #include "core/util/error.h"
 #include "core/util/parallel.h"
 
@@ -22,6 +25,9 @@ void SharedLobeOptions::Check() const {
   GLINT_CHECK_INPUT(label_misfit > 0, "shared: label_misfit must be > 0");
   GLINT_CHECK_INPUT(label_albedo_tolerance > 0 && std::isfinite(label_albedo_tolerance),
                     "shared: label_albedo_tolerance must be > 0");
+  GLINT_CHECK_INPUT(label_albedo_floor > 0 && std::isfinite(label_albedo_floor),
+                    "shared: label_albedo_floor must be > 0");
+  GLINT_CHECK_INPUT(grazing_view_deg > 0 && grazing_view_deg < 90, "shared: grazing_view_deg must be in (0, 90)");
   GLINT_CHECK_INPUT(max_live_photos >= 0 && max_live_photos <= 1000, "shared: max_live_photos must be in 0..1000");
   GLINT_CHECK_INPUT(max_materials >= 1 && max_materials <= 64, "shared: max_materials must be in 1..64");
   GLINT_CHECK_INPUT(ladder_size >= 3 && ladder_size <= 256, "shared: ladder_size must be in 3..256");
@@ -57,6 +63,36 @@ std::vector<std::vector<int>> VertexNeighbours(const Mesh& mesh) {
   return nb;
 }
 
+std::vector<PixelFootprint> ComputePixelFootprints(const Mesh& mesh, const Camera& camera, const VertexGeometry& geom) {
+  const int n = mesh.NumVertices();
+  GLINT_CHECK(geom.NumVertices() == n);
+  std::vector<PixelFootprint> out(n);
+  const GBuffer g = Rasterize(ProjectVertices(mesh, camera), mesh.faces, camera.width, camera.height,
+                              camera.model == CameraModel::kPinhole);
+  ParallelFor(n, [&](std::size_t b, std::size_t e) {
+    for (std::size_t v = b; v < e; ++v) {
+      if (!geom.visible[v]) continue;
+      const std::optional<BilinearFootprint> f = BilinearFootprintAt(camera.width, camera.height, geom.pixel[v]);
+      if (!f) continue;
+      PixelFootprint& fp = out[v];
+      for (int t = 0; t < 4; ++t) {
+        fp.weight[t] = f->weight[t];
+        fp.normal[t] = mesh.normals[v];
+        if (!(f->weight[t] > 0)) continue;
+        const int x = f->x0 + (t & 1), y = f->y0 + (t >> 1);
+        const int fi = g.FaceAt(x, y);
+        if (fi < 0) continue;
+        const Eigen::Vector2f bc = g.bary[static_cast<std::size_t>(y) * camera.width + x];
+        const float w[3] = {1.0f - bc.x() - bc.y(), bc.x(), bc.y()};
+        Eigen::Vector3f nrm = Eigen::Vector3f::Zero();
+        for (int k = 0; k < 3; ++k) nrm += w[k] * mesh.normals[mesh.faces[fi][k]];
+        if (nrm.norm() > 1e-6f) fp.normal[t] = nrm.normalized();
+      }
+    }
+  });
+  return out;
+}
+
 namespace {
 
 constexpr double kSigmaCap = 1e3;
@@ -69,12 +105,74 @@ struct LobeSample {
   float n_dot_l;    // > 0
   float log_r_dot_e;  // log(R.E); +0 where R.E >= 1, -inf where R.E <= 0
   int photo;
+  float weight = 1;   // the vertex's view weight (SharedLobeOptions::grazing_view_deg)
+  // With a footprint: log(R.E) at the normal each of its pixels shows, and their
+  // bilinear weights (num_taps 0: the vertex normal's log_r_dot_e alone).
+  float log_tap[4];
+  float tap_weight[4];
+  int num_taps = 0;
 };
 
+float LogCos(double c) {
+  return c <= 0 ? -std::numeric_limits<float>::infinity() : c >= 1 ? 0.0f : static_cast<float>(std::log(c));
+}
+
+// Where a vertex's samples come from: their view weight and, with a footprint, the
+// normals its pixels show.
+struct SampleContext {
+  float weight = 1;
+  const PixelFootprint* footprint = nullptr;
+  Eigen::Vector3d view = Eigen::Vector3d::UnitZ();
+};
+
+// The footprint's lobe cosines of a sample under light direction l.
+void SetTaps(const SampleContext& ctx, const Eigen::Vector3d& l, LobeSample* r) {
+  r->num_taps = 0;
+  if (!ctx.footprint) return;
+  for (int t = 0; t < 4; ++t) {
+    const float w = ctx.footprint->weight[t];
+    if (!(w > 0)) continue;
+    const Eigen::Vector3d n = ctx.footprint->normal[t].cast<double>();
+    // (No lobe where the pixel's surface faces away from the light, as in the formula.)
+    r->log_tap[r->num_taps] = n.dot(l) > 0 ? LogCos(Reflect(l, n).dot(ctx.view))
+                                           : -std::numeric_limits<float>::infinity();
+    r->tap_weight[r->num_taps] = w;
+    ++r->num_taps;
+  }
+}
+
+// The weight of vertex v's samples: 1 up to grazing_view_deg, then (cos view / cos
+// grazing_view_deg)^2.
+double ViewWeight(const VertexGeometry& geom, std::size_t v, const SharedLobeOptions& o) {
+  const double c = geom.normal_world[v].dot(geom.view_dir_world[v]);
+  const double c0 = std::cos(o.grazing_view_deg * M_PI / 180.0);
+  if (!(c < c0)) return 1.0;
+  return std::max(c, 1e-3) * std::max(c, 1e-3) / (c0 * c0);
+}
+
+SampleContext ContextFor(const VertexGeometry& geom, std::size_t v, const SharedLobeOptions& o,
+                         const std::vector<PixelFootprint>* footprint) {
+  SampleContext ctx;
+  ctx.weight = static_cast<float>(ViewWeight(geom, v, o));
+  ctx.view = geom.view_dir_world[v];
+  if (footprint && v < footprint->size()) {
+    const PixelFootprint& f = (*footprint)[v];
+    if (f.weight[0] + f.weight[1] + f.weight[2] + f.weight[3] > 0) ctx.footprint = &f;
+  }
+  return ctx;
+}
+
+double LobeOfLog(float log_r_dot_e, double alpha) {
+  if (log_r_dot_e == -std::numeric_limits<float>::infinity()) return 0;
+  if (log_r_dot_e >= 0) return 1;
+  return SpecularLobeOfLog(static_cast<double>(log_r_dot_e), alpha);
+}
+
 double Lobe(const LobeSample& s, double alpha) {
-  if (s.log_r_dot_e == -std::numeric_limits<float>::infinity()) return 0;
-  if (s.log_r_dot_e >= 0) return 1;
-  return SpecularLobeOfLog(static_cast<double>(s.log_r_dot_e), alpha);
+  if (s.num_taps == 0) return LobeOfLog(s.log_r_dot_e, alpha);
+  double l = 0;
+  for (int t = 0; t < s.num_taps; ++t) l += s.tap_weight[t] * LobeOfLog(s.log_tap[t], alpha);
+  return l;
 }
 
 // A usable sample with N.L > 0 as the solves read it; false for the others.
@@ -92,12 +190,17 @@ bool ToLobeSample(const VertexSample& s, LobeSample* r) {
   return true;
 }
 
-std::vector<LobeSample> Reduce(const std::vector<VertexSample>& samples) {
+std::vector<LobeSample> Reduce(const std::vector<VertexSample>& samples, const SampleContext& ctx,
+                               const SampleSet& photos) {
   std::vector<LobeSample> out;
   out.reserve(samples.size());
   LobeSample r;
-  for (const auto& s : samples)
-    if (ToLobeSample(s, &r)) out.push_back(r);
+  r.weight = ctx.weight;
+  for (const auto& s : samples) {
+    if (!ToLobeSample(s, &r)) continue;
+    SetTaps(ctx, photos.LightDirWorld(s.photo), &r);
+    out.push_back(r);
+  }
   return out;
 }
 
@@ -146,7 +249,7 @@ void AddToSums(const LobeSample& s, double lobe, const Eigen::Vector3d& a, doubl
   for (int c = 0; c < 3; ++c) {
     const double jd = s.light[c] * s.n_dot_l, jl = s.light[c] * lobe;
     const double r = s.y[c] - (a[c] * jd + w * jl);
-    const double wt = first ? 1.0 : LossWeight(fit.loss, r, fit.loss_scale);
+    const double wt = s.weight * (first ? 1.0 : LossWeight(fit.loss, r, fit.loss_scale));
     e->hcc[c] += wt * jd * jd;
     e->hc3[c] += wt * jd * jl;
     e->h33 += wt * jl * jl;
@@ -219,7 +322,7 @@ LinearSolve SolveAtShininess(const std::vector<LobeSample>& samples, double alph
     if (!InFold(s, fold)) continue;
     for (int c = 0; c < 3; ++c) {
       const double r = s.y[c] - s.light[c] * (x.a[c] * s.n_dot_l + x.w * lobe[i]);
-      x.data_cost += LossValue(fit.loss, r, fit.loss_scale);
+      x.data_cost += s.weight * LossValue(fit.loss, r, fit.loss_scale);
     }
   }
   x.cost = x.data_cost + (with_lobe ? 0.5 * prior.lambda * (x.w - prior.w0) * (x.w - prior.w0) : 0.0);
@@ -413,6 +516,7 @@ std::vector<int> AlbedoGroups(const std::vector<Eigen::Vector3d>& albedo, double
 }
 
 Evidence GatherEvidence(const Mesh& mesh, const VertexGeometry& geom, const SampleSet& photos, const FitOptions& fit,
+                        const SharedLobeOptions& o, const std::vector<PixelFootprint>* footprint,
                         std::vector<int>* num_usable, std::vector<int>* num_specular) {
   const int n = mesh.NumVertices();
   num_usable->assign(n, 0);
@@ -427,7 +531,7 @@ Evidence GatherEvidence(const Mesh& mesh, const VertexGeometry& geom, const Samp
     }
     (*num_usable)[v] = usable;
     (*num_specular)[v] = spec;
-    if (spec > 0 && usable >= 4) reduced[v] = Reduce(samples);
+    if (spec > 0 && usable >= 4) reduced[v] = Reduce(samples, ContextFor(geom, v, o, footprint), photos);
   });
   Evidence e;
   for (int v = 0; v < n; ++v) {
@@ -468,7 +572,8 @@ double PooledNoiseSigma(const Evidence& ev, const std::vector<double>& ln_alpha,
       for (const auto& s : ev.samples[i]) {
         const double l = Lobe(s, best_alpha);
         for (int c = 0; c < 3; ++c)
-          local.push_back(static_cast<float>(std::abs(s.y[c] - s.light[c] * (best.a[c] * s.n_dot_l + best.w * l))));
+          local.push_back(static_cast<float>(std::sqrt(s.weight) *
+                                             std::abs(s.y[c] - s.light[c] * (best.a[c] * s.n_dot_l + best.w * l))));
       }
     }
     std::lock_guard<std::mutex> lock(mu);
@@ -618,7 +723,7 @@ double FoldCost(const std::vector<LobeSample>& samples, double alpha, Fold fold,
     if (!InFold(s, fold)) continue;
     const double l = Lobe(s, alpha);
     for (int c = 0; c < 3; ++c)
-      cost += LossValue(fit.loss, s.y[c] - s.light[c] * (x.a[c] * s.n_dot_l + x.w * l), fit.loss_scale);
+      cost += s.weight * LossValue(fit.loss, s.y[c] - s.light[c] * (x.a[c] * s.n_dot_l + x.w * l), fit.loss_scale);
   }
   return cost;
 }
@@ -693,6 +798,39 @@ void EstimateKsSpread(const Evidence& ev, const std::vector<std::size_t>& member
   mat->ks_sigma = 1.2533 * std::sqrt(median_r2 / 0.455) * mat->ks / std::sqrt(static_cast<double>(rr.size()));
 }
 
+// The albedo of a material's members: the per-channel median and the robust scatter
+// around it (1.4826 times the median absolute deviation over the three channels),
+// floored at label_albedo_floor.
+void SetMaterialAlbedo(const Evidence& ev, const std::vector<std::size_t>& members, const SharedLobeOptions& o,
+                       SharedMaterial* mat) {
+  mat->albedo_spread = o.label_albedo_floor;
+  if (members.empty()) return;
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  std::vector<double> dev;
+  for (int c = 0; c < 3; ++c) {
+    std::vector<double> a;
+    for (std::size_t m : members) a.push_back(ev.albedo[m][c]);
+    mat->albedo[c] = median(a);
+    for (double x : a) dev.push_back(std::abs(x - mat->albedo[c]));
+  }
+  mat->albedo_spread = std::max(1.4826 * median(dev), o.label_albedo_floor);
+}
+
+// The Gaussian cost (in noise variances: chi^2 / 2) of a vertex's albedo `a` (1-sigma
+// `a_sigma` per channel) under a material's albedo.
+double AlbedoLabelCost(const Eigen::Vector3d& a, const Eigen::Vector3d& a_sigma, const SharedMaterial& mat) {
+  double chi2 = 0;
+  for (int c = 0; c < 3; ++c) {
+    const double s = std::isfinite(a_sigma[c]) ? a_sigma[c] : 1.0;
+    const double d = a[c] - mat.albedo[c];
+    chi2 += d * d / (mat.albedo_spread * mat.albedo_spread + s * s);
+  }
+  return 0.5 * chi2;
+}
+
 // The materials from the pool: their number by the held-out cost, their shininess
 // and ks refined over the pool vertices that take them.
 // The rows `rows` of a profile set.
@@ -715,7 +853,7 @@ std::vector<SharedMaterial> ChooseMaterials(const Evidence& pool, double sigma2,
                                             const SharedLobeOptions& o, std::vector<std::vector<double>>* heldout) {
   int num_groups = 1;
   const std::vector<int> group =
-      AlbedoGroups(pool.albedo, 2 * o.label_albedo_tolerance, o.min_material_vertices, &num_groups);
+      AlbedoGroups(pool.albedo, o.label_albedo_tolerance, o.min_material_vertices, &num_groups);
   const Profiles all = ComputeProfiles(pool, group, num_groups, sigma2, fit, o);
   const double step = all.ln_alpha[1] - all.ln_alpha[0];
   std::vector<SharedMaterial> materials;
@@ -741,6 +879,7 @@ std::vector<SharedMaterial> ChooseMaterials(const Evidence& pool, double sigma2,
       RefineMaterial(pool, members[c], std::max(x - step, std::log(kMinShininess)),
                      std::min(x + step, std::log(kMaxShininess)), sigma2, fit, o, &mat);
       EstimateKsSpread(pool, members[c], sigma2, fit, o, &mat);
+      SetMaterialAlbedo(pool, members[c], o, &mat);
       mat.determined = mat.log_shininess_sigma < fit.determined_log_sigma &&
                        mat.ks_sigma < fit.determined_rel_sigma * std::max(mat.ks, fit.determined_floor);
       materials.push_back(mat);
@@ -910,7 +1049,7 @@ void ClassifyShared(const FitOptions& fit, const SharedMaterial* mat, bool own_e
 
 void UpdateSharedLobes(const Mesh& mesh, const VertexGeometry& geom, const PhotoSamples& photo,
                        const FitOptions& fit, const SharedLobeOptions& o, SharedLobeFit* result,
-                       std::vector<VertexModel>* model) {
+                       std::vector<VertexModel>* model, const std::vector<PixelFootprint>* footprint) {
   const int n = mesh.NumVertices();
   GLINT_CHECK(static_cast<int>(result->sums.size()) == n && static_cast<int>(model->size()) == n);
   GLINT_CHECK(static_cast<int>(photo.flags.size()) == n);
@@ -928,10 +1067,13 @@ void UpdateSharedLobes(const Mesh& mesh, const VertexGeometry& geom, const Photo
       s.flags = photo.flags[v];
       s.photo = index;
       LobeSample reduced;
+      const SampleContext ctx = ContextFor(geom, v, o, footprint);
+      reduced.weight = ctx.weight;
       VertexModel& m = (*model)[v];
       ++m.num_usable;
       if (s.r_dot_e > cos_cone) ++m.num_specular;
       if (!ToLobeSample(s, &reduced)) continue;  // N.L <= 0: the model predicts nothing there
+      SetTaps(ctx, photo.light_dir_world, &reduced);
       const int k = result->material[v];
       const SharedMaterial* mat = k >= 0 ? &result->materials[k] : nullptr;
       const double alpha = mat ? mat->shininess : kMinShininess;
@@ -957,14 +1099,14 @@ void UpdateSharedLobes(const Mesh& mesh, const VertexGeometry& geom, const Photo
 std::vector<VertexModel> FitSharedLobes(const Mesh& mesh, const VertexGeometry& geom, const SampleSet& photos,
                                         const std::vector<VertexModel>& per_vertex, const FitOptions& fit,
                                         const SharedLobeOptions& o, SharedLobeFit* result,
-                                        const SharedLobeFit* reuse) {
+                                        const SharedLobeFit* reuse, const std::vector<PixelFootprint>* footprint) {
   o.Check();
   const int n = mesh.NumVertices();
   GLINT_CHECK(static_cast<int>(per_vertex.size()) == n && geom.NumVertices() == n);
   GLINT_CHECK(mesh.valid.size() == static_cast<std::size_t>(n));
   SharedLobeFit fitres;
   std::vector<int> num_usable, num_specular;
-  Evidence ev = GatherEvidence(mesh, geom, photos, fit, &num_usable, &num_specular);
+  Evidence ev = GatherEvidence(mesh, geom, photos, fit, o, footprint, &num_usable, &num_specular);
   const std::size_t ne = ev.vertices.size();
   fitres.num_evidence_vertices = static_cast<int>(ne);
   std::vector<int> evidence_index(n, -1);
@@ -1005,7 +1147,9 @@ std::vector<VertexModel> FitSharedLobes(const Mesh& mesh, const VertexGeometry& 
           const SharedMaterial& mat = fitres.materials[c];
           const LinearSolve x = SolveAtShininess(ev.samples[i], mat.shininess, Fold::kAll, true, fit,
                                                  o.irls_iterations, PriorFor(mat.ks, sigma2, o, mat.ks_spread));
-          cost[i * k + c] = x.cost;
+          // The vertex's albedo under the material's joins its samples' cost.
+          const VertexModel& own = per_vertex[ev.vertices[i]];
+          cost[i * k + c] = x.cost + sigma2 * AlbedoLabelCost(ev.albedo[i], own.albedo_sigma, mat);
           data_cost[i * k + c] = x.data_cost;
         }
     }, 64);
@@ -1058,7 +1202,7 @@ std::vector<VertexModel> FitSharedLobes(const Mesh& mesh, const VertexGeometry& 
   photos.ForEachVertex(geom, nullptr, [&](std::size_t v, const std::vector<VertexSample>& samples) {
     if (!mesh.valid[v]) return;
     const int ei = evidence_index[v];
-    const std::vector<LobeSample> reduced = ei >= 0 ? std::vector<LobeSample>() : Reduce(samples);
+    const std::vector<LobeSample> reduced = ei >= 0 ? std::vector<LobeSample>() : Reduce(samples, ContextFor(geom, v, o, footprint), photos);
     const std::vector<LobeSample>& s = ei >= 0 ? ev.samples[ei] : reduced;
     const int k = fitres.material[v];
     const SharedMaterial* mat = k >= 0 ? &fitres.materials[k] : nullptr;

@@ -34,6 +34,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/camera/camera.h"
 #include "core/fit/samples.h"
 #include "core/fit/vertex_model.h"
 #include "core/mesh/mesh.h"
@@ -79,10 +80,23 @@ struct SharedLobeOptions {
   // (2 delta cost / sigma^2) under its label than under its own per-vertex fit.
   double label_misfit = 25.0;
   double label_albedo_tolerance = 0.05;
+  // A material also holds the albedo of the vertices that take it (their median and
+  // robust scatter, at least label_albedo_floor per channel): a vertex's label cost adds
+  // the Gaussian cost of its albedo under each material's, so that two materials of
+  // different albedo and similar lobes are told apart by what every vertex's diffuse
+  // samples determine well (two materials of the same albedo cost it the same there).
+  double label_albedo_floor = 0.01;
   // After a photo the Fitter runs the live update (UpdateSharedLobes) until this many
   // photos have come since the materials were chosen; then, and in every background or
   // batch refinement, the full fit.
   int max_live_photos = 8;
+  // A vertex seen beyond this angle(N, E) (up to SamplerOptions::max_view_deg) has its
+  // samples weighed by (cos view / cos grazing_view_deg)^2: the pixel's footprint on the
+  // surface is 1 / cos view long, and the sample's error (the normal's and the albedo's
+  // variation within the footprint, the vertex's position error) grows with it. Its own
+  // estimate does not move (every sample of a vertex shares the weight); its pull on
+  // the materials and its sigmas do, and its material's prior weighs more against it.
+  double grazing_view_deg = 80.0;
   void Check() const;
 };
 
@@ -93,6 +107,8 @@ struct SharedMaterial {
   double ks = 0;                      // the material's ks: the information-weighted median of its vertices' own
   double ks_sigma = 1e3;              // its 1-sigma (a median's over the vertices that pin their weight; capped)
   double ks_spread = 0.25;            // the relative scatter of its vertices' weights around ks
+  Eigen::Vector3d albedo = Eigen::Vector3d::Zero();  // the median albedo of the vertices it was chosen from (RGB)
+  double albedo_spread = 1.0;         // their robust scatter around it (1-sigma per channel, >= label_albedo_floor)
   int num_vertices = 0;               // vertices labelled with it (evidence and inherited)
   int num_evidence_vertices = 0;      // of those, with lobe samples of their own (all of them, not only the pool's)
   bool determined = false;            // log_shininess_sigma < FitOptions::determined_log_sigma and ks_sigma
@@ -121,10 +137,27 @@ struct SharedLobeFit {
   std::vector<SharedVertexSums> sums; // per vertex
 };
 
+// The pixels a vertex's samples are read from (the sampler's bilinear 2x2 at its
+// projection) and the surface normal each of them shows (the mesh's normals interpolated
+// at the pixel centre, as a renderer or a lens integrates them). A sample is the blend of
+// those pixels, so a sharp highlight is seen through the spread of their normals, not at
+// the vertex normal alone: read at the vertex normal it looks broader and lower than
+// the surface's lobe (on the bunny, delrin's shininess 97 came out 87-90 and its ks 7-10%
+// low). The shared model predicts each sample's lobe as the same blend of the pixels'
+// lobes (the diffuse term is linear in N and stays at the vertex normal).
+struct PixelFootprint {
+  Eigen::Vector3f normal[4];        // the normal the pixel shows (unit; the vertex's where the pixel shows no face)
+  float weight[4] = {0, 0, 0, 0};   // the bilinear weights (sum 1); all 0: no footprint (the vertex normal alone)
+};
+
+// Every vertex's footprint in `camera` (all weights 0 where the vertex is not visible).
+std::vector<PixelFootprint> ComputePixelFootprints(const Mesh& mesh, const Camera& camera, const VertexGeometry& geom);
+
 // Fits the shared model over `photos` and returns the model of every vertex in the
 // per-vertex form (params: albedo a_v, ks = w_v, shininess = alpha_k; sigmas; bits as
 // ClassifyVertexModel sets them, shininess determined through the material, plus
-// kAlbedoInherited / kSpecularInherited where inherited). `per_vertex` is the
+// kAlbedoInherited / kSpecularInherited where inherited). With `footprint` (per vertex)
+// each sample's lobe is predicted over the pixels it is read from. `per_vertex` is the
 // per-vertex fit (its albedo seeds nothing but the smoothing weights of vertices that
 // have no samples). Vertices that are invalid in `mesh` stay UndeterminedVertex().
 // With `reuse` (a previous fit over the same photos) its materials and noise level are
@@ -132,7 +165,8 @@ struct SharedLobeFit {
 std::vector<VertexModel> FitSharedLobes(const Mesh& mesh, const VertexGeometry& geom, const SampleSet& photos,
                                         const std::vector<VertexModel>& per_vertex, const FitOptions& fit,
                                         const SharedLobeOptions& options, SharedLobeFit* result,
-                                        const SharedLobeFit* reuse = nullptr);
+                                        const SharedLobeFit* reuse = nullptr,
+                                        const std::vector<PixelFootprint>* footprint = nullptr);
 
 // The live update between full fits: photo `photo` (the next one after result->num_photos)
 // added to every vertex it has a usable sample of, at the materials, labels and noise
@@ -142,7 +176,7 @@ std::vector<VertexModel> FitSharedLobes(const Mesh& mesh, const VertexGeometry& 
 // inherited bit goes); labels, materials and inheritance wait for the next full fit.
 void UpdateSharedLobes(const Mesh& mesh, const VertexGeometry& geom, const PhotoSamples& photo,
                        const FitOptions& fit, const SharedLobeOptions& options, SharedLobeFit* result,
-                       std::vector<VertexModel>* model);
+                       std::vector<VertexModel>* model, const std::vector<PixelFootprint>* footprint = nullptr);
 
 // The vertices adjacent to each vertex over the mesh's faces (sorted, no repeats).
 std::vector<std::vector<int>> VertexNeighbours(const Mesh& mesh);

@@ -48,10 +48,10 @@ void Dump(const Fitter& f) {
 }
 
 Capture RenderCapture(const std::function<PhongParams(const Eigen::Vector3f& position)>& material, int num_lights,
-                      double noise, uint64_t seed) {
+                      double noise, uint64_t seed, int image_size = kImageSize) {
   Capture c;
   c.mesh = testing::MakeIcosphere(4);
-  c.camera = LookAtCamera({0, 0, 4}, {0, 0, 0}, {0, 1, 0}, kImageSize, kImageSize, 40);
+  c.camera = LookAtCamera({0, 0, 4}, {0, 0, 0}, {0, 1, 0}, image_size, image_size, 40);
   for (const auto& p : c.mesh.positions) c.truth.push_back(material(p));
   RenderOptions ro;
   ro.cast_shadows = false;
@@ -368,6 +368,142 @@ TEST(SharedLobes, AMaterialSeenOnlyAtGrazingAnglesIsFiniteAndFlagged) {
   }
   std::printf("rim vertices called well determined: %d, of them with ks off by > 25%%: %d\n", rim_claimed, rim_wrong);
   EXPECT_LE(rim_wrong, rim_claimed / 10);
+}
+
+// Two materials whose albedos differ by less than the albedo grouping once merged
+// (0.09 RGB) and whose lobes are close (alpha 97 and 66, ks 0.20 and 0.15: MERL's delrin
+// and neoprene rubber, as on the bunny): one or two lobe samples cost a vertex nearly the
+// same under either, so the labels follow what every vertex's diffuse samples determine
+// well, its albedo. Before the material held its albedo, a third of the sharper band took
+// the broader lobe and the bunny's ks was within 10% on 61% / 81% of its vertices.
+TEST(SharedLobes, CloseAlbedosWithSimilarLobesAreToldApartByTheAlbedo) {
+  const PhongParams delrin = PhongParams::FromAlbedo({0.307, 0.256, 0.155}, 0.20, 97.0);
+  const PhongParams rubber = PhongParams::FromAlbedo({0.258, 0.192, 0.109}, 0.15, 66.0);
+  const Capture c = RenderCapture([&](const Eigen::Vector3f& p) { return p.y() > 0 ? delrin : rubber; }, 40, 0.005, 11);
+  const Fitter f = FitAll(c, ReflectanceModel::kShared);
+  Dump(f);
+  ExpectSaneShared(f);
+  const std::vector<int> covered = Covered(f);
+  std::vector<int> lobed;  // covered vertices with a lobe sample, away from the band edge
+  for (int v : covered)
+    if (f.Model()[v].num_specular > 0 && std::abs(c.mesh.positions[v].y()) > 0.1f) lobed.push_back(v);
+  ASSERT_GT(lobed.size(), 100u);
+  auto right_labels = [&](const Fitter& g) {
+    int right = 0;
+    for (int v : lobed) {
+      const double want = c.mesh.positions[v].y() > 0 ? delrin.shininess : rubber.shininess;
+      right += std::abs(g.Model()[v].params.shininess - want) <= 0.1 * want;
+    }
+    return static_cast<double>(right) / lobed.size();
+  };
+  const KsScore s = ScoreKs(f.Model(), c.truth, lobed);
+  std::printf("lobed %zu: right shininess %.3f, ks within 10%% %.3f, mean signed %.4f\n", lobed.size(), right_labels(f),
+              s.within_10pct, s.mean_signed);
+  EXPECT_GE(right_labels(f), 0.9);
+  EXPECT_GE(s.within_10pct, 0.9);
+  EXPECT_LT(std::abs(s.mean_signed), 0.03);
+}
+
+// A sample is the bilinear blend of the four pixels around the vertex's projection, and
+// each pixel shows the normal of its own point of the surface: a sharp lobe is seen
+// through their spread. At 160 pixels (the sphere's normal turns about 1 degree a pixel)
+// a shininess-300 lobe read at the vertex normal alone looks broader and lower; read
+// over the pixels it blends (ComputePixelFootprints), the material is found as rendered.
+TEST(SharedLobes, EachSampleIsPredictedOverThePixelsItBlends) {
+  const PhongParams sharp = PhongParams::FromAlbedo({0.3, 0.25, 0.2}, 0.4, 300.0);
+  const Capture c = RenderCapture([&](const Eigen::Vector3f&) { return sharp; }, 40, 0.005, 14, 160);
+  const Fitter f = FitAll(c, ReflectanceModel::kPerVertex);
+  const std::vector<PixelFootprint> footprint = ComputePixelFootprints(f.GetMesh(), f.GetCamera(), f.Geometry());
+  const FitterOptions o = Options(ReflectanceModel::kShared);
+  SharedLobeFit at_pixels, at_vertex;
+  const std::vector<VertexModel> with = FitSharedLobes(f.GetMesh(), f.Geometry(), f.Photos(), f.PerVertexModel(), o.fit,
+                                                       o.shared, &at_pixels, nullptr, &footprint);
+  const std::vector<VertexModel> without = FitSharedLobes(f.GetMesh(), f.Geometry(), f.Photos(), f.PerVertexModel(),
+                                                          o.fit, o.shared, &at_vertex, nullptr, nullptr);
+  ASSERT_EQ(at_pixels.materials.size(), 1u);
+  ASSERT_EQ(at_vertex.materials.size(), 1u);
+  std::vector<int> lobed;
+  for (int v : Covered(f))
+    if (with[v].num_specular > 0) lobed.push_back(v);
+  ASSERT_GT(lobed.size(), 50u);
+  const KsScore a = ScoreKs(with, c.truth, lobed), b = ScoreKs(without, c.truth, lobed);
+  const double err_a = std::abs(at_pixels.materials[0].shininess - 300.0) / 300.0,
+               err_b = std::abs(at_vertex.materials[0].shininess - 300.0) / 300.0;
+  std::printf("over the pixels: shininess %.1f, ks %.4f, within 10%% %.3f, mean %.4f; at the vertex: shininess %.1f, "
+              "ks %.4f, within 10%% %.3f, mean %.4f (%zu vertices)\n",
+              at_pixels.materials[0].shininess, at_pixels.materials[0].ks, a.within_10pct, a.mean_signed,
+              at_vertex.materials[0].shininess, at_vertex.materials[0].ks, b.within_10pct, b.mean_signed, lobed.size());
+  EXPECT_LT(err_a, 0.05);
+  EXPECT_LT(std::abs(a.mean_signed), 0.03);
+  EXPECT_GE(a.within_10pct, 0.9);
+  EXPECT_GT(err_b, 2 * err_a) << "the scene must be one where the pixels' spread of normals shows";
+  // Every footprint is a partition of unity over normals of unit length.
+  for (int v : lobed) {
+    const PixelFootprint& fp = footprint[v];
+    EXPECT_NEAR(fp.weight[0] + fp.weight[1] + fp.weight[2] + fp.weight[3], 1.0, 1e-5) << v;
+    for (int t = 0; t < 4; ++t) EXPECT_NEAR(fp.normal[t].norm(), 1.0, 1e-4) << v;
+  }
+}
+
+// A vertex with a single highlight sample: alone its ks and shininess are not separated
+// (per-vertex, LobePresence.ASingleHighlightSampleKeepsItsLobe); through its material
+// its lobe is kept, flagged present, and its ks finite, bounded and close to the truth.
+TEST(SharedLobes, ASingleHighlightSampleTakesItsLobeFromTheMaterial) {
+  const Capture c = RenderCapture([](const Eigen::Vector3f&) { return kShiny; }, 16, 0.005, 12);
+  const Fitter f = FitAll(c, ReflectanceModel::kShared);
+  ExpectSaneShared(f);
+  std::vector<int> single;
+  for (int v : Covered(f))
+    if (f.Model()[v].num_specular == 1) single.push_back(v);
+  ASSERT_GT(single.size(), 100u);
+  int present = 0;
+  for (int v : single) present += (f.Model()[v].determined & kLobePresent) != 0;
+  const KsScore s = ScoreKs(f.Model(), c.truth, single);
+  std::printf("single highlight sample: %zu vertices, lobe present %d, ks within 10%% %.3f, mean signed %.4f\n",
+              single.size(), present, s.within_10pct, s.mean_signed);
+  EXPECT_GE(present, 0.95 * single.size());
+  EXPECT_GE(s.within_10pct, 0.9);
+  EXPECT_LT(std::abs(s.mean_signed), 0.03);
+}
+
+// The sphere's rim, seen between 80 and 88 degrees from its normal, is sampled and
+// fitted (not dropped, not inherited), its samples weighed by (cos view / cos 80)^2: its
+// sigmas grow against the same fit at full weight, its albedo comes from its own
+// samples, and no vertex the camera sees is left black.
+TEST(SharedLobes, VerticesSeenAtGrazingAnglesAreFittedWithTheirWeight) {
+  const Capture c = RenderCapture([](const Eigen::Vector3f&) { return kShiny; }, 24, 0.005, 13);
+  const Fitter f = FitAll(c, ReflectanceModel::kShared);
+  ExpectSaneShared(f);
+  FitterOptions full = Options(ReflectanceModel::kShared);
+  full.shared.grazing_view_deg = 89.9;  // every sample at full weight
+  Fitter g(c.mesh, c.camera, full);
+  for (std::size_t i = 0; i < c.photos.size(); ++i) g.AddSamples(g.SamplePhotoOnly(c.photos[i], c.lights[i]));
+  g.FitAll();
+  const double cos80 = std::cos(80 * M_PI / 180), cos88 = std::cos(88 * M_PI / 180);
+  int rim = 0, rim_seen = 0, rim_fitted = 0, rim_albedo = 0, wider = 0, black = 0;
+  for (int v = 0; v < c.mesh.NumVertices(); ++v) {
+    const double ne = f.Geometry().normal_world[v].dot(f.Geometry().view_dir_world[v]);
+    const VertexModel& m = f.Model()[v];
+    if (f.Geometry().visible[v] && m.params.Albedo().maxCoeff() < 0.05) ++black;
+    if (!(ne > cos88 + 0.005 && ne < cos80 - 0.005)) continue;
+    ++rim;
+    if (!f.Geometry().visible[v]) continue;
+    ++rim_seen;
+    if (m.num_usable == 0 || (m.determined & kAlbedoInherited)) continue;
+    ++rim_fitted;
+    rim_albedo += (m.params.Albedo() - kShiny.Albedo()).norm() < 0.05;
+    wider += m.albedo_sigma.maxCoeff() > g.Model()[v].albedo_sigma.maxCoeff();
+  }
+  std::printf("rim (80-88 deg): %d vertices, %d seen, %d fitted, %d with albedo within 0.05, %d with wider sigmas\n", rim,
+              rim_seen, rim_fitted, rim_albedo, wider);
+  // (Within a pixel of the silhouette the sampler's 2x2 read straddles the background:
+  // those vertices stay unseen and inherit, flagged.)
+  ASSERT_GT(rim, 50);
+  ASSERT_GT(rim_seen, 20) << "beyond 80 degrees the sampler used to drop every vertex";
+  EXPECT_GE(rim_fitted, 0.9 * rim_seen);
+  EXPECT_GE(rim_albedo, 0.9 * rim_fitted);
+  EXPECT_GE(wider, 0.9 * rim_fitted);
+  EXPECT_EQ(black, 0);
 }
 
 // The shared stage reads whichever backend fitted the per-vertex model and the samples
