@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The README's alignment speed table: glint bench-align with the CLI's refinement
+# docs/alignment.md's speed table: glint bench-align with the CLI's refinement
 # settings (3 levels, 150 evaluations per level, finest level <= 480 px) and with
 # glintd's interactive ones (2 levels, 80 evaluations, <= 320 px; AlignServiceOptions),
 # each on the CPU rasteriser and on GL (llvmpipe where there is no GPU), in one run so

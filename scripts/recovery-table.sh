@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates the README's recovery tables: sphere and bunny, 32 lights, 1% noise,
+# Regenerates the recovery tables of docs/model-and-fit.md: sphere and bunny, 32 lights, 1% noise,
 # both methods. Usage: scripts/recovery-table.sh [OUT_DIR]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"

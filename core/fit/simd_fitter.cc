@@ -50,7 +50,7 @@ bool SimdFitter::CpuHasAvx512() {
 }
 
 // AVX-512 where the CPU has it: on Zen 4 (512-bit ops double-pumped) its 16 lanes and 32
-// registers still take ~13% less CPU time per cycle than AVX2 (README "Throughput").
+// registers still take ~13% less CPU time per cycle than AVX2 (docs/performance.md, "Vectorised CPU path").
 SimdIsa SimdFitter::AutoIsa() {
   return CpuHasAvx512() ? SimdIsa::kAvx512 : CpuHasAvx2() ? SimdIsa::kAvx2 : SimdIsa::kSse2;
 }

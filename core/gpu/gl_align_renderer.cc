@@ -186,7 +186,7 @@ std::unique_ptr<AlignRenderer> CreateAlignRenderer(Backend backend, const Mesh& 
   auto r = CreateGlAlignRenderer(mesh, vertex_occlusion, &why);
   if (r && backend == Backend::kAuto &&
       (r->Name().find("llvmpipe") != std::string::npos || r->Name().find("softpipe") != std::string::npos)) {
-    // Measured (glint bench-align, README): Mesa's software GL is several times slower
+    // Measured (glint bench-align, docs/alignment.md): Mesa's software GL is several times slower
     // than the CPU rasteriser here, so auto takes GL only on hardware.
     if (note) *note = "GL is software (" + r->Name() + "): rendering on the CPU, which is faster there";
     return MakeCpuAlignRenderer(mesh, vertex_occlusion);

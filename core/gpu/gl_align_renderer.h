@@ -19,7 +19,7 @@ std::unique_ptr<AlignRenderer> CreateGlAlignRenderer(const Mesh& mesh, const std
 
 // kCpu: the CPU renderer. kGl: the GL one or InputError with the reason. kAuto: GL
 // when a hardware context can be made, else the CPU with *note saying why (Mesa's
-// software GL is slower than the CPU rasteriser: see the README's bench-align table).
+// software GL is slower than the CPU rasteriser: see docs/alignment.md's bench-align table).
 std::unique_ptr<AlignRenderer> CreateAlignRenderer(Backend backend, const Mesh& mesh,
                                                    const std::vector<float>& vertex_occlusion, std::string* note);
 

@@ -13,7 +13,7 @@ std::unique_ptr<FitBackend> CreateGlBackend(std::string* why);
 // kCpu: nullptr (the Fitter's double reference). kCpuSimd: the vectorised float CPU
 // backend. kGl: the GL backend or InputError with the reason. kAuto: the fastest
 // available: GL on a hardware GPU; on a software rasteriser (llvmpipe, measured
-// slower than the vectorised CPU path: README "Throughput") or without a context the
+// slower than the vectorised CPU path: docs/performance.md) or without a context the
 // cpu-simd backend, with *note saying which and why.
 std::unique_ptr<FitBackend> CreateBackend(Backend backend, std::string* note);
 

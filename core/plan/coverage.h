@@ -35,7 +35,7 @@ CoverageSummary SummarizeCoverage(const Mesh& mesh, const VertexGeometry& geom, 
 double UncertaintyScore(const VertexModel& m, const FitOptions& options);
 
 enum class CoverageMapKind {
-  kClass,        // colour by Coverage class (legend in the README)
+  kClass,        // colour by Coverage class (legend in docs/planning.md)
   kUncertainty,  // UncertaintyScore from green (0) through yellow to red (1)
 };
 

@@ -1,5 +1,5 @@
 #pragma once
-// Three error tiers (see README, "Errors"):
+// Three error tiers (see the README, "Layers and code map"):
 //   GLINT_CHECK(...)       a programmer bug; never triggered by user data. On in every
 //                          build type: prints file:line and the message, then aborts.
 //   throw InputError       bad input (file, JSON, photo, request); the CLI prints it,

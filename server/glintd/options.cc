@@ -229,7 +229,7 @@ const char* GlintdUsage() {
 The Glint capture daemon: sessions, photos, the live fit and the camera over HTTP
 (API under /api/v1, OpenAPI document at /api/v1/openapi.json, Prometheus at /metrics).
 
-  --config FILE          JSON configuration (README "glintd configuration"); flags override it
+  --config FILE          JSON configuration (docs/daemon.md, "Configuration"); flags override it
   --bind ADDRESS         listen address (default 127.0.0.1; anything else is reachable from the network)
   --port N               TCP port (default 8321; 0: an ephemeral port, printed as "listening on")
   --data-dir DIR         where sessions are stored (default ./glintd-data)

@@ -36,7 +36,7 @@ struct AuthOptions {
 };
 
 // The daemon's alignment settings (issue 9): interactive, so coarser than the CLI's
-// defaults (measured in the README, "Aligning the mesh to the photo").
+// defaults (measured in docs/alignment.md).
 struct AlignServiceOptions {
   Backend renderer = Backend::kGl;      // kGl: GL whenever an EGL context can be made (llvmpipe too), else the CPU;
                                         // kAuto: GL on hardware only; kCpu: the CPU rasteriser (default kGl)
@@ -81,7 +81,7 @@ struct GlintdOptions {
   void Check() const;                      // InputError naming the bad field
 };
 
-// Reads a config file (JSON; see README "glintd configuration") over `base`.
+// Reads a config file (JSON; see docs/daemon.md, "Configuration") over `base`.
 GlintdOptions OptionsFromJson(const proto::Json& j, const std::string& what, GlintdOptions base = {});
 // Parses `glintd` flags: --config FILE first, then every other flag over it, then
 // GLINTD_TOKENS (role:token[:name],...) from `env_tokens`. InputError naming the flag.

@@ -2,7 +2,7 @@
 // glintd's data directory: plain files a person can read and copy.
 //
 //   DATA/sessions/<id>/session.json        the session record (proto::SessionRecord)
-//   DATA/sessions/<id>/camera.json         camera model and pose (README "Camera")
+//   DATA/sessions/<id>/camera.json         camera model and pose (docs/model-and-fit.md, "Inputs and outputs")
 //   DATA/sessions/<id>/mesh.ply|mesh.obj   the mesh, as uploaded (or the demo scene's)
 //   DATA/sessions/<id>/scene.json          demo sessions: the scene the simulated camera renders
 //   DATA/sessions/<id>/sphere.json         the chrome sphere (proto::SphereRecord), once set

@@ -95,7 +95,7 @@ TEST(Recovery, SphereRobustMeetsTolerances) {
   const auto& all = RowOf(rep, "all");
   const auto& wd = RowOf(rep, "well_determined");
   ASSERT_GT(rep.fitted_vertices, 2500);  // about a third of the sphere faces the camera
-  // Stated tolerances (README "Recovery"): albedo RMSE <= 0.01 over every fitted vertex;
+  // Stated tolerances (docs/model-and-fit.md, "Recovery"): albedo RMSE <= 0.01 over every fitted vertex;
   // on well-determined vertices ks within 12% and shininess within 10% (median).
   EXPECT_LT(all.albedo_rmse, 0.01);
   EXPECT_LT(std::abs(all.kd_bias), 0.005);

@@ -1,6 +1,6 @@
 // Colour correction: exact recovery of a known camera matrix, OpenCV's own ccm test
 // vector reproduced, and CIEDE2000 after correction on the real SFU chart photos for
-// every method (the README's table).
+// every method (the table in docs/calibration.md).
 #include "core/calib/color_correction.h"
 
 #include <gtest/gtest.h>

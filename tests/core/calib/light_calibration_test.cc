@@ -48,7 +48,7 @@ UwChrome LoadUw(const std::string& lights_txt) {
 // The reference is coarse: its implied highlight offsets are multiples of about 2 px,
 // and the circle that best explains them has a radius of 132.7 px where the sphere's
 // outline (and the set's own mask) measures 118.6-119.5 px, so its error grows with
-// the highlight's distance from the centre (see README, "Calibration").
+// the highlight's distance from the centre (see docs/calibration.md).
 TEST(LightCalibration, RealUwChromeSphereMatchesTheReferenceDirections) {
   GLINT_SHARED_FILE_OR_SKIP(lights, "photometric/uw/lights.txt");
   GLINT_SHARED_FILE_OR_SKIP(mask_path, "photometric/uw/chrome/chrome.mask.png");

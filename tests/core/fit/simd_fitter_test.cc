@@ -55,7 +55,7 @@ class SimdParity : public ::testing::TestWithParam<SimdIsa> {
   }
 };
 
-// Stated tolerance (README "Vectorised CPU path"; the same as the GL parity test):
+// Stated tolerance (docs/performance.md, "Vectorised CPU path"; the same as the GL parity test):
 // discrete decisions (coverage class; lobe kept or removed as insignificant) agree on
 // >= 98% of the visible vertices (float rounding can move a vertex across a
 // threshold); where they agree, per parameter: albedo within 2e-3 + 1% of kd where
@@ -335,7 +335,7 @@ TEST_P(SimdParity, SparseSubsetRefitRunsCompactedAndEqualsTheFullRefit) {
 }
 
 // The finishing from the kernel's float sums against FinishVertexModel on the same
-// final theta (SimdFinish::kDouble). Stated tolerance (README "Vectorised CPU path"):
+// final theta (SimdFinish::kDouble). Stated tolerance (docs/performance.md, "Vectorised CPU path"):
 // every sigma below the cap within 1% (float sums over <= 3 x photos residuals; the
 // median |r| to 2^-9), rms within 1e-4 relative, parameters equal; determined bits
 // and coverage class equal on >= 99% of the fitted vertices (a sigma within 1% of a

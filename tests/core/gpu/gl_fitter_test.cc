@@ -62,7 +62,7 @@ std::vector<ParityCase> Cases() {
   return glint::testing::ParityCases({"sphere", "bumpy_shadowed", "saturated", "heavy_noise", "two_photos", "black_mirrorish"});
 }
 
-// Stated tolerance (README "GPU path"): discrete decisions (coverage class, lobe kept
+// Stated tolerance (docs/performance.md, "GPU path"): discrete decisions (coverage class, lobe kept
 // or removed as insignificant) agree on >= 98% of visible vertices (float rounding can
 // move a vertex across a threshold); where they agree, per parameter:
 // |albedo| <= 2e-3 + 1% where the albedo is determined, |ks| <= max(5e-3 + 2%,

@@ -30,7 +30,7 @@ TEST(Holdout, PhongBeatsPtmOnAShinyScene) {
   spec.noise_sigma = 0.005;
   // No cast shadows: the image-space model does not predict them (a flat grid casts
   // none), and with the relief's own shadows PTM's smoothing scores about the same
-  // (measured 23.7 dB PTM, 23.1 dB Phong; see README).
+  // (measured 23.7 dB PTM, 23.1 dB Phong; see docs/rti.md).
   spec.cast_shadows = false;
   const testing::RtiScene scene = testing::MakeRtiScene(spec);
   const RtiStack stack = StackFromPhotos(scene.photos, scene.lights, scene.mask, {});
@@ -91,7 +91,7 @@ TEST(Holdout, BadIndexIsAnInputError) {
 
 // Real data: the stone lion, 240 lights (4 x 4 blocks, photos 0, 80, 160 held out, to
 // stay fast). With 239 dense lights and deep relief the PTM wins: its smooth
-// polynomial absorbs the cast shadows a flat Phong grid cannot predict (README).
+// polynomial absorbs the cast shadows a flat Phong grid cannot predict (docs/rti.md).
 TEST(Holdout, LoewenkopfPhongAgainstPtm) {
   GLINT_SHARED_FILE_OR_SKIP(lp, "rti/loewenkopf/dirs.lp");
   RtiStackOptions so;
