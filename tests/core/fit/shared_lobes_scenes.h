@@ -1,0 +1,77 @@
+#pragma once
+// Scenes of the shared-lobe tests (tests/core/fit/shared_lobes_test.cc and the GL parity
+// test tests/core/gpu/gl_shared_lobes_test.cc): spheres rendered by core/render with a known
+// per-vertex truth, and the fits they are compared through.
+#include <cmath>
+#include <functional>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "core/fit/fitter.h"
+#include "core/render/renderer.h"
+#include "tests/core/fit/rendered_capture.h"
+#include "tests/core/test_helpers.h"
+
+namespace glint::testing {
+
+// A sphere (4 subdivisions: 2562 vertices) seen by a 128x128 camera, rendered by
+// core/render with per-vertex truth under `num_lights` lights over a 60 degree cone,
+// with Gaussian noise of `noise` (linear radiance) added to every pixel.
+struct SharedCapture {
+  Mesh mesh;
+  Camera camera;
+  std::vector<Photo> photos;
+  std::vector<LightSpec> lights;
+  std::vector<PhongParams> truth;
+};
+
+// Fine enough that a shininess-500 lobe spans several pixels (the sampler reads 2x2).
+inline constexpr int kImageSize = 512;
+
+inline SharedCapture RenderCapture(const std::function<PhongParams(const Eigen::Vector3f& position)>& material, int num_lights,
+                      double noise, uint64_t seed, int image_size = kImageSize) {
+  SharedCapture c;
+  c.mesh = testing::MakeIcosphere(4);
+  c.camera = LookAtCamera({0, 0, 4}, {0, 0, 0}, {0, 1, 0}, image_size, image_size, 40);
+  for (const auto& p : c.mesh.positions) c.truth.push_back(material(p));
+  RenderOptions ro;
+  ro.cast_shadows = false;
+  cv::RNG rng(seed);
+  for (int i = 0; i < num_lights; ++i) {
+    LightSpec l;
+    l.photo_path = "p" + std::to_string(i) + ".png";
+    l.dir_rti = AroundAxis(Eigen::Vector3d::UnitZ(), 60.0 * std::sqrt((i + 0.5) / num_lights), 137.508 * i);
+    c.lights.push_back(l);
+    cv::Mat img = RenderPhong(c.mesh, c.truth, c.camera, l, ro);
+    cv::Mat n(img.size(), img.type());
+    rng.fill(n, cv::RNG::NORMAL, 0.0, noise);
+    img += n;
+    c.photos.push_back(PhotoOf(img));
+  }
+  return c;
+}
+
+inline FitterOptions Options(ReflectanceModel model) {
+  FitterOptions o;
+  o.sampler.cast_shadows = false;
+  o.model = model;
+  return o;
+}
+
+inline Fitter FitAll(const SharedCapture& c, ReflectanceModel model) {
+  Fitter f(c.mesh, c.camera, Options(model));
+  for (std::size_t i = 0; i < c.photos.size(); ++i) f.AddSamples(f.SamplePhotoOnly(c.photos[i], c.lights[i]));
+  f.FitAll();
+  return f;
+}
+
+// Visible vertices with some usable samples: what the photos cover.
+inline std::vector<int> Covered(const Fitter& f) {
+  std::vector<int> out;
+  for (int v = 0; v < f.GetMesh().NumVertices(); ++v)
+    if (f.Geometry().visible[v] && f.PerVertexModel()[v].num_usable >= 3) out.push_back(v);
+  return out;
+}
+
+}  // namespace glint::testing
