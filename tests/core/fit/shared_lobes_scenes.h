@@ -2,6 +2,8 @@
 // Scenes of the shared-lobe tests (tests/core/fit/shared_lobes_test.cc and the GL parity
 // test tests/core/gpu/gl_shared_lobes_test.cc): spheres rendered by core/render with a known
 // per-vertex truth, and the fits they are compared through.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <functional>
 #include <opencv2/core.hpp>
@@ -72,6 +74,44 @@ inline std::vector<int> Covered(const Fitter& f) {
   for (int v = 0; v < f.GetMesh().NumVertices(); ++v)
     if (f.Geometry().visible[v] && f.PerVertexModel()[v].num_usable >= 3) out.push_back(v);
   return out;
+}
+
+// How far a fit over another backend agrees with the reference on what the photos cover: the
+// materials (each shininess within 2% and ks within 0.01, expected of the caller) and the covered
+// vertices with the same class, ks within 0.01 + 2% and albedo within 0.01.
+struct BackendAgreement {
+  int compared = 0;  // covered vertices of the reference
+  int agree = 0;     // of them, those that agree
+};
+
+inline BackendAgreement AgreeOnCovered(const Fitter& other, const Fitter& ref) {
+  BackendAgreement a;
+  for (int v : Covered(ref)) {
+    const VertexModel &x = other.Model()[v], &y = ref.Model()[v];
+    ++a.compared;
+    a.agree += x.coverage == y.coverage && std::abs(x.params.ks - y.params.ks) <= 0.01 + 0.02 * y.params.ks &&
+               (x.params.Albedo() - y.params.Albedo()).norm() < 0.01;
+  }
+  return a;
+}
+
+// The same materials, each shininess within 2% and ks within 0.01.
+inline void ExpectMaterialsAgree(const Fitter& other, const Fitter& ref) {
+  ASSERT_EQ(other.SharedFit().materials.size(), ref.SharedFit().materials.size());
+  for (std::size_t k = 0; k < ref.SharedFit().materials.size(); ++k) {
+    const SharedMaterial &x = other.SharedFit().materials[k], &y = ref.SharedFit().materials[k];
+    EXPECT_NEAR(std::log(x.shininess), std::log(y.shininess), 0.02) << "material " << k;
+    EXPECT_NEAR(x.ks, y.ks, 0.01) << "material " << k;
+  }
+}
+
+// The shared fit of every photo of `c` over `backend`.
+inline Fitter FitAllOver(const SharedCapture& c, FitBackend* backend) {
+  Fitter f(c.mesh, c.camera, Options(ReflectanceModel::kShared));
+  f.SetBackend(backend);
+  for (std::size_t i = 0; i < c.photos.size(); ++i) f.AddSamples(f.SamplePhotoOnly(c.photos[i], c.lights[i]));
+  f.FitAll();
+  return f;
 }
 
 }  // namespace glint::testing

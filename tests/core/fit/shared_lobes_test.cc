@@ -462,24 +462,11 @@ TEST(SharedLobes, TheVectorisedBackendAgreesWithTheReference) {
   const Capture c = RenderCapture([&](const Eigen::Vector3f& p) { return p.y() > 0 ? kShiny : broad; }, 24, 0.005, 9);
   const Fitter ref = FitAll(c, ReflectanceModel::kShared);
   auto simd = CreateCpuSimdBackend();
-  Fitter fast(c.mesh, c.camera, Options(ReflectanceModel::kShared));
-  fast.SetBackend(simd.get());
-  for (std::size_t i = 0; i < c.photos.size(); ++i) fast.AddSamples(fast.SamplePhotoOnly(c.photos[i], c.lights[i]));
-  fast.FitAll();
-  ASSERT_EQ(fast.SharedFit().materials.size(), ref.SharedFit().materials.size());
-  for (std::size_t k = 0; k < ref.SharedFit().materials.size(); ++k) {
-    EXPECT_NEAR(std::log(fast.SharedFit().materials[k].shininess), std::log(ref.SharedFit().materials[k].shininess), 0.02);
-    EXPECT_NEAR(fast.SharedFit().materials[k].ks, ref.SharedFit().materials[k].ks, 0.01);
-  }
-  int compared = 0, agree = 0;
-  for (int v : Covered(ref)) {
-    const VertexModel &a = fast.Model()[v], &b = ref.Model()[v];
-    ++compared;
-    agree += a.coverage == b.coverage && std::abs(a.params.ks - b.params.ks) <= 0.01 + 0.02 * b.params.ks &&
-             (a.params.Albedo() - b.params.Albedo()).norm() < 0.01;
-  }
-  ASSERT_GT(compared, 500);
-  EXPECT_GE(agree, 0.97 * compared);
+  const Fitter fast = testing::FitAllOver(c, simd.get());
+  testing::ExpectMaterialsAgree(fast, ref);
+  const testing::BackendAgreement a = testing::AgreeOnCovered(fast, ref);
+  ASSERT_GT(a.compared, 500);
+  EXPECT_GE(a.agree, 0.97 * a.compared) << a.agree << " of " << a.compared << " covered vertices agree";
 }
 
 TEST(SharedLobes, NamesAndOptions) {

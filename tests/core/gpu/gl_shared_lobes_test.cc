@@ -30,26 +30,12 @@ TEST(GlSharedLobes, TheGlBackendAgreesWithTheReference) {
   const testing::SharedCapture c =
       RenderCapture([&](const Eigen::Vector3f& p) { return p.y() > 0 ? shiny : broad; }, 24, 0.005, 9);
   const Fitter ref = FitAll(c, ReflectanceModel::kShared);
-  Fitter fast(c.mesh, c.camera, Options(ReflectanceModel::kShared));
-  fast.SetBackend(gl.get());
-  for (std::size_t i = 0; i < c.photos.size(); ++i) fast.AddSamples(fast.SamplePhotoOnly(c.photos[i], c.lights[i]));
-  fast.FitAll();
-  ASSERT_EQ(fast.SharedFit().materials.size(), ref.SharedFit().materials.size());
+  const Fitter fast = testing::FitAllOver(c, gl.get());
   ASSERT_GE(ref.SharedFit().materials.size(), 2u);
-  for (std::size_t k = 0; k < ref.SharedFit().materials.size(); ++k) {
-    EXPECT_NEAR(std::log(fast.SharedFit().materials[k].shininess), std::log(ref.SharedFit().materials[k].shininess), 0.02)
-        << "material " << k;
-    EXPECT_NEAR(fast.SharedFit().materials[k].ks, ref.SharedFit().materials[k].ks, 0.01) << "material " << k;
-  }
-  int compared = 0, agree = 0;
-  for (int v : Covered(ref)) {
-    const VertexModel &a = fast.Model()[v], &b = ref.Model()[v];
-    ++compared;
-    agree += a.coverage == b.coverage && std::abs(a.params.ks - b.params.ks) <= 0.01 + 0.02 * b.params.ks &&
-             (a.params.Albedo() - b.params.Albedo()).norm() < 0.01;
-  }
-  ASSERT_GT(compared, 500);
-  EXPECT_GE(agree, 0.97 * compared) << agree << " of " << compared << " covered vertices agree";
+  testing::ExpectMaterialsAgree(fast, ref);
+  const testing::BackendAgreement a = testing::AgreeOnCovered(fast, ref);
+  ASSERT_GT(a.compared, 500);
+  EXPECT_GE(a.agree, 0.97 * a.compared) << a.agree << " of " << a.compared << " covered vertices agree";
 }
 
 }  // namespace
