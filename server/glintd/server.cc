@@ -1097,7 +1097,7 @@ struct GlintdServer::Impl {
 
 
     // A ticket for `.../events?ticket=T` (a browser's EventSource cannot send the
-    // Authorization header): the token's role, this session only, for a minute.
+    // Authorization header): the token's role, for the session in the path only, for a minute.
     Route("POST", S + "/events/ticket", Role::kViewer, [this](const auto& req, auto& res) {
       auto s = FindSession(req.matches[1]);
       std::optional<Role> role;
