@@ -118,6 +118,16 @@ def run_clients(port, ledger, rng_seed, stop, sessions):
     """The concurrent clients; each stops at the first failed connection (the kill).
     Each pauses up to 50 ms between requests: the fit replays every stored photo after
     each restart, and 2 cores should not spend the run on that."""
+    def record(s, body, kind, sha256=None):
+        """An acknowledged photo (201): its record, its upload's hash, and the tallies."""
+        rec = json.loads(body)["photo"]
+        with ledger.mu:
+            ledger.photos[(s, rec["number"])] = rec
+            if sha256 is not None:
+                ledger.uploaded[(s, rec["number"])] = sha256
+            ledger.counts[kind] += 1
+            ledger.recent.add((s, rec["number"]))
+
     def uploader(k):
         rng = random.Random(rng_seed * 31 + k)
         while not stop.is_set():
@@ -131,12 +141,7 @@ def run_clients(port, ledger, rng_seed, stop, sessions):
             except (OSError, http.client.HTTPException):
                 return
             if st == 201:
-                rec = json.loads(body)["photo"]
-                with ledger.mu:
-                    ledger.photos[(s, rec["number"])] = rec
-                    ledger.uploaded[(s, rec["number"])] = hashlib.sha256(data).hexdigest()
-                    ledger.counts["photos"] += 1
-                    ledger.recent.add((s, rec["number"]))
+                record(s, body, "photos", hashlib.sha256(data).hexdigest())
             elif st >= 500 and st != 507:
                 raise RuntimeError(f"upload answered {st}: {body[:200]}")
 
@@ -151,11 +156,7 @@ def run_clients(port, ledger, rng_seed, stop, sessions):
             except (OSError, http.client.HTTPException):
                 return
             if st == 201:
-                rec = json.loads(body)["photo"]
-                with ledger.mu:
-                    ledger.photos[(s, rec["number"])] = rec
-                    ledger.counts["captures"] += 1
-                    ledger.recent.add((s, rec["number"]))
+                record(s, body, "captures")
             elif st >= 500:
                 raise RuntimeError(f"capture answered {st}: {body[:200]}")
 

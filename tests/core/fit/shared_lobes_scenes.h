@@ -20,12 +20,8 @@ namespace glint::testing {
 // A sphere (4 subdivisions: 2562 vertices) seen by a 128x128 camera, rendered by
 // core/render with per-vertex truth under `num_lights` lights over a 60 degree cone,
 // with Gaussian noise of `noise` (linear radiance) added to every pixel.
-struct SharedCapture {
-  Mesh mesh;
-  Camera camera;
-  std::vector<Photo> photos;
-  std::vector<LightSpec> lights;
-  std::vector<PhongParams> truth;
+struct SharedCapture : RenderedCapture {
+  std::vector<PhongParams> truth;  // per vertex
 };
 
 // Fine enough that a shininess-500 lobe spans several pixels (the sampler reads 2x2).
