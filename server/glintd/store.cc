@@ -410,8 +410,31 @@ bool SessionStore::RemovePhoto(const std::string& id, int number) {
         ThrowErrno(errno, "move " + e.path().string());
   }
   SyncDirectory(dir.string());
+  MoveBracketFrames(SessionDir(id) + "/brackets", removed / "brackets", base);
   SyncDirectory(removed.string());
   return true;
+}
+
+// A removed photo's bracket frames (brackets/NNNN-K.tif) go with it into removed/brackets/, so
+// brackets/ holds only the frames of photos that exist.
+void SessionStore::MoveBracketFrames(const fs::path& from, const fs::path& to, const std::string& base) {
+  if (!fs::exists(from)) return;
+  const std::string prefix = base + "-";
+  bool moved = false;
+  for (const auto& e : fs::directory_iterator(from)) {
+    const std::string name = e.path().filename().string();
+    if (name.compare(0, prefix.size(), prefix) != 0 || e.path().extension() == ".tmp") continue;
+    if (!moved) {
+      std::error_code ec;
+      fs::create_directories(to, ec);
+      if (ec) throw StorageError(to.string() + ": cannot create: " + ec.message());
+      moved = true;
+    }
+    if (::rename(e.path().c_str(), (to / name).c_str()) != 0) ThrowErrno(errno, "move " + e.path().string());
+  }
+  if (!moved) return;
+  SyncDirectory(from.string());
+  SyncDirectory(to.string());
 }
 
 void SessionStore::DeleteSession(const std::string& id) {

@@ -14,7 +14,8 @@
 //                                          photo exists exactly when its .json does
 //   DATA/sessions/<id>/brackets/0007-1.tif  the frames of photo 7's exposure bracket (its record lists
 //                                          them); written before the photo's record
-//   DATA/sessions/<id>/removed/            photos marked bad: moved here, never deleted
+//   DATA/sessions/<id>/removed/            photos marked bad: moved here, never deleted (their
+//                                          bracket frames into removed/brackets/)
 //   DATA/trash/<id>.<utc>/                 deleted sessions: moved here, never deleted
 //   DATA/tmp/                              scratch (exports being written); emptied at start
 //
@@ -22,6 +23,7 @@
 // folder, write, fsync, rename over the name, fsync the folder. A crash leaves either
 // the old state or the new one, plus at most a stray *.tmp that the next open removes.
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <optional>
 #include <stdexcept>
@@ -145,6 +147,8 @@ class SessionStore {
 
  private:
   std::string PhotosDir(const std::string& id) const;
+  static void MoveBracketFrames(const std::filesystem::path& from, const std::filesystem::path& to,
+                                const std::string& base);
   StoreOptions options_;
 };
 

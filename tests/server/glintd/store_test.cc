@@ -171,6 +171,37 @@ TEST_F(StoreTest, RemovedPhotosMoveAndTheirNumbersAreNotReused) {
   EXPECT_EQ(Names(removed), (std::vector<std::string>{"0002.json", "0002.png"}));
 }
 
+TEST_F(StoreTest, ARemovedPhotosBracketFramesMoveWithIt) {
+  SessionStore store(options_);
+  MakeSession(store, "s1");
+  for (int number = 0; number < 2; ++number) {
+    for (int k = 0; k < 3; ++k) {
+      uint64_t bytes = 0;
+      std::string sha;
+      const std::string frame = "frame " + std::to_string(number) + "-" + std::to_string(k);
+      EXPECT_EQ(store.StoreBracketFrame("s1", number, k, {frame}, &bytes, &sha),
+                "brackets/000" + std::to_string(number) + "-" + std::to_string(k) + ".tif");
+      EXPECT_EQ(bytes, frame.size());
+    }
+    proto::PhotoRecord r = Record(store.NextPhotoNumber("s1"));
+    ASSERT_EQ(r.number, number);
+    store.StorePhoto("s1", "merged", "tif", &r);
+  }
+  EXPECT_TRUE(store.RemovePhoto("s1", 0));
+  const fs::path session = store.SessionDir("s1");
+  EXPECT_EQ(Names(session / "brackets"), (std::vector<std::string>{"0001-0.tif", "0001-1.tif", "0001-2.tif"}));
+  EXPECT_EQ(Names(session / "removed"), (std::vector<std::string>{"0000.json", "0000.tif", "brackets"}));
+  EXPECT_EQ(Names(session / "removed" / "brackets"),
+            (std::vector<std::string>{"0000-0.tif", "0000-1.tif", "0000-2.tif"}));
+  EXPECT_EQ(ReadFileBytes((session / "removed" / "brackets" / "0000-1.tif").string()), "frame 0-1");
+  // A photo without a bracket leaves brackets/ as it is.
+  proto::PhotoRecord r = Record(store.NextPhotoNumber("s1"));
+  store.StorePhoto("s1", "plain", "png", &r);
+  EXPECT_TRUE(store.RemovePhoto("s1", r.number));
+  EXPECT_EQ(Names(session / "brackets").size(), 3u);
+  EXPECT_EQ(Names(session / "removed" / "brackets").size(), 3u);
+}
+
 TEST_F(StoreTest, SessionsAreCreatedOnceAndDeletedIntoTrash) {
   SessionStore store(options_);
   MakeSession(store, "s1");
