@@ -58,12 +58,12 @@ std::string SrgbPng(const cv::Mat& rgb_linear) {
   return EncodePng(out);
 }
 
-std::string PreviewPng(const cv::Mat& image, int bit_depth) {
+std::string PreviewPng(const cv::Mat& image, int bit_depth, double float_gain) {
   if (image.depth() == CV_8U) return EncodePng(image);
   cv::Mat out;
   const int bits = image.depth() == CV_16U ? std::clamp(bit_depth, 9, 16) : 0;
   if (bits) image.convertTo(out, CV_8U, 255.0 / ((1 << bits) - 1));
-  else image.convertTo(out, CV_8U, 255.0);
+  else image.convertTo(out, CV_8U, 255.0 * float_gain);  // saturates: what the gain lifts past 1 shows white
   return EncodePng(out);
 }
 

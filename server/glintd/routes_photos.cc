@@ -271,14 +271,16 @@ void GetPhotoImage(ServerContext& m, const httplib::Request& req, httplib::Respo
   if (!p) throw ApiError(404, "photo_not_found", "session " + s->Id() + " has no photo " + std::string(req.matches[2]));
   const std::string ext = fs::path(p->image_path).extension().string();
   // ?format=png: something a browser shows (camera frames are stored as TIFF): the
-  // stored file when it is a PNG, else the image as an 8-bit PNG (16 bit scaled).
+  // stored file when it is a PNG, else the image as an 8-bit PNG (16 bit scaled; a merged
+  // bracket, stored at its shortest frame's scale, shown at its base frame's exposure).
   if (req.has_param("format")) {
     const std::string format = req.get_param_value("format");
     if (format != "png") throw ApiError(400, "invalid_parameter", "format: must be png (got \"" + format.substr(0, 32) + "\")");
     if (ext != ".png") {
       const cv::Mat image = cv::imread(p->image_path, cv::IMREAD_UNCHANGED);
       if (image.empty()) throw ApiError(500, "storage_error", p->image_path + ": cannot be decoded");
-      res.set_content(PreviewPng(image, p->record.bit_depth), "image/png");
+      const double gain = p->record.bracket ? 1.0 / p->record.bracket->FitScale() : 1.0;
+      res.set_content(PreviewPng(image, p->record.bit_depth, gain), "image/png");
       return;
     }
   }

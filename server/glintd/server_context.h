@@ -53,8 +53,9 @@ void SendError(httplib::Response& res, int status, const std::string& code, cons
 std::string EncodePng(const cv::Mat& image);
 // Linear RGB (CV_32FC3) as an 8-bit sRGB PNG.
 std::string SrgbPng(const cv::Mat& rgb_linear);
-// A frame for display: 8-bit (16-bit frames scaled by their significant bits).
-std::string PreviewPng(const cv::Mat& image, int bit_depth);
+// A frame for display: 8-bit (16-bit frames scaled by their significant bits, float
+// frames' 0..1 times float_gain, saturating).
+std::string PreviewPng(const cv::Mat& image, int bit_depth, double float_gain = 1.0);
 // A camera frame as a photo to store: 16-bit frames whose significant bits are fewer
 // (Mono12 in 16-bit containers) are scaled up by a bit shift (lossless, and the
 // saturation test then sees full scale).

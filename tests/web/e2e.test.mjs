@@ -363,6 +363,29 @@ test('a bad photo is marked and removed, and the fit goes on without it', async 
   await ctx.close();
 });
 
+test("a bracketed capture's caption shows the clipping of the fit's samples and the bracket", async () => {
+  // The demo scene here does not clip (no saturation effect), so the session brackets always.
+  const created = await api('POST', '/sessions', OPERATOR, { source: 'demo', id: 'hdr-e2e', hdr: { policy: 'always' } });
+  assert.equal(created.status, 201, JSON.stringify(created.json));
+  const shot1 = await api('POST', '/sessions/hdr-e2e/capture?wait=fit', OPERATOR, { light_dir_rti: [0.1, 0.1, 1.0] });
+  assert.equal(shot1.status, 201, JSON.stringify(shot1.json));
+  const b = shot1.json.photo.bracket;
+  assert.ok(b.frames.length >= 2, JSON.stringify(b));
+  const ctx = await newContext({ width: 1280, height: 800 }, OPERATOR);
+  const page = await openPage(ctx, '#session=hdr-e2e');
+  await page.waitForFunction(() => document.querySelectorAll('#photo-strip .thumb').length === 1);
+  await page.click(`#photo-strip .thumb[data-number="${shot1.json.photo.number}"]`);
+  await page.waitForFunction((n) => document.querySelector('#frame-meta').textContent.includes(`after a ${n}-frame bracket`),
+    b.frames.length);
+  const meta = await page.textContent('#frame-meta');
+  const pct = (x) => `${(100 * x).toFixed(2)}%`;
+  assert.ok(meta.includes(`clipped ${pct(b.frames[b.base_index].clipped_fraction)} → ${pct(b.merged_clipped_fraction)}`), meta);
+  assert.ok(meta.includes(b.frames.map((f) => `${Math.round(f.exposure_us)}`).join('/')), meta);
+  assert.ok(meta.includes('32-bit'), meta);
+  await shot(page, '06b-bracket-caption');
+  await ctx.close();
+});
+
 test('the fitted model downloads as PLY and JSON, and relights in WebGL', async () => {
   const ctx = await newContext({ width: 1280, height: 800 }, OPERATOR);
   const page = await openPage(ctx, `#session=${sessionId}`);

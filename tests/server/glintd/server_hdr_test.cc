@@ -115,6 +115,24 @@ TEST_F(GlintdHdrTest, AClippedCaptureIsBracketedStoredWholeAndReadBackAfterARest
   cv::minMaxLoc(merged.reshape(1), nullptr, &hi);
   EXPECT_GT(hi, 0.1);
   EXPECT_LT(hi, 0.995);  // nothing clipped in the shortest frame
+  // The browser's PNG of the merged photo looks like the base frame (the merge is stored at
+  // the shortest frame's scale; shown at the base's exposure, its clipped parts white).
+  {
+    auto png = Client().Get(("/api/v1/sessions/s/photos/" + std::to_string(photo["number"].get<int>()) +
+                             "/image?format=png").c_str(), Bearer(kViewerToken));
+    ASSERT_TRUE(png);
+    ASSERT_EQ(png->status, 200);
+    const cv::Mat shown = cv::imdecode(std::vector<uchar>(png->body.begin(), png->body.end()), cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(shown.type(), CV_8UC3);
+    const cv::Mat base16 = cv::imread(dir + b["frames"][2]["file"].get<std::string>(), cv::IMREAD_UNCHANGED);
+    cv::Mat base8;
+    base16.convertTo(base8, CV_8U, 255.0 / 65535.0);
+    ASSERT_EQ(shown.size(), base8.size());
+    cv::Mat diff;
+    cv::absdiff(shown, base8, diff);
+    EXPECT_LT(cv::mean(diff.reshape(1))[0], 1.5);
+    EXPECT_GT(cv::mean(shown.reshape(1))[0], 0.5 * cv::mean(base8.reshape(1))[0]);
+  }
   // GET shows the same bracket.
   EXPECT_EQ(Get("/api/v1/sessions/s/photos/" + std::to_string(photo["number"].get<int>()))["bracket"], b);
   // A second light: bracketed again, and the fit has both.
