@@ -1,5 +1,5 @@
 // glintd's session routes: list, create, read, delete; the mesh, the session's camera
-// and its dome; the event stream and its ticket.
+// and its dome, its exposure bracketing; the event stream and its ticket.
 #include <chrono>
 #include <filesystem>
 #include <random>
@@ -149,6 +149,18 @@ void GetDome(ServerContext& m, const httplib::Request& req, httplib::Response& r
   SendJson(res, 200, proto::DomeAnswerToJson(*dome));
 }
 
+// The session's exposure bracketing ({"policy", "stops", ...}: proto::HdrOptionsFromJson;
+// PUT replaces it whole, omitted fields take their defaults), for the captures after it.
+void PutHdr(ServerContext& m, const httplib::Request& req, httplib::Response& res) {
+  auto s = m.FindSession(req.matches[1]);
+  s->SetHdr(proto::HdrOptionsFromJson(m.ParseBody(req, "hdr"), "hdr"));
+  SendJson(res, 200, proto::HdrOptionsToJson(s->Record().hdr));
+}
+
+void GetHdr(ServerContext& m, const httplib::Request& req, httplib::Response& res) {
+  SendJson(res, 200, proto::HdrOptionsToJson(m.FindSession(req.matches[1])->Record().hdr));
+}
+
 void GetEvents(ServerContext& m, const httplib::Request& req, httplib::Response& res) {
   auto s = m.FindSession(req.matches[1]);
   uint64_t after = s->Events().LastId();
@@ -212,6 +224,8 @@ void InstallSessionRoutes(ServerContext& m) {
   m.Route("PUT", S + "/camera", Role::kOperator, PutSessionCamera);
   m.Route("PUT", S + "/dome", Role::kOperator, PutDome);
   m.Route("GET", S + "/dome", Role::kViewer, GetDome);
+  m.Route("PUT", S + "/hdr", Role::kOperator, PutHdr);
+  m.Route("GET", S + "/hdr", Role::kViewer, GetHdr);
   m.Route("GET", S + "/events", Role::kViewer, GetEvents);
   m.Route("POST", S + "/events/ticket", Role::kViewer, PostEventTicket);
 }

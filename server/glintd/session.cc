@@ -217,6 +217,16 @@ void Session::PrepareSnapshot(const std::shared_ptr<const FitSnapshot>& snap) {
 
 proto::SessionRecord Session::Record() const { return CurrentView()->record; }
 
+void Session::SetHdr(const HdrOptions& hdr) {
+  hdr.Check();
+  std::lock_guard<CountingMutex> lock(mu_);
+  proto::SessionRecord rec = record_;
+  rec.hdr = hdr;
+  store_->WriteSessionRecord(rec);  // durable first
+  record_ = rec;
+  events_.Publish("hdr_set", proto::HdrOptionsToJson(hdr));
+}
+
 SessionState Session::State() const {
   const auto v = CurrentView();
   if (!v->camera) return SessionState::kAwaitingCamera;

@@ -91,6 +91,10 @@ class Session {
 
   const std::string& Id() const { return id_; }
   proto::SessionRecord Record() const;
+  // Replaces the session's exposure bracketing (its record's "hdr", stored durably first);
+  // it applies to the captures that start after it. The photos already taken keep their
+  // brackets (or none), each with its own exposures and scale, so the fit is unchanged.
+  void SetHdr(const HdrOptions& hdr);
   SessionState State() const;
   std::optional<Camera> GetCamera() const;
   // The mesh the fit runs on (nullptr before one is stored). Immutable once set.

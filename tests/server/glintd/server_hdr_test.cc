@@ -77,6 +77,57 @@ TEST_F(GlintdHdrTest, SettingsAreStoredShownAndCheckedWithFourHundreds) {
   }
 }
 
+TEST_F(GlintdHdrTest, BracketingTurnedOnMidSessionAppliesToTheCapturesAfterIt) {
+  auto r = Post("/api/v1/sessions", Json{{"source", "demo"}, {"id", "mid"}});
+  ASSERT_EQ(r->status, 201) << r->body;
+  const Json light = Json{{"light_dir_rti", {0.1, 0.1, 1.0}}};  // the highlight clips
+  r = Post("/api/v1/sessions/mid/capture?wait=fit", light);
+  ASSERT_EQ(r->status, 201) << r->body;
+  EXPECT_FALSE(JsonOf(r)["photo"].contains("bracket"));
+  auto put = [&](const Json& body, const char* token = kOperatorToken) {
+    return Client().Put("/api/v1/sessions/mid/hdr", Bearer(token), body.dump(), "application/json");
+  };
+  r = put(Json{{"policy", "auto"}, {"stops", 2}});
+  ASSERT_EQ(r->status, 200) << r->body;
+  EXPECT_EQ(JsonOf(r)["policy"], "auto");
+  EXPECT_EQ(Get("/api/v1/sessions/mid/hdr"), JsonOf(r));
+  EXPECT_EQ(Get("/api/v1/sessions/mid")["hdr"]["policy"], "auto");
+  const Json stored = proto::ParseJson(ReadFileBytes(options_.data_dir + "/sessions/mid/session.json"), "session.json");
+  EXPECT_EQ(stored["hdr"]["policy"], "auto");
+  r = Post("/api/v1/sessions/mid/capture?wait=fit", light);
+  ASSERT_EQ(r->status, 201) << r->body;
+  const Json second = JsonOf(r)["photo"];
+  ASSERT_TRUE(second.contains("bracket")) << second.dump(2);
+  EXPECT_EQ(second["bracket"]["frames"].size(), 3u);
+  EXPECT_EQ(JsonOf(r)["session"]["fit"]["num_photos"], 2);
+  // Bad settings change nothing; a viewer may not change them; an unknown session is a 404.
+  for (const auto& [body, says] : std::vector<std::pair<Json, std::string>>{
+           {Json{{"policy", "sometimes"}}, "hdr.policy"}, {Json{{"policy", "auto"}, {"stops", 0}}, "hdr.stops"},
+           {Json{{"stops", 2}}, "policy"}, {Json("auto"), "hdr"}, {Json{{"policy", "auto"}, {"brackets", 1}}, "brackets"}}) {
+    r = put(body);
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 400) << body.dump() << ": " << r->body;
+    EXPECT_NE(ErrorMessage(r).find(says), std::string::npos) << body.dump() << ": " << ErrorMessage(r);
+  }
+  r = Client().Put("/api/v1/sessions/mid/hdr", Bearer(kOperatorToken), "{\"policy\": ", "application/json");
+  EXPECT_EQ(r->status, 400) << r->body;
+  EXPECT_EQ(put(Json{{"policy", "off"}}, kViewerToken)->status, 403);
+  EXPECT_EQ(Get("/api/v1/sessions/mid/hdr")["policy"], "auto");
+  r = Client().Put("/api/v1/sessions/nope/hdr", Bearer(kOperatorToken), Json{{"policy", "off"}}.dump(), "application/json");
+  EXPECT_EQ(r->status, 404) << r->body;
+  // A restart keeps the setting and both photos as they were taken.
+  server_.reset();
+  StartServer();
+  for (int i = 0; i < 600 && Get("/api/v1/sessions/mid")["state"] != "ready"; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_EQ(Get("/api/v1/sessions/mid/hdr")["policy"], "auto");
+  const Json photos = Get("/api/v1/sessions/mid/photos")["photos"];
+  ASSERT_EQ(photos.size(), 2u);
+  EXPECT_FALSE(photos[0].contains("bracket"));
+  EXPECT_EQ(photos[1]["bracket"], second["bracket"]);
+  EXPECT_EQ(Get("/api/v1/sessions/mid")["fit"]["num_photos"], 2);
+}
+
 TEST_F(GlintdHdrTest, AClippedCaptureIsBracketedStoredWholeAndReadBackAfterARestart) {
   auto r = Post("/api/v1/sessions", Json{{"source", "demo"}, {"id", "s"}, {"hdr", {{"policy", "auto"}}}});
   ASSERT_EQ(r->status, 201) << r->body;
