@@ -58,6 +58,11 @@ void Fitter::Init(std::optional<VertexGeometry> geometry) {
   } else {
     geometry_ = ComputeVertexGeometry(mesh_, camera_, options_.sampler);
   }
+  // Where near lamps are evaluated (a given geometry may come without the positions).
+  if (geometry_.position_world.size() != mesh_.positions.size()) {
+    geometry_.position_world.resize(mesh_.positions.size());
+    for (std::size_t v = 0; v < mesh_.positions.size(); ++v) geometry_.position_world[v] = mesh_.positions[v].cast<double>();
+  }
   // Pixel footprints only for a geometry computed here: a given one (core/rti's image grid) has none.
   if (!given && options_.model == ReflectanceModel::kShared)
     footprint_ = ComputePixelFootprints(mesh_, camera_, geometry_);
@@ -86,6 +91,7 @@ void Fitter::SetBackend(FitBackend* backend) {
     // Built aside, so a failed spill leaves the Fitter as it was.
     auto store = std::make_unique<SampleStore>(options_.store);
     store->Reset(mesh_.NumVertices());
+    store->SetVertexPositions(geometry_.position_world);
     for (const auto& p : photos_) store->Append(p);
     store_ = std::move(store);
     photos_ = {};

@@ -90,12 +90,43 @@ void SampleStore::Reset(int num_vertices) {
   // (one block, or two for the 16-lane AVX-512 kernel) tile the store and its chunks.
   constexpr std::size_t kPad = simd::kMaxLanes;
   num_batches_ = (static_cast<std::size_t>(num_vertices) + kPad - 1) / kPad * (kPad / W);
+  if (positions_.size() != static_cast<std::size_t>(num_vertices)) positions_.clear();
   info_.clear();
   ram_.clear();
   file_offset_.clear();
   ram_bytes_ = 0;
   chunk_buffer_ = {};
   CloseSpillFile();
+}
+
+void SampleStore::SetVertexPositions(const std::vector<Eigen::Vector3d>& position_world) {
+  GLINT_CHECK_INPUT(position_world.empty() || static_cast<int>(position_world.size()) == num_vertices_,
+                    "sample store: " << position_world.size() << " vertex positions for " << num_vertices_
+                                     << " vertices");
+  GLINT_CHECK(!HasNearLamps() || !position_world.empty());
+  positions_ = position_world;
+}
+
+bool SampleStore::HasNearLamps() const {
+  return std::any_of(info_.begin(), info_.end(), [](const StoredPhotoInfo& i) { return i.near_lamp.has_value(); });
+}
+
+Eigen::Vector3d SampleStore::LightDirAt(int p, int v) const {
+  const StoredPhotoInfo& ph = info_[p];
+  if (!ph.near_lamp) return ph.light_dir_world;
+  Eigen::Vector3f dir;
+  float falloff;
+  NearLightAt(*ph.near_lamp, ph.light_dir_world, positions_[v], &dir, &falloff);
+  return dir.cast<double>();
+}
+
+Eigen::Vector3d SampleStore::LightRgbAt(int p, int v) const {
+  const StoredPhotoInfo& ph = info_[p];
+  if (!ph.near_lamp) return ph.light_rgb;
+  Eigen::Vector3f dir;
+  float falloff;
+  NearLightAt(*ph.near_lamp, ph.light_dir_world, positions_[v], &dir, &falloff);
+  return falloff * ph.light_rgb;
 }
 
 int SampleStore::NumSpilled() const {
@@ -165,10 +196,13 @@ int SampleStore::Append(const PhotoSamples& ps) {
   GLINT_CHECK_INPUT(static_cast<int>(ps.rgb.size()) == num_vertices_ && ps.flags.size() == ps.rgb.size(),
                     "sample store: photo '" << ps.name << "' has " << ps.rgb.size() << " colours and " << ps.flags.size()
                                             << " flags for " << num_vertices_ << " vertices");
-  // The store (and the float backends reading it) keeps one light per photo.
-  GLINT_CHECK_INPUT(!ps.IsNear(), "photo '" << ps.name
-                                            << "' is lit by a near lamp, which only the cpu backend fits (the "
-                                               "float backends keep one light direction per photo)");
+  // A near lamp is kept as its position: its per-vertex light comes from the vertex positions.
+  GLINT_CHECK_INPUT(!ps.IsNear() || ps.near_lamp.has_value(),
+                    "sample store: photo '" << ps.name << "' is lit by a near lamp but its samples do not say where");
+  GLINT_CHECK_INPUT(!ps.IsNear() || !positions_.empty(),
+                    "sample store: photo '" << ps.name
+                                            << "' is lit by a near lamp, but the store has no vertex positions to "
+                                               "evaluate it at");
   std::vector<simd::SampleBlock> blocks(num_batches_);
   ParallelFor(num_batches_, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
@@ -202,7 +236,7 @@ int SampleStore::Append(const PhotoSamples& ps) {
     ram_.emplace_back();
     file_offset_.push_back(static_cast<int64_t>(offset));
   }
-  info_.push_back({ps.name, ps.light_dir_world, ps.light_rgb, next_serial_++});
+  info_.push_back({ps.name, ps.light_dir_world, ps.light_rgb, ps.IsNear() ? ps.near_lamp : std::nullopt, next_serial_++});
   return NumPhotos() - 1;
 }
 
@@ -286,8 +320,15 @@ void SampleStore::GatherVertex(const VertexGeometry& geom, const StoreChunk& chu
     s.rgb = Eigen::Vector3f(FromHalfBits(blk.r[l]), FromHalfBits(blk.g[l]), FromHalfBits(blk.b[l])).cast<double>();
     s.light = ph.light_rgb;
     s.light_dir = ph.light_dir_world;
-    s.n_dot_l = n.dot(ph.light_dir_world);
-    s.r_dot_e = Reflect(ph.light_dir_world, n).dot(e);
+    if (ph.near_lamp) {  // as GatherVertexSamples reads a float photo's near_dir_world and near_falloff
+      Eigen::Vector3f dir;
+      float falloff;
+      NearLightAt(*ph.near_lamp, ph.light_dir_world, positions_[v], &dir, &falloff);
+      s.light_dir = dir.cast<double>();
+      s.light = falloff * ph.light_rgb;
+    }
+    s.n_dot_l = n.dot(s.light_dir);
+    s.r_dot_e = Reflect(s.light_dir, n).dot(e);
     s.flags = static_cast<uint8_t>(blk.flags[l]);
     s.photo = static_cast<int>(p);
     out->push_back(s);
@@ -321,6 +362,13 @@ PhotoSamples SampleStore::Decode(int p) const {
   out.name = info_[p].name;
   out.light_dir_world = info_[p].light_dir_world;
   out.light_rgb = info_[p].light_rgb;
+  if (info_[p].near_lamp) {
+    out.near_lamp = info_[p].near_lamp;
+    out.near_dir_world.resize(num_vertices_);
+    out.near_falloff.resize(num_vertices_);
+    for (int v = 0; v < num_vertices_; ++v)
+      NearLightAt(*out.near_lamp, out.light_dir_world, positions_[v], &out.near_dir_world[v], &out.near_falloff[v]);
+  }
   out.rgb.resize(num_vertices_);
   out.flags.resize(num_vertices_);
   for (int v = 0; v < num_vertices_; ++v) {
@@ -374,11 +422,11 @@ const Eigen::Vector3d& SampleSet::LightDirWorld(std::size_t p) const {
 }
 
 Eigen::Vector3d SampleSet::LightDirAt(std::size_t p, int v) const {
-  return photos_ ? (*photos_)[p].LightDirAt(v) : LightDirWorld(p);
+  return photos_ ? (*photos_)[p].LightDirAt(v) : store_->LightDirAt(static_cast<int>(p), v);
 }
 
 Eigen::Vector3d SampleSet::LightRgbAt(std::size_t p, int v) const {
-  return photos_ ? (*photos_)[p].LightRgbAt(v) : LightRgb(p);
+  return photos_ ? (*photos_)[p].LightRgbAt(v) : store_->LightRgbAt(static_cast<int>(p), v);
 }
 
 const Eigen::Vector3d& SampleSet::LightRgb(std::size_t p) const {

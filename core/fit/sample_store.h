@@ -19,6 +19,10 @@
 // the fit keeps every photo it had. A failed read (the disk failing under a fit)
 // throws std::runtime_error; the caller's model is unchanged.
 //
+// A near lamp's photo (PhotoSamples::near_lamp) keeps its lamp, not the per-vertex
+// arrays: its direction and falloff at vertex v come from the store's vertex positions
+// (SetVertexPositions) as the sampler computed them, bit for bit.
+//
 // Not thread-safe: one thread appends and reads (the chunk loop itself runs the
 // caller's parallel work inside each chunk).
 #include <sys/types.h>
@@ -27,6 +31,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -56,6 +61,7 @@ struct StoredPhotoInfo {
   std::string name;                  // photo path or id, for messages
   Eigen::Vector3d light_dir_world;   // unit, towards the light (L)
   Eigen::Vector3d light_rgb;         // S
+  std::optional<NearLamp> near_lamp; // a near lamp's photo: where the lamp is
   uint64_t serial = 0;               // unique within the store's lifetime (Append order)
 };
 
@@ -75,8 +81,19 @@ class SampleStore {
   SampleStore(const SampleStore&) = delete;
   SampleStore& operator=(const SampleStore&) = delete;
 
-  // Drops every photo (and the spill file) and sets the vertex count.
+  // Drops every photo (and the spill file) and sets the vertex count (the vertex
+  // positions stay where the count is theirs).
   void Reset(int num_vertices);
+  // Where the vertices are (world), for near lamps; a near lamp's photo is refused
+  // (InputError) while the store has none.
+  void SetVertexPositions(const std::vector<Eigen::Vector3d>& position_world);
+  bool HasVertexPositions() const { return !positions_.empty(); }
+  // Photo p's light at vertex v: a near lamp's own direction and falloff-scaled S
+  // (as PhotoSamples::LightDirAt / LightRgbAt give them), else the photo's.
+  Eigen::Vector3d LightDirAt(int p, int v) const;
+  Eigen::Vector3d LightRgbAt(int p, int v) const;
+  // True when some photo is a near lamp's.
+  bool HasNearLamps() const;
   const SampleStoreOptions& Options() const { return options_; }
 
   int NumVertices() const { return num_vertices_; }
@@ -123,7 +140,7 @@ class SampleStore {
   const simd::SampleBlock* RamBlocks(int p) const { return file_offset_[p] < 0 ? ram_[p].data() : nullptr; }
   // Photo p's flags at `vertices` (reading the spill file for a spilled photo).
   void Flags(int p, const std::vector<int>& vertices, std::vector<uint8_t>* out) const;
-  // Photo p decoded (half-rounded float RGB and flags).
+  // Photo p decoded (half-rounded float RGB and flags; a near lamp's per-vertex light).
   PhotoSamples Decode(int p) const;
 
   // Test seam: replaces pwrite for the spill file (e.g. to fail with ENOSPC).
@@ -140,6 +157,7 @@ class SampleStore {
   int num_vertices_ = 0;
   std::size_t num_batches_ = 0;
   std::vector<StoredPhotoInfo> info_;
+  std::vector<Eigen::Vector3d> positions_;  // [vertex] world; empty: none given
   uint64_t next_serial_ = 1;
   std::vector<std::vector<simd::SampleBlock>> ram_;  // [photo] blocks; empty when spilled
   std::vector<int64_t> file_offset_;                 // [photo] byte offset in the spill file; -1 in RAM

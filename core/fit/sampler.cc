@@ -33,11 +33,13 @@ VertexGeometry ProjectVertexGeometry(const Mesh& mesh, const Camera& camera, con
   g.view_dir_world.resize(n);
   g.pixel.assign(n, Eigen::Vector2d(-1, -1));
   g.visible.assign(n, 0);
+  g.position_world.resize(n);
   probes->assign(n, DepthProbe{});
   const double cos_view = CosDeg(options.max_view_deg);
   ParallelFor(n, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       const Eigen::Vector3d p = mesh.positions[i].cast<double>();
+      g.position_world[i] = p;
       g.normal_world[i] = mesh.normals[i].cast<double>();
       g.view_dir_world[i] = p.allFinite() ? camera.ViewDirWorld(p) : Eigen::Vector3d::UnitZ();
       if (!mesh.valid.empty() && !mesh.valid[i]) continue;
@@ -184,13 +186,12 @@ PhotoSamples SamplePhoto(const Mesh& mesh, const Camera& camera, const VertexGeo
   const int n = mesh.NumVertices();
   PhotoSamples ps = BeginPhotoSamples(camera, photo, light, n);
   if (light.IsNear()) {
+    ps.near_lamp = NearLamp{*light.position_world, light.reference_distance};
     ps.near_dir_world.resize(n);
     ps.near_falloff.resize(n);
-    for (int i = 0; i < n; ++i) {
-      const LightAtPoint at = LightAt(light, ps.light_dir_world, mesh.positions[i].cast<double>());
-      ps.near_dir_world[i] = at.dir_world.cast<float>();
-      ps.near_falloff[i] = static_cast<float>(at.falloff);
-    }
+    for (int i = 0; i < n; ++i)
+      NearLightAt(*ps.near_lamp, ps.light_dir_world, mesh.positions[i].cast<double>(), &ps.near_dir_world[i],
+                  &ps.near_falloff[i]);
   }
   // A near lamp's cast shadows: a distant light along its direction from the object's
   // centre (as the renderer approximates them).

@@ -1,8 +1,16 @@
 #include "core/fit/samples.h"
 
+#include "core/lights/lights.h"
 #include "core/model/phong.h"
 
 namespace glint {
+
+void NearLightAt(const NearLamp& lamp, const Eigen::Vector3d& light_dir_world, const Eigen::Vector3d& point_world,
+                 Eigen::Vector3f* dir_world, float* falloff) {
+  const LightAtPoint at = NearLampAt(lamp.position_world, lamp.reference_distance, light_dir_world, point_world);
+  *dir_world = at.dir_world.cast<float>();
+  *falloff = static_cast<float>(at.falloff);
+}
 
 void GatherVertexSamples(const VertexGeometry& geom, const std::vector<PhotoSamples>& photos, int v,
                          std::vector<VertexSample>* out) {

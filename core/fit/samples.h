@@ -2,6 +2,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,8 +29,23 @@ struct VertexGeometry {
   std::vector<Eigen::Vector3d> view_dir_world;  // unit, towards the camera (E)
   std::vector<Eigen::Vector2d> pixel;           // where the vertex is read: its projection, or the rim's moved read
   std::vector<uint8_t> visible;                 // 1 when seen unoccluded and not grazing
+  // The vertex's position, world: where a near lamp's direction and falloff are taken
+  // (the float backends need it for near lamps; empty in geometries built without a mesh).
+  std::vector<Eigen::Vector3d> position_world;
   int NumVertices() const { return static_cast<int>(normal_world.size()); }
 };
+
+// A near lamp as the fit keeps it (LightSpec::position_world, reference_distance).
+struct NearLamp {
+  Eigen::Vector3d position_world = Eigen::Vector3d::Zero();  // world units
+  double reference_distance = 1.0;                            // where the radiance is light_rgb
+};
+
+// A near lamp's light at `point_world` as the fit stores it (float, as
+// PhotoSamples::near_dir_world and near_falloff hold it): the sampler's and the sample
+// store's values, bit for bit the same.
+void NearLightAt(const NearLamp& lamp, const Eigen::Vector3d& light_dir_world, const Eigen::Vector3d& point_world,
+                 Eigen::Vector3f* dir_world, float* falloff);
 
 // All vertices' samples of one photo.
 struct PhotoSamples {
@@ -43,6 +59,9 @@ struct PhotoSamples {
   // the falloff (reference distance / d)^2 that scales light_rgb.
   std::vector<Eigen::Vector3f> near_dir_world;
   std::vector<float> near_falloff;
+  // The lamp those come from (set with them by the sampler): what the compact store
+  // keeps of a near lamp instead of the per-vertex arrays.
+  std::optional<NearLamp> near_lamp;
 
   bool IsNear() const { return !near_dir_world.empty(); }
   // Vertex v's light direction (unit, towards the light) and radiance scale S.
@@ -81,7 +100,7 @@ class SampleSet {
   const Eigen::Vector3d& LightDirWorld(std::size_t p) const;
   const Eigen::Vector3d& LightRgb(std::size_t p) const;
   // Photo p's light at vertex v: a near lamp's own direction and falloff-scaled S
-  // (float photos only: the store holds no near lamps), else LightDirWorld / LightRgb.
+  // (the store's from its vertex positions), else LightDirWorld / LightRgb.
   Eigen::Vector3d LightDirAt(std::size_t p, int v) const;
   Eigen::Vector3d LightRgbAt(std::size_t p, int v) const;
   // Photo p's identity while it is in the set (its flags' address for float photos,

@@ -86,6 +86,13 @@ void SimdFitter::SetGeometry(const VertexGeometry& geom) {
     view_[k].assign(padded, 0.f);
   }
   fit_vertex_.assign(padded, 0);
+  const bool positions = geom.position_world.size() == static_cast<std::size_t>(num_vertices_);
+  for (int k = 0; k < 3; ++k) {
+    position_[k].clear();
+    if (positions) position_[k].assign(padded, 0.f);
+  }
+  for (int v = 0; positions && v < num_vertices_; ++v)
+    for (int k = 0; k < 3; ++k) position_[k][v] = static_cast<float>(geom.position_world[v][k]);
   for (int v = 0; v < num_vertices_; ++v) {
     const Eigen::Vector3d& n = geom.normal_world[v];
     const Eigen::Vector3d& e = geom.view_dir_world[v];
@@ -101,9 +108,12 @@ void SimdFitter::SetGeometry(const VertexGeometry& geom) {
   iterations_.assign(padded, 0);
   status_.assign(padded, 0);
   own_store_.Reset(num_vertices_);
+  own_store_.SetVertexPositions(positions ? geom.position_world : std::vector<Eigen::Vector3d>{});
   store_ = &own_store_;
   light_dir_.clear();
   light_rgb_.clear();
+  lamp_.clear();
+  near_lamps_ = false;
   if (keep_lin_) KeepLinearisations();
 }
 
@@ -122,13 +132,22 @@ void SimdFitter::AddPhotos(const SampleStore& store, std::size_t first) {
   store_ = &store;
   light_dir_.resize(3 * first);
   light_rgb_.resize(3 * first);
+  lamp_.resize(4 * first);
   for (int p = static_cast<int>(first); p < store.NumPhotos(); ++p) {
     const StoredPhotoInfo& info = store.Info(p);
     for (int k = 0; k < 3; ++k) {
       light_dir_.push_back(static_cast<float>(info.light_dir_world[k]));
       light_rgb_.push_back(static_cast<float>(info.light_rgb[k]));
     }
+    // A near lamp: evaluated per vertex at the geometry's positions.
+    GLINT_CHECK_INPUT(!info.near_lamp || !position_[0].empty(),
+                      "cpu-simd: photo '" << info.name << "' is lit by a near lamp, but the vertex geometry has no "
+                                          << "positions to evaluate it at");
+    for (int k = 0; k < 3; ++k) lamp_.push_back(info.near_lamp ? static_cast<float>(info.near_lamp->position_world[k]) : 0.f);
+    lamp_.push_back(info.near_lamp ? static_cast<float>(info.near_lamp->reference_distance) : 0.f);
   }
+  near_lamps_ = false;
+  for (std::size_t p = 0; p < lamp_.size() / 4; ++p) near_lamps_ |= lamp_[4 * p + 3] > 0.f;
 }
 
 std::size_t SimdFitter::StoreBytes() const { return store_->NumPhotos() * store_->PhotoBytes(); }
@@ -138,9 +157,11 @@ simd::KernelArgs SimdFitter::BaseArgs(const FitOptions& o) {
   a.num_photos = NumPhotos();
   a.light_dir = light_dir_.data();
   a.light_rgb = light_rgb_.data();
+  a.lamp = near_lamps_ ? lamp_.data() : nullptr;
   for (int k = 0; k < 3; ++k) {
     a.normal[k] = normal_[k].data();
     a.view[k] = view_[k].data();
+    a.position[k] = near_lamps_ ? position_[k].data() : nullptr;
   }
   a.fit_vertex = fit_vertex_.data();
   for (int k = 0; k < 5; ++k) a.state.theta[k] = theta_[k].data();
@@ -354,6 +375,7 @@ bool SimdFitter::RunCompacted(const FitOptions& o, bool warm, int max_iterations
   for (int k = 0; k < 3; ++k) {
     a.normal[k] = gather(fl, fl_back, normal_[k].data(), false);
     a.view[k] = gather(fl, fl_back, view_[k].data(), false);
+    if (near_lamps_) a.position[k] = gather(fl, fl_back, position_[k].data(), false);
   }
   a.fit_vertex = gather(by, by_back, fit_vertex_.data(), false);
   for (int k = 0; k < 5; ++k) a.state.theta[k] = gather(fl, fl_back, theta_[k].data(), true);

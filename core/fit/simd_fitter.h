@@ -187,8 +187,11 @@ class SimdFitter {
   int num_vertices_ = 0;
   std::size_t num_batches_ = 0;
   std::vector<float> normal_[3], view_[3];
+  std::vector<float> position_[3];                           // [vertex] world, for near lamps; empty: not given
   std::vector<uint8_t> fit_vertex_;
   std::vector<float> light_dir_, light_rgb_;                 // [photo][3]
+  std::vector<float> lamp_;                                  // [photo][4] near lamp: position, reference distance (0: distant)
+  bool near_lamps_ = false;                                  // some photo is a near lamp's
   SampleStore own_store_;                                   // AddPhotos(photos, first) fills it
   const SampleStore* store_ = &own_store_;                  // the store read: own_store_ or the Fitter's
   std::vector<float> theta_[5], cost_;

@@ -72,6 +72,12 @@ struct KernelArgs {
   const float* light_dir = nullptr;  // [photo][3], world, unit
   const float* light_rgb = nullptr;  // [photo][3], S
   const SampleBlock* const* photos = nullptr;  // [photo] -> [batch] blocks
+  // Near lamps: [photo][4] a near lamp's position (world) and reference distance (w),
+  // w = 0 for a distant light (then light_dir holds); nullptr: every light distant.
+  // A near lamp's direction and (reference / d)^2 falloff are taken per vertex at
+  // `position`.
+  const float* lamp = nullptr;
+  const float* position[3] = {};     // [vertex], world (read only for near lamps)
   const float* normal[3] = {};       // [vertex], world, unit; 0 for vertices not fitted
   const float* view[3] = {};         // [vertex], world, unit
   const uint8_t* fit_vertex = nullptr;  // [vertex] 1: fit it; 0: no usable sample
@@ -109,7 +115,7 @@ struct KernelArgs {
 
 // Floats of scratch one batch needs (any kernel).
 inline std::size_t ScratchFloats(int num_photos) {
-  return static_cast<std::size_t>(num_photos) * (kMaxLanes * 9 + 3) + 64;
+  return static_cast<std::size_t>(num_photos) * (kMaxLanes * 10 + 3) + 64;
 }
 
 // Vertices per batch of each kernel.

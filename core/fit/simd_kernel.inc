@@ -145,11 +145,12 @@ inline float LossScale(float s) {
 }
 
 // One batch's samples, decoded from the 8-byte store into the scratch: per photo,
-// W lanes of r, g, b (0 where unusable), n_dot_l (0 where unusable or unlit),
-// ln(R.E) (kNoLobe where there is no lobe) and the usable mask (1 or 0).
+// W lanes of r, g, b (0 where unusable), n_dot_l (0 where unusable or unlit; a near
+// lamp's falloff included), ln(R.E) (kNoLobe where there is no lobe), the usable mask
+// (1 or 0) and the falloff that scales the lobe term (1 for a distant light).
 struct Batch {
   int num_photos;
-  float *r, *g, *b, *nl, *log_re, *usable;
+  float *r, *g, *b, *nl, *log_re, *usable, *fall;
   const float* light_rgb;  // [photo][3]
 };
 
@@ -183,9 +184,9 @@ void CostPass(const Batch& bt, const Theta& th, float s, float* cost) {
   for (int p = 0; p < bt.num_photos; ++p) {
     const float sc[3] = {bt.light_rgb[3 * p], bt.light_rgb[3 * p + 1], bt.light_rgb[3 * p + 2]};
     const float* rgb[3] = {bt.r + p * W, bt.g + p * W, bt.b + p * W};
-    const float *nl = bt.nl + p * W, *lg = bt.log_re + p * W;
+    const float *nl = bt.nl + p * W, *lg = bt.log_re + p * W, *fa = bt.fall + p * W;
     for (int l = 0; l < W; ++l) {
-      const float lobe = Exp(alpha[l] * lg[l]);
+      const float lobe = Exp(alpha[l] * lg[l]) * fa[l];
       float res[3];
       for (int c = 0; c < 3; ++c) {
         const float ja = sc[c] * nl[l], jk = sc[c] * lobe;
@@ -222,9 +223,9 @@ void NormalPass(const Batch& bt, const Theta& th, float s, float (*out)[W], floa
   for (int p = 0; p < bt.num_photos; ++p) {
     const float sc[3] = {bt.light_rgb[3 * p], bt.light_rgb[3 * p + 1], bt.light_rgb[3 * p + 2]};
     const float* rgb[3] = {bt.r + p * W, bt.g + p * W, bt.b + p * W};
-    const float *nl = bt.nl + p * W, *lg = bt.log_re + p * W;
+    const float *nl = bt.nl + p * W, *lg = bt.log_re + p * W, *fa = bt.fall + p * W;
     for (int l = 0; l < W; ++l) {
-      const float lobe = Exp(alpha[l] * lg[l]);
+      const float lobe = Exp(alpha[l] * lg[l]) * fa[l];
       const float lgj = lobe > 0.0f ? lg[l] : 0.0f;
       const float q = ksal[l] * lgj;  // d lobe-term / d ln alpha = jk * q
       float ja[3], jk[3], res[3], w[3];
@@ -384,9 +385,9 @@ void LinearInit(const Batch& bt, float s, float init_shininess, const float (*di
     for (int p = 0; p < bt.num_photos; ++p) {
       const float sc[3] = {bt.light_rgb[3 * p], bt.light_rgb[3 * p + 1], bt.light_rgb[3 * p + 2]};
       const float* rgb[3] = {bt.r + p * W, bt.g + p * W, bt.b + p * W};
-      const float *nl = bt.nl + p * W, *lg = bt.log_re + p * W;
+      const float *nl = bt.nl + p * W, *lg = bt.log_re + p * W, *fa = bt.fall + p * W;
       for (int l = 0; l < W; ++l) {
-        const float lobe = Exp(alpha * lg[l]);
+        const float lobe = Exp(alpha * lg[l]) * fa[l];
         for (int c = 0; c < 3; ++c) {
           const float ja = sc[c] * nl[l], jk = sc[c] * lobe;
           hcc[c][l] += ja * ja;
@@ -451,10 +452,10 @@ void FinishPass(const Batch& bt, const Theta& th, float s, const int32_t* num_us
   for (int p = 0; p < bt.num_photos; ++p) {
     const float sc[3] = {bt.light_rgb[3 * p], bt.light_rgb[3 * p + 1], bt.light_rgb[3 * p + 2]};
     const float* rgb[3] = {bt.r + p * W, bt.g + p * W, bt.b + p * W};
-    const float *nl = bt.nl + p * W, *lg = bt.log_re + p * W, *u = bt.usable + p * W;
+    const float *nl = bt.nl + p * W, *lg = bt.log_re + p * W, *u = bt.usable + p * W, *fa = bt.fall + p * W;
     float* ar = abs_r + 3 * p * W;
     for (int l = 0; l < W; ++l) {
-      const float lobe = Exp(alpha[l] * lg[l]);
+      const float lobe = Exp(alpha[l] * lg[l]) * fa[l];
       const float lgj = lobe > 0.0f ? lg[l] : 0.0f;
       const float q = ksal[l] * lgj;
       float ja[3], jk[3], res[3], w[3];
@@ -565,6 +566,24 @@ inline void KeepWhere(const int32_t* mask, const float (*cand)[W], float (*held)
     for (int l = 0; l < W; ++l) held[k][l] = mask[l] ? cand[k][l] : held[k][l];
 }
 
+// A near lamp (lamp: position xyz, reference distance) at the lanes' vertex positions:
+// the unit direction towards it (l*, unchanged where the vertex is at the lamp, as
+// LightAt) and the falloff (reference / d)^2.
+__attribute__((noinline)) void NearLampLanes(const float* lamp, const float* px, const float* py, const float* pz,
+                                             float* lx, float* ly, float* lz, float* fall) {
+  const float ref2 = lamp[3] * lamp[3];
+  for (int l = 0; l < W; ++l) {
+    const float dx = lamp[0] - px[l], dy = lamp[1] - py[l], dz = lamp[2] - pz[l];
+    const float d2 = dx * dx + dy * dy + dz * dz;
+    const bool away = d2 > 1e-30f;
+    const float inv = 1.0f / __builtin_sqrtf(away ? d2 : 1.0f);
+    lx[l] = away ? dx * inv : lx[l];
+    ly[l] = away ? dy * inv : ly[l];
+    lz[l] = away ? dz * inv : lz[l];
+    fall[l] = away ? ref2 / d2 : 1.0f;
+  }
+}
+
 // Decodes photos [p_begin, p_end) of one batch into bt's arrays (bt->num_photos and
 // bt->light_rgb are set here): the angle terms from N, L and E. A photo in which no
 // lane has a usable sample contributes exactly 0 to every sum: it is left out. A
@@ -576,8 +595,14 @@ inline int DecodePhotos(const KernelArgs& a, std::size_t batch, int p_begin, int
                         int32_t* ok_total) {
   const std::size_t v0 = batch * W;
   constexpr int kBlocks = W / kBlockLanes;  // store blocks per batch
-  float nx[W], ny[W], nz[W], ex[W], ey[W], ez[W], ne_dot[W];
+  float nx[W], ny[W], nz[W], ex[W], ey[W], ez[W], ne_dot[W], px[W], py[W], pz[W];
   const float cos_cone = a.cos_specular_cone;
+  if (a.lamp)
+    for (int l = 0; l < W; ++l) {
+      px[l] = a.position[0][v0 + l];
+      py[l] = a.position[1][v0 + l];
+      pz[l] = a.position[2][v0 + l];
+    }
   for (int l = 0; l < W; ++l) {
     nx[l] = a.normal[0][v0 + l];
     ny[l] = a.normal[1][v0 + l];
@@ -590,7 +615,15 @@ inline int DecodePhotos(const KernelArgs& a, std::size_t batch, int p_begin, int
   int np = 0;
   for (int p = p_begin; p < p_end; ++p) {
     const SampleBlock* blocks = a.photos[p] + batch * kBlocks;
-    const float l0 = a.light_dir[3 * p], l1 = a.light_dir[3 * p + 1], l2 = a.light_dir[3 * p + 2];
+    // The light at each lane: the photo's direction, or a near lamp's per vertex.
+    float lx[W], ly[W], lz[W], fall[W];
+    for (int l = 0; l < W; ++l) {
+      lx[l] = a.light_dir[3 * p];
+      ly[l] = a.light_dir[3 * p + 1];
+      lz[l] = a.light_dir[3 * p + 2];
+      fall[l] = 1.0f;
+    }
+    if (a.lamp && a.lamp[4 * p + 3] > 0.f) NearLampLanes(a.lamp + 4 * p, px, py, pz, lx, ly, lz, fall);
     uint32_t hr[W], hg[W], hb[W], fl[W];
     for (int j = 0; j < kBlocks; ++j)
       for (int i = 0; i < kBlockLanes; ++i) {
@@ -600,13 +633,13 @@ inline int DecodePhotos(const KernelArgs& a, std::size_t batch, int p_begin, int
         fl[j * kBlockLanes + i] = blocks[j].flags[i];
       }
     float *r = bt->r + np * W, *g = bt->g + np * W, *b = bt->b + np * W;
-    float *nl = bt->nl + np * W, *lg = bt->log_re + np * W, *u = bt->usable + np * W;
+    float *nl = bt->nl + np * W, *lg = bt->log_re + np * W, *u = bt->usable + np * W, *fa = bt->fall + np * W;
     int32_t ok[W], lit[W];
     float d[W], re[W];
     for (int l = 0; l < W; ++l) {
       ok[l] = ((fl[l] & kUnusableBits) == 0 ? 1 : 0) & vfit[l] & (first_photo ? (p >= first_photo[l] ? 1 : 0) : 1);
-      d[l] = nx[l] * l0 + ny[l] * l1 + nz[l] * l2;
-      const float le = ex[l] * l0 + ey[l] * l1 + ez[l] * l2;
+      d[l] = nx[l] * lx[l] + ny[l] * ly[l] + nz[l] * lz[l];
+      const float le = ex[l] * lx[l] + ey[l] * ly[l] + ez[l] * lz[l];
       re[l] = 2.0f * d[l] * ne_dot[l] - le;
       lit[l] = ok[l] & (d[l] > 0.f ? 1 : 0);
     }
@@ -621,8 +654,9 @@ inline int DecodePhotos(const KernelArgs& a, std::size_t batch, int p_begin, int
     LogLanes(re, log_re);
     for (int l = 0; l < W; ++l) {
       const int32_t has_lobe = lit[l] & (re[l] > 1e-30f ? 1 : 0);
-      nl[l] = lit[l] ? d[l] : 0.f;
+      nl[l] = lit[l] ? d[l] * fall[l] : 0.f;
       lg[l] = has_lobe ? log_re[l] : kNoLobe;
+      fa[l] = fall[l];
     }
     for (int l = 0; l < W; ++l) {
       usable[l] += lit[l];
@@ -652,10 +686,10 @@ void FitBatch(const KernelArgs& a, std::size_t batch) {
   const int np_all = a.num_photos;
   const float s = a.loss_scale;
   float* sp = a.scratch;
-  // Per kept photo: W lanes each of r, g, b, n_dot_l, ln(R.E), usable; then its S.
+  // Per kept photo: W lanes each of r, g, b, n_dot_l, ln(R.E), usable, falloff; then its S.
   Batch bt{0, sp, sp + np_all * W, sp + 2 * np_all * W, sp + 3 * np_all * W, sp + 4 * np_all * W,
-           sp + 5 * np_all * W, sp + 6 * np_all * W};
-  float* light_rgb = sp + 6 * np_all * W;
+           sp + 5 * np_all * W, sp + 6 * np_all * W, sp + 7 * np_all * W};
+  float* light_rgb = sp + 7 * np_all * W;
 
   int32_t usable[W] = {}, specular[W] = {}, ok_total[W] = {};
   DecodePhotos(a, batch, 0, np_all, vfit, nullptr, &bt, light_rgb, usable, specular, ok_total);
@@ -876,8 +910,8 @@ void UpdateBatch(const KernelArgs& a, std::size_t batch) {
   const float s = a.loss_scale;
   float* sp = a.scratch;
   Batch bt{0, sp, sp + np_all * W, sp + 2 * np_all * W, sp + 3 * np_all * W, sp + 4 * np_all * W,
-           sp + 5 * np_all * W, sp + 6 * np_all * W};
-  float* light_rgb = sp + 6 * np_all * W;
+           sp + 5 * np_all * W, sp + 6 * np_all * W, sp + 7 * np_all * W};
+  float* light_rgb = sp + 7 * np_all * W;
   int32_t usable[W] = {}, specular[W] = {}, ok_new[W] = {};
   DecodePhotos(a, batch, p_begin, np_all, elig, first, &bt, light_rgb, usable, specular, ok_new);
   Theta th_lin;

@@ -32,10 +32,15 @@ void ValidateLightSpec(const LightSpec& light, const std::string& what) {
 
 LightAtPoint LightAt(const LightSpec& light, const Eigen::Vector3d& distant_dir_world, const Eigen::Vector3d& point_world) {
   if (!light.position_world) return {distant_dir_world, 1.0};
-  const Eigen::Vector3d to_lamp = *light.position_world - point_world;
+  return NearLampAt(*light.position_world, light.reference_distance, distant_dir_world, point_world);
+}
+
+LightAtPoint NearLampAt(const Eigen::Vector3d& position_world, double reference_distance,
+                        const Eigen::Vector3d& distant_dir_world, const Eigen::Vector3d& point_world) {
+  const Eigen::Vector3d to_lamp = position_world - point_world;
   const double d = to_lamp.norm();
   if (!(d > 0)) return {distant_dir_world, 1.0};  // at the lamp itself: nothing sensible to say
-  const double r = light.reference_distance / d;
+  const double r = reference_distance / d;
   return {to_lamp / d, r * r};
 }
 

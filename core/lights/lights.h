@@ -36,6 +36,10 @@ struct LightAtPoint {
   double falloff = 1.0;
 };
 LightAtPoint LightAt(const LightSpec& light, const Eigen::Vector3d& distant_dir_world, const Eigen::Vector3d& point_world);
+// The same for a lamp at `position_world` whose radiance is stated at `reference_distance`
+// (LightAt of a near lamp is this; the sample store evaluates its lamps so).
+LightAtPoint NearLampAt(const Eigen::Vector3d& position_world, double reference_distance,
+                        const Eigen::Vector3d& distant_dir_world, const Eigen::Vector3d& point_world);
 
 // Normalises a light direction, or throws InputError naming `what` when it is zero,
 // not finite, or below the horizon (z < 0 in the RTI frame).

@@ -7,37 +7,26 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "core/fit/fitter.h"
+#include "core/fit/robust_fit.h"
 #include "core/fit/sample_store.h"
+#include "core/fit/simd_fitter.h"
 #include "core/photo/photo.h"
 #include "core/sim/simulator.h"
 #include "core/util/error.h"
+#include "tests/core/fit/near_lamp_scene.h"
 
 namespace glint {
 namespace {
 
-const PhongParams kTruth = PhongParams::FromAlbedo({0.6, 0.45, 0.3}, 0.3, 40.0);
+const PhongParams kTruth = testing::kNearLampTruth;
 
-// A sphere (radius 1) under 40 lamps on a dome of radius 2.5 around it: the
-// falloff across the sphere runs from (2.5 / 1.5)^2 = 2.8 to (2.5 / 3.5)^2 = 0.5.
-Scene NearLampScene() {
-  Scene s;
-  s.seed = 5;
-  s.mesh.builtin = BuiltinMesh::kSphere;
-  s.mesh.subdivisions = 3;
-  s.material.uniform = kTruth;
-  s.camera.width = s.camera.height = 128;
-  s.lights.count = 40;
-  s.lights.min_elevation_deg = 20;
-  s.effects.specular = SpecularEffect{};
-  s.effects.sensor_noise = SensorNoiseEffect{0.003, 0.0};
-  s.effects.light_falloff = LightFalloffEffect{2.5};
-  return s;
-}
+Scene NearLampScene() { return testing::NearLampScene(); }
 
 const SimulatedCapture& Capture() {
   static const SimulatedCapture cap = Simulate(NearLampScene());
@@ -152,23 +141,159 @@ TEST(NearLamps, NearLampFitIsUnbiasedWhereTheDistantFitIsNot) {
   EXPECT_GT(std::abs(distant_fit.albedo_bias), 0.05);
 }
 
-TEST(NearLamps, TheCompactStoreRefusesANearLampByName) {
+// The compact store keeps a near lamp as its position: a store without vertex
+// positions refuses the photo by name; with them, the decoded photo and the gathered
+// samples carry the sampler's per-vertex light bit for bit.
+TEST(NearLamps, TheCompactStoreKeepsANearLampAsItsPosition) {
   const SimulatedCapture& cap = Capture();
   const SamplerOptions so;
   const VertexGeometry geom = ComputeVertexGeometry(cap.mesh, cap.camera, so);
+  ASSERT_EQ(geom.position_world.size(), cap.mesh.positions.size());
   const SimulatedPhoto& p = cap.photos[0];
-  const PhotoSamples ps =
-      SamplePhoto(cap.mesh, cap.camera, geom, PhotoFromImage(p.image, {}, "photos/0000.png"), p.light, so);
-  SampleStore store;
-  store.Reset(cap.mesh.NumVertices());
+  PhotoSamples ps = SamplePhoto(cap.mesh, cap.camera, geom, PhotoFromImage(p.image, {}, "photos/0000.png"), p.light, so);
+  ASSERT_TRUE(ps.near_lamp.has_value());
+  QuantizeSamplesToHalf(&ps);
+  SampleStore bare;
+  bare.Reset(cap.mesh.NumVertices());
   try {
-    store.Append(ps);
-    FAIL() << "a near lamp's photo was stored";
+    bare.Append(ps);
+    FAIL() << "a near lamp's photo was stored without vertex positions";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("near lamp"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("photos/0000.png"), std::string::npos) << e.what();
   }
-  EXPECT_EQ(store.NumPhotos(), 0);
+  EXPECT_EQ(bare.NumPhotos(), 0);
+
+  SampleStore store;
+  store.Reset(cap.mesh.NumVertices());
+  store.SetVertexPositions(geom.position_world);
+  store.Append(ps);
+  ASSERT_TRUE(store.HasNearLamps());
+  const PhotoSamples back = store.Decode(0);
+  ASSERT_TRUE(back.IsNear());
+  EXPECT_EQ(back.near_dir_world, ps.near_dir_world);
+  EXPECT_EQ(back.near_falloff, ps.near_falloff);
+  const std::vector<PhotoSamples> floats{ps};
+  std::vector<VertexSample> want;
+  SampleSet(store).ForEachVertex(geom, nullptr, [&](std::size_t v, const std::vector<VertexSample>& got) {
+    std::vector<VertexSample> w;
+    GatherVertexSamples(geom, floats, static_cast<int>(v), &w);
+    ASSERT_EQ(got.size(), 1u);
+    EXPECT_EQ(got[0].light_dir, w[0].light_dir) << v;
+    EXPECT_EQ(got[0].light, w[0].light) << v;
+    EXPECT_EQ(got[0].n_dot_l, w[0].n_dot_l) << v;
+    EXPECT_EQ(got[0].r_dot_e, w[0].r_dot_e) << v;
+    EXPECT_EQ(got[0].rgb, w[0].rgb) << v;
+  });
+  EXPECT_EQ(SampleSet(store).LightDirAt(0, 17), SampleSet(floats).LightDirAt(0, 17));
+  EXPECT_EQ(SampleSet(store).LightRgbAt(0, 17), SampleSet(floats).LightRgbAt(0, 17));
+}
+
+// Parity of the cpu-simd kernels with the double reference (FitVertexRobust) on the
+// near-lamp capture, half-quantised inputs for both. 120 lamps so that the lobe is
+// determined at some vertices. Tolerance as the distant-light parity test
+// (simd_fitter_test.cc, docs/performance.md): decisions (coverage class, lobe kept)
+// agree on >= 98% of the visible vertices; where they agree, albedo within
+// 2e-3 + 1% of kd (determined albedo), ks within max(5e-3 + 2%, 1.5 sigma), ln
+// shininess within max(0.05, 1.5 sigma) where both determine them.
+struct NearParity {
+  int compared = 0, mismatch = 0, lobe_compared = 0;
+  double max_albedo = 0, max_ks = 0, max_log_shininess = 0;
+};
+
+class NearLampSimd : public ::testing::TestWithParam<SimdIsa> {
+ protected:
+  void SetUp() override {
+    if (GetParam() == SimdIsa::kAvx2 && !SimdFitter::CpuHasAvx2())
+      GTEST_SKIP() << "this CPU has no AVX2+FMA+F16C: the AVX2 kernel cannot run here";
+    if (GetParam() == SimdIsa::kAvx512 && !SimdFitter::CpuHasAvx512())
+      GTEST_SKIP() << "this CPU has no AVX-512 F/BW/DQ/VL: the AVX-512 kernel cannot run here";
+  }
+};
+
+TEST_P(NearLampSimd, EqualsTheDoubleReference) {
+  static const SimulatedCapture cap = Simulate(testing::NearLampScene(120));
+  const SamplerOptions so;
+  const VertexGeometry geom = ComputeVertexGeometry(cap.mesh, cap.camera, so);
+  std::vector<PhotoSamples> photos;
+  for (const SimulatedPhoto& p : cap.photos) {
+    PhotoSamples ps = SamplePhoto(cap.mesh, cap.camera, geom, PhotoFromImage(p.image, {}, p.light.photo_path), p.light, so);
+    ASSERT_TRUE(ps.IsNear());
+    QuantizeSamplesToHalf(&ps);
+    photos.push_back(std::move(ps));
+  }
+  const FitOptions fo;
+  SimdFitter f(GetParam());
+  f.SetGeometry(geom);
+  f.AddPhotos(photos, 0);
+  const std::vector<VertexModel> fast = f.Fit(geom, photos, fo, false, fo.max_cycles);
+  NearParity r;
+  std::vector<VertexSample> vs;
+  for (int v = 0; v < cap.mesh.NumVertices(); ++v) {
+    if (!geom.visible[v]) continue;
+    GatherVertexSamples(geom, photos, v, &vs);
+    const VertexModel ref = FitVertexRobust(vs, fo, nullptr, fo.max_cycles);
+    const VertexModel& g = fast[v];
+    ++r.compared;
+    ASSERT_TRUE(g.params.Albedo().allFinite() && std::isfinite(g.params.ks) && std::isfinite(g.params.shininess)) << v;
+    const bool same = ref.coverage == g.coverage && (ref.params.ks > 0) == (g.params.ks > 0);
+    r.mismatch += !same;
+    if (!same || !(ref.determined & kAlbedoDetermined)) continue;
+    const double da = (ref.params.Albedo() - g.params.Albedo()).cwiseAbs().maxCoeff();
+    r.max_albedo = std::max(r.max_albedo, da);
+    EXPECT_LT(da, std::max(2e-3 + 0.01 * ref.params.kd, 1.5 * ref.albedo_sigma.maxCoeff())) << "vertex " << v;
+    if (ref.determined & g.determined & kKsDetermined) {
+      const double dk = std::abs(ref.params.ks - g.params.ks);
+      r.max_ks = std::max(r.max_ks, dk);
+      ++r.lobe_compared;
+      EXPECT_LT(dk, std::max(5e-3 + 0.02 * ref.params.ks, 1.5 * ref.ks_sigma)) << "vertex " << v;
+    }
+    if (ref.determined & g.determined & kShininessDetermined) {
+      const double ds = std::abs(std::log(ref.params.shininess / g.params.shininess));
+      r.max_log_shininess = std::max(r.max_log_shininess, ds);
+      EXPECT_LT(ds, std::max(0.05, 1.5 * ref.log_shininess_sigma)) << "vertex " << v;
+    }
+  }
+  ASSERT_GT(r.compared, 200);
+  EXPECT_LE(r.mismatch, r.compared / 50) << r.mismatch << " of " << r.compared << " decisions differ";
+  EXPECT_GT(r.lobe_compared, 20) << "the capture should determine the lobe somewhere";
+  std::printf("| cpu-simd %s | %d | %d | %.2e | %d | %.2e | %.2e |\n", f.IsaName(), r.compared, r.mismatch,
+              r.max_albedo, r.lobe_compared, r.max_ks, r.max_log_shininess);
+}
+
+INSTANTIATE_TEST_SUITE_P(Isas, NearLampSimd, ::testing::Values(SimdIsa::kSse2, SimdIsa::kAvx2, SimdIsa::kAvx512),
+                         [](const ::testing::TestParamInfo<SimdIsa>& i) { return std::string(NameOf(kSimdIsaNames, i.param)); });
+
+// The Fitter on the cpu-simd backend takes near lamps (no refusal) and agrees with the
+// cpu backend's fit of the same photos: the near-lamp fit's figures hold on it.
+TEST(NearLamps, TheFitterOnCpuSimdFitsNearLamps) {
+  const SimulatedCapture& cap = Capture();
+  FitterOptions fo;
+  fo.sampler.shadow.resolution = 256;
+  Fitter cpu(cap.mesh, cap.camera, fo), simd(cap.mesh, cap.camera, fo);
+  std::unique_ptr<FitBackend> backend = CreateCpuSimdBackend();
+  simd.SetBackend(backend.get());
+  for (const SimulatedPhoto& p : cap.photos) {
+    const Photo photo = PhotoFromImage(p.image, {}, p.light.photo_path);
+    cpu.AddSamples(cpu.SamplePhotoOnly(photo, p.light));
+    simd.AddSamples(simd.SamplePhotoOnly(photo, p.light));
+  }
+  cpu.FitAll();
+  simd.FitAll();
+  int both = 0, either = 0;
+  double bias = 0;
+  for (int v = 0; v < cap.mesh.NumVertices(); ++v) {
+    const VertexModel &a = cpu.Model()[v], &b = simd.Model()[v];
+    const bool da = a.fitted && (a.determined & kAlbedoDetermined), db = b.fitted && (b.determined & kAlbedoDetermined);
+    either += da || db;
+    if (!da || !db) continue;
+    ++both;
+    EXPECT_NEAR(b.params.kd, a.params.kd, 2e-3 + 0.01 * a.params.kd) << v;
+    bias += b.params.kd / kTruth.kd - 1.0;
+  }
+  ASSERT_GT(both, 150);
+  EXPECT_GE(both, 0.95 * either);
+  EXPECT_LT(std::abs(bias / both), 0.01) << "the cpu-simd near-lamp fit is unbiased too";
 }
 
 }  // namespace
