@@ -37,9 +37,8 @@ class GlBackend : public FitBackend {
       sampler_ = GlSampler::Create(&f_->Context(), &sampler_why_);
       if (!sampler_ && sampler_why_.empty()) sampler_why_ = "the GL sampler could not be made";
     }
-    // Past the GL texture limits the CPU samples (it has none), and a near lamp's
-    // per-vertex light is the CPU sampler's alone.
-    if (!sampler_ || light.IsNear() || !sampler_->Fits(photo.width(), photo.height(), options)) return std::nullopt;
+    // Past the GL texture limits the CPU samples (it has none).
+    if (!sampler_ || !sampler_->Fits(photo.width(), photo.height(), options)) return std::nullopt;
     if (!sampler_scene_) {
       sampler_->SetMesh(mesh, camera);
       sampler_->SetGeometry(geom);

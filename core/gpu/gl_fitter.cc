@@ -91,11 +91,14 @@ void GlFitter::SetSampleBudgetBytes(std::size_t budget) {
 void GlFitter::SetGeometry(const VertexGeometry& geom) {
   num_vertices_ = geom.NumVertices();
   num_photos_ = 0;
-  std::vector<float> v(static_cast<std::size_t>(num_vertices_) * 8, 0.f);
+  // Per vertex: normal, view and (for near lamps) position, each a vec4.
+  has_positions_ = geom.position_world.size() == static_cast<std::size_t>(num_vertices_);
+  std::vector<float> v(static_cast<std::size_t>(num_vertices_) * 12, 0.f);
   for (int i = 0; i < num_vertices_; ++i) {
     for (int k = 0; k < 3; ++k) {
-      v[8 * i + k] = static_cast<float>(geom.normal_world[i][k]);
-      v[8 * i + 4 + k] = static_cast<float>(geom.view_dir_world[i][k]);
+      v[12 * i + k] = static_cast<float>(geom.normal_world[i][k]);
+      v[12 * i + 4 + k] = static_cast<float>(geom.view_dir_world[i][k]);
+      v[12 * i + 8 + k] = has_positions_ ? static_cast<float>(geom.position_world[i][k]) : 0.f;
     }
   }
   glNamedBufferData(vertex_buffer_, v.size() * sizeof(float), v.data(), GL_STATIC_DRAW);
@@ -110,6 +113,7 @@ void GlFitter::SetGeometry(const VertexGeometry& geom) {
   resident_photos_ = 0;
   streamed_ = false;
   own_store_.Reset(num_vertices_);
+  own_store_.SetVertexPositions(has_positions_ ? geom.position_world : std::vector<Eigen::Vector3d>{});
   store_ = &own_store_;
 }
 
@@ -150,14 +154,22 @@ void GlFitter::AddPhotos(const SampleStore& store, std::size_t first) {
   store_ = &store;
   const std::size_t n = static_cast<std::size_t>(num_vertices_);
   const std::size_t total = static_cast<std::size_t>(store.NumPhotos());
-  // Photo table: all of them, small.
-  std::vector<float> pt(total * 8, 0.f);
-  for (std::size_t p = 0; p < total; ++p)
+  // Photo table: all of them, small. Per photo: the light direction, S, and a near
+  // lamp's position and reference distance (w = 0: a distant light).
+  std::vector<float> pt(total * 12, 0.f);
+  for (std::size_t p = 0; p < total; ++p) {
+    const StoredPhotoInfo& info = store.Info(static_cast<int>(p));
+    GLINT_CHECK_INPUT(!info.near_lamp || has_positions_,
+                      "gl: photo '" << info.name << "' is lit by a near lamp, but the vertex geometry has no "
+                                    << "positions to evaluate it at");
     for (int k = 0; k < 3; ++k) {
-      pt[8 * p + k] = static_cast<float>(store.Info(static_cast<int>(p)).light_dir_world[k]);
-      pt[8 * p + 4 + k] = static_cast<float>(store.Info(static_cast<int>(p)).light_rgb[k]);
+      pt[12 * p + k] = static_cast<float>(info.light_dir_world[k]);
+      pt[12 * p + 4 + k] = static_cast<float>(info.light_rgb[k]);
+      if (info.near_lamp) pt[12 * p + 8 + k] = static_cast<float>(info.near_lamp->position_world[k]);
     }
-  glNamedBufferData(photo_buffer_, std::max<std::size_t>(pt.size(), 8) * sizeof(float), pt.data(), GL_DYNAMIC_DRAW);
+    if (info.near_lamp) pt[12 * p + 11] = static_cast<float>(info.near_lamp->reference_distance);
+  }
+  glNamedBufferData(photo_buffer_, std::max<std::size_t>(pt.size(), 12) * sizeof(float), pt.data(), GL_DYNAMIC_DRAW);
   num_photos_ = static_cast<int>(total);
   resident_photos_ = std::min(resident_photos_, static_cast<int>(first));
   const std::size_t need = total * n;

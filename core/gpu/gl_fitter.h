@@ -2,7 +2,8 @@
 // The GL fit backend: the robust method of core/fit/robust_fit.h in a compute
 // shader, one invocation per vertex, over a compact sample store on the GPU (8 bytes
 // per vertex-photo sample: RGB as half floats and the flags; the angle terms are
-// recomputed from the normal, the light and the view). The covariance, the
+// recomputed from the normal, the light and the view; a near lamp's direction and
+// falloff from the vertex's position). The covariance, the
 // determined bits and the coverage class are then computed on the CPU by the same
 // FinishVertexModel as the CPU path.
 //
@@ -106,6 +107,7 @@ class GlFitter {
   unsigned vertex_buffer_ = 0, photo_buffer_ = 0, sample_buffer_ = 0, state_buffer_ = 0;
   std::size_t sample_capacity_ = 0;  // samples the buffer holds
   int num_vertices_ = 0, num_photos_ = 0;
+  bool has_positions_ = false;  // the geometry gave vertex positions (needed for near lamps)
   double last_dispatch_s_ = 0;
 };
 

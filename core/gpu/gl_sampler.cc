@@ -473,6 +473,12 @@ PhotoSamples GlSampler::SamplePhoto(const Photo& given, const LightSpec& light, 
   auto u = [&](const char* name) { return glGetUniformLocation(prog, name); };
   glUniform1ui(u("num_vertices"), static_cast<GLuint>(n));
   Uniform3(prog, "light_dir", ps.light_dir_world);
+  if (light.IsNear()) {
+    const Eigen::Vector3d rel = *light.position_world - centre_;
+    glUniform4f(u("lamp"), static_cast<float>(rel.x()), static_cast<float>(rel.y()), static_cast<float>(rel.z()), 1.f);
+  } else {
+    glUniform4f(u("lamp"), 0.f, 0.f, 0.f, 0.f);
+  }
   glUniform1f(u("cos_light"), static_cast<float>(CosDeg(options.grazing_light_deg)));
   glUniform1f(u("cos_highlight"), static_cast<float>(CosDeg(options.highlight_deg)));
   glUniform1i(u("cast_shadows"), options.cast_shadows ? 1 : 0);
@@ -509,6 +515,15 @@ PhotoSamples GlSampler::SamplePhoto(const Photo& given, const LightSpec& light, 
   glGetNamedBufferSubData(flag_buffer_, 0, static_cast<GLsizeiptr>(n) * sizeof(uint32_t), flags.data());
   for (int i = 0; i < n; ++i) ps.flags[i] = static_cast<uint8_t>(flags[i]);
   for (int k = 0; k < 4; ++k) glBindTextureUnit(k, 0);
+  // A near lamp's per-vertex light: the CPU sampler's values (core/fit/sampler.cc).
+  if (light.IsNear()) {
+    ps.near_lamp = NearLamp{*light.position_world, light.reference_distance};
+    ps.near_dir_world.resize(n);
+    ps.near_falloff.resize(n);
+    for (int i = 0; i < n; ++i)
+      NearLightAt(*ps.near_lamp, ps.light_dir_world, mesh_.positions[i].cast<double>(), &ps.near_dir_world[i],
+                  &ps.near_falloff[i]);
+  }
   timing_s_.readback_s = Since(t0);
   if (glGetError() != GL_NO_ERROR) throw std::runtime_error("gl sampler: GL error while sampling " + ps.name);
   return ps;

@@ -7,8 +7,9 @@
 // (LossValue, LossWeight and their uniforms: robust_loss.glsl.)
 layout(local_size_x = 64) in;
 
-struct VertexIn { vec4 normal; vec4 view; };          // world frame, unit
-struct PhotoIn { vec4 light_dir; vec4 light_rgb; };   // world frame, unit; S
+struct VertexIn { vec4 normal; vec4 view; vec4 position; };  // world frame: unit, unit, the vertex
+// world frame, unit; S; a near lamp's position and reference distance (w = 0: distant)
+struct PhotoIn { vec4 light_dir; vec4 light_rgb; vec4 lamp; };
 struct State { float theta[5]; float cost; float iterations; float status; };  // status: bit0 converged, bit1 warm
 
 layout(std430, binding = 0) readonly buffer Vertices { VertexIn vertices[]; };
@@ -48,6 +49,15 @@ bool Fetch(uint v, uint p, vec3 n, vec3 e, out vec3 rgb, out vec3 light, out flo
   rgb = vec3(rg.x, rg.y, unpackHalf2x16(s.y & 0xffffu).x);
   vec3 l = photos[p].light_dir.xyz;
   light = photos[p].light_rgb.xyz;
+  vec4 lamp = photos[p].lamp;
+  if (lamp.w > 0.0) {  // a near lamp: its direction and (reference / d)^2 falloff at the vertex
+    vec3 to_lamp = lamp.xyz - vertices[v].position.xyz;
+    float d2 = dot(to_lamp, to_lamp);
+    if (d2 > 1e-30) {
+      l = to_lamp * inversesqrt(d2);
+      light *= lamp.w * lamp.w / d2;
+    }
+  }
   nl = dot(n, l);
   re = dot(ReflectAbout(l, n), e);
   return (flags & kUnusable) == 0u;

@@ -21,6 +21,7 @@ layout(binding = 2) uniform usampler2D photo_unusable; // R8UI, PIXEL_* bits
 uniform uint num_vertices;
 uniform uint vertex_offset;
 uniform vec3 light_dir;        // world, unit, towards the light
+uniform vec4 lamp;             // a near lamp: xyz its position relative to the centre, w > 0; w = 0: distant
 uniform float cos_light;       // grazing below this N.L
 uniform float cos_highlight;   // highlight above this R.E
 uniform int cast_shadows;
@@ -58,15 +59,22 @@ void main() {
   if ((bits & VERTEX_VISIBLE) == 0) f |= FLAG_HIDDEN;
   vec3 n = v.normal.xyz;
   bool normal_ok = (bits & VERTEX_NORMAL_FINITE) != 0;  // NaN normals: N.L is NaN on the CPU
-  float nl = dot(n, light_dir);
+  vec3 p = vec3(positions[3u * i], positions[3u * i + 1u], positions[3u * i + 2u]);
+  vec3 l = light_dir;
+  if (lamp.w > 0.0) {  // a near lamp: its direction from this vertex (LightAt)
+    vec3 to_lamp = lamp.xyz - p;
+    float d2 = dot(to_lamp, to_lamp);
+    if (d2 > 1e-30) l = to_lamp * inversesqrt(d2);
+  }
+  float nl = dot(n, l);
   if (!normal_ok || !(nl > 0.0)) f |= FLAG_SHADOWED;
   else if (nl < cos_light) f |= FLAG_GRAZING;
   if (normal_ok && (bits & VERTEX_VIEW_FINITE) != 0) {
-    vec3 r = 2.0 * nl * n - light_dir;  // Reflect (core/model/phong.h)
+    vec3 r = 2.0 * nl * n - l;  // Reflect (core/model/phong.h)
     if (dot(r, v.view.xyz) > cos_highlight) f |= FLAG_HIGHLIGHT;
   }
+  // (A near lamp's cast shadows: the map along light_dir, as the CPU sampler's.)
   if ((f & (FLAG_HIDDEN | FLAG_SHADOWED)) == 0u && cast_shadows != 0) {
-    vec3 p = vec3(positions[3u * i], positions[3u * i + 1u], positions[3u * i + 2u]);
     if (Occluded(p, nl)) f |= FLAG_SHADOWED;
   }
   vec3 rgb = vec3(0.0);

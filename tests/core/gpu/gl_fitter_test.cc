@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "core/fit/robust_fit.h"
@@ -13,6 +14,7 @@
 #include "core/photo/photo.h"
 #include "core/sim/simulator.h"
 #include "core/sim/synthetic_samples.h"
+#include "tests/core/fit/near_lamp_scene.h"
 #include "tests/core/fit/parity_scenes.h"
 
 namespace glint::gpu {
@@ -115,6 +117,63 @@ TEST(GlFit, ParityWithTheCpuReference) {
     EXPECT_LE(class_mismatch, compared / 50) << class_mismatch << " of " << compared << " decisions differ";
     std::cout << c.name << ": " << compared << " vertices, " << class_mismatch << " differing decisions\n";
   }
+}
+
+// Near lamps: the shader takes each vertex's direction to the lamp and the 1/d^2
+// falloff from its position. Against the double reference on the simulated near-lamp
+// capture (NearLampParityScene: 120 lamps on a dome of radius 2.5 around a unit sphere), half-quantised
+// inputs for both; the tolerance of ParityWithTheCpuReference.
+TEST(GlFit, NearLampParityWithTheCpuReference) {
+  REQUIRE_GL();
+  const SimulatedCapture cap = Simulate(glint::testing::NearLampParityScene());
+  const SamplerOptions so;
+  const VertexGeometry geom = ComputeVertexGeometry(cap.mesh, cap.camera, so);
+  std::vector<PhotoSamples> photos;
+  for (const auto& p : cap.photos) {
+    PhotoSamples ps = SamplePhoto(cap.mesh, cap.camera, geom, PhotoFromImage(p.image, {}, p.light.photo_path), p.light, so);
+    ASSERT_TRUE(ps.IsNear());
+    QuantizeToHalf(&ps);
+    photos.push_back(std::move(ps));
+  }
+  const FitOptions fo;
+  Gl()->SetGeometry(geom);
+  Gl()->AddPhotos(photos, 0);
+  const std::vector<VertexModel> gl = Gl()->Fit(geom, photos, fo, false, fo.max_cycles);
+  int compared = 0, mismatch = 0, with_lobe = 0, lobe_compared = 0;
+  double max_albedo = 0, max_ks = 0, max_log_shininess = 0;
+  std::vector<VertexSample> vs;
+  for (int v = 0; v < cap.mesh.NumVertices(); ++v) {
+    if (!geom.visible[v]) continue;
+    GatherVertexSamples(geom, photos, v, &vs);
+    const VertexModel cpu = FitVertexRobust(vs, fo, nullptr, fo.max_cycles);
+    const VertexModel& g = gl[v];
+    ++compared;
+    ASSERT_TRUE(g.params.Albedo().allFinite() && std::isfinite(g.params.ks) && std::isfinite(g.params.shininess));
+    const bool same = cpu.coverage == g.coverage && (cpu.params.ks > 0) == (g.params.ks > 0);
+    mismatch += !same;
+    with_lobe += same && cpu.params.ks > 0;
+    if (!same || !(cpu.determined & kAlbedoDetermined)) continue;
+    const double da = (cpu.params.Albedo() - g.params.Albedo()).cwiseAbs().maxCoeff();
+    max_albedo = std::max(max_albedo, da);
+    EXPECT_LT(da, 2e-3 + 0.01 * cpu.params.kd) << "vertex " << v;
+    if (cpu.determined & g.determined & kKsDetermined) {
+      const double dk = std::abs(cpu.params.ks - g.params.ks);
+      max_ks = std::max(max_ks, dk);
+      ++lobe_compared;
+      EXPECT_LT(dk, std::max(5e-3 + 0.02 * cpu.params.ks, 1.5 * cpu.ks_sigma)) << "vertex " << v;
+    }
+    if (cpu.determined & g.determined & kShininessDetermined) {
+      const double ds = std::abs(std::log(cpu.params.shininess / g.params.shininess));
+      max_log_shininess = std::max(max_log_shininess, ds);
+      EXPECT_LT(ds, std::max(0.05, 1.5 * cpu.log_shininess_sigma)) << "vertex " << v;
+    }
+  }
+  ASSERT_GT(compared, 200);
+  EXPECT_LE(mismatch, compared / 50) << mismatch << " of " << compared << " decisions differ";
+  EXPECT_GT(with_lobe, 100);
+  EXPECT_GE(lobe_compared, 5);
+  std::printf("| gl (%s) | %d | %d | %d | %.2e | %d | %.2e | %.2e |\n", Gl()->Description().c_str(), compared,
+              mismatch, with_lobe, max_albedo, lobe_compared, max_ks, max_log_shininess);
 }
 
 TEST(GlFit, IncrementalWarmStartMatchesAFullFit) {

@@ -24,6 +24,7 @@
 #include "core/photo/photo.h"
 #include "core/render/shadow_map.h"
 #include "core/sim/simulator.h"
+#include "tests/core/fit/near_lamp_scene.h"
 #include "tests/core/fit/parity_scenes.h"
 #include "tests/core/test_helpers.h"
 
@@ -52,8 +53,9 @@ double CosDeg(double d) { return std::cos(d * M_PI / 180.0); }
 std::string Explain(const Mesh& mesh, const VertexGeometry& geom, const PhotoSamples& cpu, const ShadowMap* cpu_map,
                     const GBuffer& gl_map, const SamplerOptions& o, int v) {
   const Eigen::Vector3d& n = geom.normal_world[v];
-  const double nl = n.dot(cpu.light_dir_world);
-  const double re = Reflect(cpu.light_dir_world, n).dot(geom.view_dir_world[v]);
+  const Eigen::Vector3d l = cpu.LightDirAt(v);  // a near lamp's own direction at the vertex
+  const double nl = n.dot(l);
+  const double re = Reflect(l, n).dot(geom.view_dir_world[v]);
   if (std::abs(nl) < 1e-5 || std::abs(nl - CosDeg(o.grazing_light_deg)) < 1e-5) return "n.l at a threshold";
   if (std::abs(re - CosDeg(o.highlight_deg)) < 1e-5) return "r.e at the highlight threshold";
   if (!cpu_map) return "";
@@ -97,6 +99,10 @@ Agreement CompareCapture(const SimulatedCapture& cap, const SamplerOptions& opti
     EXPECT_EQ(g.name, c.name);
     EXPECT_EQ(g.light_dir_world, c.light_dir_world);
     EXPECT_EQ(g.light_rgb, c.light_rgb);
+    EXPECT_EQ(g.IsNear(), c.IsNear());
+    EXPECT_EQ(g.near_dir_world, c.near_dir_world);
+    EXPECT_EQ(g.near_falloff, c.near_falloff);
+    EXPECT_EQ(g.near_lamp.has_value(), c.near_lamp.has_value());
     std::optional<ShadowMap> cpu_map;
     GBuffer gl_map;
     if (options.cast_shadows) {
@@ -152,6 +158,15 @@ TEST_P(GlSamplerParity, FlagsAndColoursEqualTheCpu) {
 
 INSTANTIATE_TEST_SUITE_P(Scenes, GlSamplerParity,
                          ::testing::Values("sphere", "bumpy_shadowed", "concave_shadowed", "saturated", "grazing"));
+
+// Near lamps: each vertex's flags from its own direction to the lamp (the attached
+// shadow, grazing and highlight tests), the per-vertex light arrays the CPU's.
+TEST(GlSampler, NearLampsEqualTheCpu) {
+  REQUIRE_GL();
+  const SimulatedCapture cap = Simulate(testing::NearLampScene(8));
+  ASSERT_TRUE(cap.photos[0].light.IsNear());
+  ExpectAgreement(CompareCapture(cap, SamplerOptions{}), "near lamps");
+}
 
 TEST(GlSampler, BunnyEqualsTheCpu) {
   REQUIRE_GL();
