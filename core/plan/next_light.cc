@@ -42,6 +42,18 @@ void PlannerOptions::Check() const {
   GLINT_CHECK_INPUT(max_plan_vertices >= 0, "planner: max_plan_vertices must be >= 0");
 }
 
+namespace plan_internal {
+
+std::vector<ReachableLamp> CandidateLamps(const PlannerOptions& o) {
+  std::vector<ReachableLamp> out;
+  if (o.limits.reachable_lamps.empty()) return out;
+  for (std::size_t k = 0; k < o.limits.reachable.size(); ++k)  // as CandidateDirections keeps them
+    if (o.limits.Allows(o.limits.reachable[k])) out.push_back(o.limits.reachable_lamps[k]);
+  return out;
+}
+
+}  // namespace plan_internal
+
 std::vector<Eigen::Vector3d> CandidateDirections(const PlannerOptions& o) {
   std::vector<Eigen::Vector3d> out;
   if (!o.limits.reachable.empty()) {
@@ -191,14 +203,26 @@ PlanResult SuggestLightsWith(const PlanEvaluations& evaluations, const Mesh& mes
     }
     st.normal.resize(st.vertices.size());
     st.view.resize(st.vertices.size());
+    st.position.resize(st.vertices.size());
     bool same_geometry = true;
     for (std::size_t i = 0; i < st.vertices.size(); ++i) {
       const int v = st.vertices[i];
       same_geometry &= st.normal[i] == geom.normal_world[v] && st.view[i] == geom.view_dir_world[v];
       st.normal[i] = geom.normal_world[v];
       st.view[i] = geom.view_dir_world[v];
+      st.position[i] = mesh.positions[v].cast<double>();
     }
     if (!same_geometry) st.info_valid.clear();
+    // Near lamps are evaluated per vertex: other lamps, other pairs and gains.
+    std::vector<ReachableLamp> lamps = CandidateLamps(po);
+    bool same_lamps = lamps.size() == st.cand_lamps.size();
+    for (std::size_t k = 0; same_lamps && k < lamps.size(); ++k)
+      same_lamps = lamps[k].position_world == st.cand_lamps[k].position_world &&
+                   lamps[k].reference_distance == st.cand_lamps[k].reference_distance;
+    if (!same_lamps) {
+      st.cand_lamps = std::move(lamps);
+      st.pairs_valid = false;
+    }
     std::vector<Eigen::Vector3d> cands_world(cands.size());
     for (std::size_t ci = 0; ci < cands.size(); ++ci) cands_world[ci] = camera.LightDirWorldFromRti(cands[ci]);
     ShadowMapOptions smo = so.shadow;

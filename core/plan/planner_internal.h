@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/fit/samples.h"
+#include "core/lights/lights.h"
 #include "core/fit/vertex_model.h"
 #include "core/mesh/mesh.h"
 #include "core/plan/next_light.h"
@@ -69,6 +70,10 @@ struct PlannerCache::State {
   std::vector<int> vertices;
   std::vector<double> weight;   // area each stands for
   std::vector<Eigen::Vector3d> normal, view;  // geom of the evaluated vertices
+  std::vector<Eigen::Vector3d> position;      // mesh positions of the evaluated vertices (world)
+  // A dome of near lamps: candidate ci's lamp (RigLimits::reachable_lamps of the
+  // candidates kept); empty: the candidates are distant lights.
+  std::vector<ReachableLamp> cand_lamps;
 
   // Shadow tests, per candidate: 1 when vertices[i] is in cast shadow. Valid for the key.
   std::vector<Eigen::Vector3d> shadow_cands_world;
@@ -121,6 +126,23 @@ struct PlannerCache::State {
 };
 
 namespace plan_internal {
+
+// Candidate ci's light at evaluated vertex i: a near lamp's direction from the vertex
+// and its falloff (reference_distance / d)^2, or the distant direction and 1.
+inline Eigen::Vector3d CandidateLightAt(const PlannerCache::State& st, const std::vector<Eigen::Vector3d>& cands_world,
+                                        std::size_t ci, std::size_t i, double* falloff) {
+  if (st.cand_lamps.empty()) {
+    *falloff = 1.0;
+    return cands_world[ci];
+  }
+  const ReachableLamp& lamp = st.cand_lamps[ci];
+  const LightAtPoint at = NearLampAt(lamp.position_world, lamp.reference_distance, cands_world[ci], st.position[i]);
+  *falloff = at.falloff;
+  return at.dir_world;
+}
+
+// The near lamps of the candidates CandidateDirections keeps (empty without any).
+std::vector<ReachableLamp> CandidateLamps(const PlannerOptions& options);
 
 // The evaluated vertices and the area each stands for (uncertainty_planner.cc).
 void SelectPlanVertices(const std::vector<double>& area, double visible_area, int max_plan_vertices,

@@ -42,6 +42,12 @@ void RigLimits::Check() const {
                       "rig limits: a blocked cone needs a direction and a half angle in (0, 180)");
   for (const auto& r : reachable)
     GLINT_CHECK_INPUT(r.allFinite() && r.norm() > 0, "rig limits: a reachable direction is zero or not finite");
+  GLINT_CHECK_INPUT(reachable_lamps.empty() || reachable_lamps.size() == reachable.size(),
+                    "rig limits: " << reachable_lamps.size() << " reachable lamps for " << reachable.size()
+                                   << " reachable directions");
+  for (const auto& l : reachable_lamps)
+    GLINT_CHECK_INPUT(l.position_world.allFinite() && std::isfinite(l.reference_distance) && l.reference_distance > 0,
+                      "rig limits: a reachable lamp's position is not finite or its reference distance not positive");
 }
 
 }  // namespace glint

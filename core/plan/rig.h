@@ -22,11 +22,22 @@ struct BlockedCone {
   double half_angle_deg = 5.0;
 };
 
+// A fixed dome's near lamp (LightSpec::position_world, reference_distance): the
+// planner evaluates it per vertex, its direction from each vertex and its falloff
+// (reference_distance / d)^2.
+struct ReachableLamp {
+  Eigen::Vector3d position_world = Eigen::Vector3d::Zero();  // world units
+  double reference_distance = 1.0;                            // where its radiance is the photos' light_rgb
+};
+
 struct RigLimits {
   double min_elevation_deg = 10.0;      // lamp no lower than this above the image plane
   double max_elevation_deg = 90.0;      // and no higher
   std::vector<BlockedCone> blocked;     // directions the camera or stand would block
   std::vector<Eigen::Vector3d> reachable;  // fixed dome: only these directions (empty: any)
+  // A dome of near lamps: reachable[k] is the direction of reachable_lamps[k] from the
+  // dome's origin (same size as reachable); empty: the reachable directions are distant lights.
+  std::vector<ReachableLamp> reachable_lamps;
   bool Allows(const Eigen::Vector3d& dir_rti) const;  // elevation range and not blocked
   void Check() const;
 };

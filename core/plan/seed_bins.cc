@@ -14,8 +14,13 @@ namespace {
 
 bool SameLimits(const RigLimits& a, const RigLimits& b) {
   if (a.min_elevation_deg != b.min_elevation_deg || a.max_elevation_deg != b.max_elevation_deg ||
-      a.blocked.size() != b.blocked.size() || a.reachable != b.reachable)
+      a.blocked.size() != b.blocked.size() || a.reachable != b.reachable ||
+      a.reachable_lamps.size() != b.reachable_lamps.size())
     return false;
+  for (std::size_t i = 0; i < a.reachable_lamps.size(); ++i)
+    if (a.reachable_lamps[i].position_world != b.reachable_lamps[i].position_world ||
+        a.reachable_lamps[i].reference_distance != b.reachable_lamps[i].reference_distance)
+      return false;
   for (std::size_t i = 0; i < a.blocked.size(); ++i)
     if (a.blocked[i].dir_rti != b.blocked[i].dir_rti || a.blocked[i].half_angle_deg != b.blocked[i].half_angle_deg)
       return false;
@@ -52,24 +57,47 @@ BinKey BinOf(const Eigen::Vector3d& want_rti, const PlannerOptions& po, int band
   return key;
 }
 
-// The bin of vertex v's mirror direction (fixed for a session).
-BinKey MirrorBin(int v, const Camera& camera, const VertexGeometry& geom, const PlannerOptions& po, int bands) {
-  return BinOf(camera.RtiFromLightDirWorld(Reflect(geom.view_dir_world[v], geom.normal_world[v])), po, bands);
+// Candidate k's light direction at vertex v (world): a near lamp's from the vertex
+// (where the geometry has positions), else the distant direction.
+Eigen::Vector3d CandidateDirAt(const std::vector<ReachableLamp>& lamps, const std::vector<Eigen::Vector3d>& cands_world,
+                               std::size_t k, const VertexGeometry& geom, int v) {
+  if (lamps.empty() || geom.position_world.empty()) return cands_world[k];
+  return NearLampAt(lamps[k].position_world, lamps[k].reference_distance, cands_world[k], geom.position_world[v]).dir_world;
+}
+
+// The bin of vertex v's mirror direction (fixed for a session). Near lamps: the bin of
+// the lamp whose direction from the vertex is nearest the mirror direction.
+BinKey MirrorBin(int v, const Camera& camera, const VertexGeometry& geom, const PlannerOptions& po, int bands,
+                 const std::vector<ReachableLamp>& lamps, const std::vector<Eigen::Vector3d>& cands,
+                 const std::vector<Eigen::Vector3d>& cands_world) {
+  const Eigen::Vector3d mirror_world = Reflect(geom.view_dir_world[v], geom.normal_world[v]);
+  if (lamps.empty() || geom.position_world.empty() || cands.empty())
+    return BinOf(camera.RtiFromLightDirWorld(mirror_world), po, bands);
+  std::size_t best = 0;
+  double best_cos = -2;
+  for (std::size_t k = 0; k < cands.size(); ++k) {
+    const double c = CandidateDirAt(lamps, cands_world, k, geom, v).dot(mirror_world);
+    if (c > best_cos) {
+      best_cos = c;
+      best = k;
+    }
+  }
+  return BinOf(cands[best], po, bands);
 }
 
 BinKey WantedBin(int v, const VertexModel& m, const Camera& camera, const VertexGeometry& geom, const FitOptions& fo,
                  const PlannerOptions& po, const std::vector<Eigen::Vector3d>& cands,
                  const std::vector<int>& lit_order, const std::vector<Eigen::Vector3d>& cands_world, int bands,
-                 const BinKey* mirror) {
+                 const BinKey* mirror, const std::vector<ReachableLamp>& lamps) {
   const double cos_lit = std::cos(45.0 * kDeg);
   const Eigen::Vector3d& nrm = geom.normal_world[v];
   if (m.num_usable < fo.min_diffuse_samples) {
-    // A well-lit direction far from the lights used so far.
+    // A well-lit direction far from the lights used so far (a near lamp's from the vertex).
     for (int k : lit_order)
-      if (!(nrm.dot(cands_world[k]) < cos_lit)) return BinOf(cands[k], po, bands);
+      if (!(nrm.dot(CandidateDirAt(lamps, cands_world, k, geom, v)) < cos_lit)) return BinOf(cands[k], po, bands);
     return BinKey{};
   }
-  if (m.num_specular == 0) return mirror ? *mirror : MirrorBin(v, camera, geom, po, bands);
+  if (m.num_specular == 0) return mirror ? *mirror : MirrorBin(v, camera, geom, po, bands, lamps, cands, cands_world);
   return BinKey{};
 }
 
@@ -102,6 +130,7 @@ std::vector<LightSuggestion> SeedBins(const Camera& camera, const VertexGeometry
   // well, the first by index among equals), the candidates' world directions; the
   // vertices split over the threads and the bins summed in vertex order.
   std::vector<Eigen::Vector3d> cands_world(cands.size());
+  const std::vector<ReachableLamp> lamps = CandidateLamps(po);  // a dome's near lamps: per vertex
   std::vector<double> dmin(cands.size(), 180.0);
   std::vector<int> lit_order;
   for (std::size_t k = 0; k < cands.size(); ++k) {
@@ -138,12 +167,12 @@ std::vector<LightSuggestion> SeedBins(const Camera& camera, const VertexGeometry
       const BinKey* mirror = nullptr;
       if (keep_mirrors) {
         if (!st->mirror_done[v]) {
-          st->mirror_bins[v] = MirrorBin(v, camera, geom, po, bands);
+          st->mirror_bins[v] = MirrorBin(v, camera, geom, po, bands, lamps, cands, cands_world);
           st->mirror_done[v] = 1;
         }
         mirror = &st->mirror_bins[v];
       }
-      keys[i] = WantedBin(v, model[v], camera, geom, fo, po, cands, lit_order, cands_world, bands, mirror);
+      keys[i] = WantedBin(v, model[v], camera, geom, fo, po, cands, lit_order, cands_world, bands, mirror, lamps);
     }
   }, 2048);
   int max_naz = 1;

@@ -318,12 +318,15 @@ void VertexGains(const PlannerCache::State& st, std::size_t i, const std::vector
   nl_buf->clear();
   idx_buf->clear();
   for (uint32_t k = k0; k < k1; ++k) {
-    const Eigen::Vector3d& l = cands_world[st.cand[k]];
+    // A near lamp: its direction from this vertex, its radiance scaled by the falloff.
+    double falloff;
+    const Eigen::Vector3d l = CandidateLightAt(st, cands_world, st.cand[k], i, &falloff);
     const double nl = nrm.dot(l);
     const double re = Reflect(l, nrm).dot(e);
-    if ((amax * nl + p.ks) * lmax >= sat_slack) {
+    const double lmax_here = falloff * lmax;
+    if ((amax * nl + p.ks) * lmax_here >= sat_slack) {
       // A sample that would saturate brings nothing.
-      const double peak = (amax * nl + p.ks * SpecularLobe(re, p.alpha)) * lmax;
+      const double peak = (amax * nl + p.ks * SpecularLobe(re, p.alpha)) * lmax_here;
       if (peak >= 0.98) {
         out[k - k0] = 0;
         continue;
@@ -332,11 +335,13 @@ void VertexGains(const PlannerCache::State& st, std::size_t i, const std::vector
     if (re > cos_cone) {
       // In the specular cone (few candidates): the general update.
       Info5 h = h0;
-      AddSampleInfo5(p, nl, re, light_rgb, inv_var, cos_cone, &h);
+      AddSampleInfo5(p, nl, re, falloff * light_rgb, inv_var, cos_cone, &h);
       out[k - k0] = w * (score - Score5(h, p));
       continue;
     }
-    nl_buf->push_back(nl);
+    // Outside the cone a sample informs the albedo by (S N.L)^2 per channel: the
+    // falloff goes with N.L.
+    nl_buf->push_back(falloff * nl);
     idx_buf->push_back(k - k0);
   }
   if (nl_buf->empty()) return;
@@ -403,9 +408,11 @@ std::vector<LightSuggestion> EvaluateIncremental(const VertexGeometry& geom, con
     st->cand.clear();
     for (std::size_t i = 0; i < nv; ++i) {
       const Eigen::Vector3d& nrm = st->normal[i];
-      for (std::size_t ci = 0; ci < nc; ++ci)
-        if (!(nrm.dot(cands_world[ci]) < cos_grazing) && !st->occluded[ci][i])
-          st->cand.push_back(static_cast<uint16_t>(ci));
+      for (std::size_t ci = 0; ci < nc; ++ci) {
+        double falloff;
+        const Eigen::Vector3d l = CandidateLightAt(*st, cands_world, ci, i, &falloff);  // a near lamp's own
+        if (!(nrm.dot(l) < cos_grazing) && !st->occluded[ci][i]) st->cand.push_back(static_cast<uint16_t>(ci));
+      }
       st->row[i + 1] = static_cast<uint32_t>(st->cand.size());
     }
     st->pairs_valid = true;

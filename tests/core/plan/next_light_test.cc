@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <random>
 
 #include "core/plan/coverage.h"
@@ -131,6 +132,58 @@ TEST(SuggestLights, AShadowedRegionDrawsTheSuggestionTowardsLightsThatReachIt) {
                        << plan.suggestions.front().azel.elevation_deg;
   // And the side already used would not reach them.
   EXPECT_LT(lit_fraction(RtiFromAzEl(180, 25)), 0.2);
+}
+
+// A dome of near lamps is weighed per vertex: each lamp's direction from each vertex and
+// its falloff (its radiance stated at the sphere's centre, as glintd places a dome's
+// lamps). After one photo from overhead, lamps 1.25 (2) radii from the centre light only
+// a cap of the sphere (half angle acos(1 / 1.25) = 37 degrees, acos(1 / 2) = 60, around
+// their direction, against a hemisphere for a distant light along the same direction)
+// and would saturate the vertices nearest them ((1.25 / 0.25)^2 = 25, (2 / 1)^2 = 4
+// times the light at the centre): each expects far less than the distant light along
+// its direction. The same lamps 1000 radii away expect what the distant lights do.
+TEST(SuggestLights, NearLampsAreWeighedByTheirDirectionAndFalloffAtEachVertex) {
+  const CaptureRenderer r(SmallScene(BuiltinMesh::kSphere, 3, 96));
+  auto f = Session(r, {RtiFromAzEl(0, 90)});
+  const Mesh& mesh = f->GetMesh();
+  const Camera& camera = f->GetCamera();
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const auto& p : mesh.positions) centre += p.cast<double>();
+  centre /= mesh.NumVertices();
+  double radius = 0;
+  for (const auto& p : mesh.positions) radius = std::max(radius, (p.cast<double>() - centre).norm());
+  PlannerOptions po;
+  po.top_k = 100;
+  po.min_separation_deg = 0;
+  po.stop_gain = 0;
+  for (int k = 0; k < 8; ++k) po.limits.reachable.push_back(RtiFromAzEl(45.0 * k + 10, 35));
+  auto gains = [&](double distance_radii) {
+    PlannerOptions o = po;
+    if (distance_radii > 0)
+      for (const auto& d : o.limits.reachable) {
+        const double dist = distance_radii * radius;
+        o.limits.reachable_lamps.push_back({centre + dist * camera.LightDirWorldFromRti(d), dist});
+      }
+    const PlanResult plan = SuggestLights(mesh, camera, f->Geometry(), f->Photos(), f->Model(), FitOptions{},
+                                          SamplerOptions{}, o);
+    std::vector<double> g(o.limits.reachable.size(), -1);
+    for (const LightSuggestion& sg : plan.suggestions) {
+      EXPECT_GE(sg.lamp, 0);
+      g[sg.lamp] = sg.gain_fraction;
+    }
+    return g;
+  };
+  const std::vector<double> distant = gains(0), close = gains(1.25), mid = gains(2), far = gains(1000);
+  std::printf("| lamp | distant gain | lamps at 1.25 r | lamps at 2 r | lamps at 1000 r |\n|---|---|---|---|---|\n");
+  for (std::size_t k = 0; k < distant.size(); ++k)
+    std::printf("| %zu | %.5f | %.5f | %.5f | %.5f |\n", k + 1, distant[k], close[k], mid[k], far[k]);
+  for (std::size_t k = 0; k < distant.size(); ++k) {
+    ASSERT_GT(distant[k], 1e-3) << "lamp " << k + 1 << ": the sphere's sides are open";
+    EXPECT_NEAR(far[k], distant[k], 0.02 * distant[k]) << "lamp " << k + 1;
+    EXPECT_LT(close[k], 0.5 * distant[k]) << "lamp " << k + 1;
+    EXPECT_LT(mid[k], 0.5 * distant[k]) << "lamp " << k + 1;
+    EXPECT_GE(close[k], 0) << "lamp " << k + 1;
+  }
 }
 
 // The cache (per-candidate shadow tests kept between calls) changes nothing; and an
