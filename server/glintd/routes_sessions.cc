@@ -46,7 +46,6 @@ void ListSessions(ServerContext& m, const httplib::Request& req, httplib::Respon
 
 void CreateSession(ServerContext& m, const httplib::Request& req, httplib::Response& res) {
   const auto request = proto::CreateSessionRequestFromJson(m.ParseBody(req, "request"), "request");
-  if (request.dome) Session::CheckDomeFits(*request.dome, m.session_config.backend);
   proto::SessionRecord rec;
   rec.id = request.id ? *request.id : NewSessionId();
   rec.name = request.name;

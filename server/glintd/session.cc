@@ -106,9 +106,18 @@ void Session::StartFitLocked() {
   LiveFitOptions live = config_.live;
   if (record_.dome) {
     // A fixed dome: the planner suggests its lamps only (in lamp order, so a
-    // suggestion's index is its lamp), each as its direction from the dome's origin.
+    // suggestion's index is its lamp), each as its direction from the dome's origin;
+    // near lamps are weighed per vertex (their direction from each vertex and falloff).
     live.planner.limits.reachable.clear();
+    live.planner.limits.reachable_lamps.clear();
     for (const DomeLamp& l : record_.dome->dome.lamps) live.planner.limits.reachable.push_back(l.dir_rti);
+    if (record_.dome->HasNearLamps() && camera_)
+      for (int k = 1; k <= record_.dome->dome.NumLamps(); ++k) {
+        const LightSpec lamp = record_.dome->Lamp(k, *camera_);
+        if (lamp.IsNear()) live.planner.limits.reachable_lamps.push_back({*lamp.position_world, lamp.reference_distance});
+      }
+    if (live.planner.limits.reachable_lamps.size() != live.planner.limits.reachable.size())
+      live.planner.limits.reachable_lamps.clear();  // (a dome mixing kinds: all weighed as distant)
   }
   auto fit = std::make_unique<LiveFit>(*mesh_, *camera_, live, factory);
   fit->SetListener([this](const std::shared_ptr<const FitSnapshot>& s) { OnSnapshot(s); });
@@ -306,15 +315,7 @@ MeshReport Session::SetMesh(const std::string& bytes, const std::string& ext) {
   return report;
 }
 
-void Session::CheckDomeFits(const proto::SessionDome& dome, Backend backend) {
-  if (dome.HasNearLamps() && backend != Backend::kCpu)
-    throw proto::CodedInputError("invalid_dome", std::string("dome: a ") + DomeGeometryName(dome.dome.geometry) +
-                                                     " dome's lamps are near lamps, which only the cpu backend fits "
-                                                     "(this glintd fits with --backend " + BackendName(backend) + ")");
-}
-
 void Session::SetDome(const proto::SessionDome& dome) {
-  CheckDomeFits(dome, config_.backend);
   std::lock_guard<CountingMutex> lock(mu_);
   if (!photos_.empty() || stores_in_flight_ > 0 || (fit_ && fit_->Snapshot()->num_photos > 0))
     throw proto::CodedInputError("session_has_photos", "dome: session " + id_ +

@@ -116,9 +116,6 @@ class Session {
   // the planner's candidates become its lamps (the fit restarts, empty).
   void SetDome(const proto::SessionDome& dome);
   std::optional<proto::SessionDome> GetDome() const;
-  // CodedInputError "invalid_dome" for a dome of near lamps on a float backend (only the
-  // cpu backend fits near lamps: the others would refuse every photo of it).
-  static void CheckDomeFits(const proto::SessionDome& dome, Backend backend);
   // Lamp `number` (1-based) of the dome as a photo's light, placed with the session's
   // camera. CodedInputError "no_dome" without a dome, "invalid_lamp" for a number it
   // does not have, "session_not_ready" without a camera.

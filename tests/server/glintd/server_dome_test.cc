@@ -337,6 +337,68 @@ class GlintdNearDomeTest : public GlintdDomeTest {
     dome_json_.erase("positions3d");
     dome_ = proto::DomeFromJson(dome_json_, "near.dome");
   }
+  // Captures kPhotos photos by lamp number (the suggestions' lamps first) into the
+  // near-lamp dome session `id`, then fits the same photos as distant lights in
+  // `distant_id`: the near-lamp fit explains the falloff the distant one cannot.
+  // *near: the converged near-lamp session.
+  static constexpr int kPhotos = 16;
+  void NearLampsAgainstDistantLights(const std::string& id, const std::string& distant_id, Json* near) {
+    const Json origin{center_world_.x(), center_world_.y(), center_world_.z()};
+    Create(Json{{"source", "demo"},
+                {"id", id},
+                {"dome", {{"dome", dome_json_}, {"origin_world", origin}, {"world_per_dome_unit", 0.1}}}});
+    const std::string S = "/api/v1/sessions/" + id;
+    EXPECT_EQ(Get(S)["dome"]["near_lamps"], true);
+    const CaptureRenderer renderer(scene_);
+    std::vector<int> taken;
+    for (int i = 0; i < kPhotos; ++i) {
+      int lamp = 0;
+      const Json plan = Get(S + "/suggestions");
+      if (i > 0) {
+        EXPECT_FALSE(plan["suggestions"].empty()) << plan.dump();
+      }
+      for (const Json& sg : plan["suggestions"]) {
+        ASSERT_TRUE(sg.contains("lamp")) << sg.dump();
+        const int k = sg["lamp"].get<int>();
+        if (!lamp && std::find(taken.begin(), taken.end(), k) == taken.end()) lamp = k;
+      }
+      for (int k = 1; !lamp; ++k)
+        if (std::find(taken.begin(), taken.end(), k) == taken.end()) lamp = k;
+      auto r = Post(S + "/capture?wait=fit", Json{{"lamp", lamp}});
+      ASSERT_EQ(r->status, 201) << r->body;
+      const Json p = JsonOf(r)["photo"];
+      // The lamp where the simulator lit the scene from, at its distance.
+      const LightSpec truth = renderer.Render(dome_.lamps[lamp - 1].dir_rti, 0).light;
+      ASSERT_TRUE(p.contains("light_position_world")) << p.dump();
+      EXPECT_EQ(p["lamp"], lamp);
+      EXPECT_LT((Vec3(p["light_position_world"]) - *truth.position_world).norm(), 1e-9) << p.dump();
+      EXPECT_NEAR(p["reference_distance"].get<double>(), truth.reference_distance, 1e-9);
+      EXPECT_LT((Vec3(p["light_dir_rti"]) - truth.dir_rti).norm(), 1e-9);
+      taken.push_back(lamp);
+    }
+    *near = WaitConverged(S, kPhotos);
+
+    // The same photos as distant lights along each lamp's direction: the falloff across the
+    // object is left unexplained.
+    Create(Json{{"source", "demo"}, {"id", distant_id}});
+    const std::string F = "/api/v1/sessions/" + distant_id;
+    for (int i = 0; i < kPhotos; ++i) {
+      auto img = Client().Get((S + "/photos/" + std::to_string(i) + "/image").c_str(), Bearer(kViewerToken));
+      ASSERT_EQ(img->status, 200);
+      const Eigen::Vector3d d = dome_.lamps[taken[i] - 1].dir_rti;
+      const Json meta{{"light_dir_rti", {d.x(), d.y(), d.z()}}};
+      httplib::MultipartFormDataItems form{{"image", img->body, "photo.tif", "image/tiff"},
+                                           {"meta", meta.dump(), "", "application/json"}};
+      auto r = Client().Post((F + "/photos?wait=fit").c_str(), Bearer(kOperatorToken), form);
+      ASSERT_EQ(r->status, 201) << r->body;
+    }
+    const Json distant = WaitConverged(F, kPhotos);
+    const double near_rms = (*near)["fit"]["rms_residual"].get<double>();
+    const double far_rms = distant["fit"]["rms_residual"].get<double>();
+    std::cout << "near-lamp dome session (" << BackendName(options_.fit_backend) << "): rms residual " << near_rms
+              << " (near lamps) vs " << far_rms << " (the same photos as distant lights)\n";
+    EXPECT_LT(near_rms, 0.3 * far_rms);
+  }
   Scene scene_;
   double radius_world_ = 0;
   Eigen::Vector3d center_world_;
@@ -344,61 +406,10 @@ class GlintdNearDomeTest : public GlintdDomeTest {
 
 TEST_F(GlintdNearDomeTest, NearLampsByNumberAreWhereTheSimulatorPutThem) {
   StartServer();
-  const Json origin{center_world_.x(), center_world_.y(), center_world_.z()};
-  Create(Json{{"source", "demo"},
-              {"id", "n1"},
-              {"dome", {{"dome", dome_json_}, {"origin_world", origin}, {"world_per_dome_unit", 0.1}}}});
+  Json near;
+  NearLampsAgainstDistantLights("n1", "f1", &near);
   const std::string S = "/api/v1/sessions/n1";
-  EXPECT_EQ(Get(S)["dome"]["near_lamps"], true);
-  const CaptureRenderer renderer(scene_);
-  constexpr int kPhotos = 16;
-  std::vector<int> taken;
-  for (int i = 0; i < kPhotos; ++i) {
-    int lamp = 0;
-    const Json plan = Get(S + "/suggestions");
-    if (i > 0) {
-      EXPECT_FALSE(plan["suggestions"].empty()) << plan.dump();
-    }
-    for (const Json& sg : plan["suggestions"]) {
-      ASSERT_TRUE(sg.contains("lamp")) << sg.dump();
-      const int k = sg["lamp"].get<int>();
-      if (!lamp && std::find(taken.begin(), taken.end(), k) == taken.end()) lamp = k;
-    }
-    for (int k = 1; !lamp; ++k)
-      if (std::find(taken.begin(), taken.end(), k) == taken.end()) lamp = k;
-    auto r = Post(S + "/capture?wait=fit", Json{{"lamp", lamp}});
-    ASSERT_EQ(r->status, 201) << r->body;
-    const Json p = JsonOf(r)["photo"];
-    // The lamp where the simulator lit the scene from, at its distance.
-    const LightSpec truth = renderer.Render(dome_.lamps[lamp - 1].dir_rti, 0).light;
-    ASSERT_TRUE(p.contains("light_position_world")) << p.dump();
-    EXPECT_EQ(p["lamp"], lamp);
-    EXPECT_LT((Vec3(p["light_position_world"]) - *truth.position_world).norm(), 1e-9) << p.dump();
-    EXPECT_NEAR(p["reference_distance"].get<double>(), truth.reference_distance, 1e-9);
-    EXPECT_LT((Vec3(p["light_dir_rti"]) - truth.dir_rti).norm(), 1e-9);
-    taken.push_back(lamp);
-  }
-  const Json near = WaitConverged(S, kPhotos);
-
-  // The same photos as distant lights along each lamp's direction: the falloff across the
-  // object is left unexplained.
-  Create(Json{{"source", "demo"}, {"id", "f1"}});
-  const std::string F = "/api/v1/sessions/f1";
-  for (int i = 0; i < kPhotos; ++i) {
-    auto img = Client().Get((S + "/photos/" + std::to_string(i) + "/image").c_str(), Bearer(kViewerToken));
-    ASSERT_EQ(img->status, 200);
-    const Eigen::Vector3d d = dome_.lamps[taken[i] - 1].dir_rti;
-    const Json meta{{"light_dir_rti", {d.x(), d.y(), d.z()}}};
-    httplib::MultipartFormDataItems form{{"image", img->body, "photo.tif", "image/tiff"},
-                                         {"meta", meta.dump(), "", "application/json"}};
-    auto r = Client().Post((F + "/photos?wait=fit").c_str(), Bearer(kOperatorToken), form);
-    ASSERT_EQ(r->status, 201) << r->body;
-  }
-  const Json distant = WaitConverged(F, kPhotos);
-  const double near_rms = near["fit"]["rms_residual"].get<double>(), far_rms = distant["fit"]["rms_residual"].get<double>();
-  std::cout << "near-lamp dome session: rms residual " << near_rms << " (near lamps) vs " << far_rms
-            << " (the same photos as distant lights)\n";
-  EXPECT_LT(near_rms, 0.3 * far_rms);
+  const double near_rms = near["fit"]["rms_residual"].get<double>();
 
   // A restart replays the same near lamps.
   const Json lights = Get(S + "/lights")["lights"];
@@ -409,24 +420,17 @@ TEST_F(GlintdNearDomeTest, NearLampsByNumberAreWhereTheSimulatorPutThem) {
   EXPECT_NEAR(again["fit"]["rms_residual"].get<double>(), near_rms, 0.05 * near_rms);
 }
 
-// The float backends keep one light per photo: a near-lamp dome is refused there by name,
-// at creation and by PUT, before any photo could be refused by the fit.
-TEST_F(GlintdNearDomeTest, NearLampDomesNeedTheCpuBackend) {
+// Every backend fits near lamps: on cpu-simd the near-lamp dome session is created
+// and fitted as on the cpu reference (each vertex's own direction and falloff).
+TEST_F(GlintdNearDomeTest, NearLampDomesFitOnTheFloatBackend) {
   options_.fit_backend = Backend::kCpuSimd;
   StartServer();
-  const Json dome{{"dome", dome_json_}, {"world_per_dome_unit", 0.1}};
-  auto r = Post("/api/v1/sessions", Json{{"source", "demo"}, {"id", "n2"}, {"dome", dome}});
-  EXPECT_EQ(r->status, 400) << r->body;
-  EXPECT_EQ(ErrorCode(r), "invalid_dome");
-  EXPECT_NE(ErrorMessage(r).find("only the cpu backend"), std::string::npos) << r->body;
-  EXPECT_EQ(Client().Get("/api/v1/sessions/n2", Bearer(kViewerToken))->status, 404);  // nothing created
+  Json near;
+  NearLampsAgainstDistantLights("n2", "f2", &near);
+  EXPECT_EQ(Get("/api/v1/sessions/n2")["dome"]["near_lamps"], true);
+  // PUT of a near-lamp dome on a session there is accepted too.
   Create(Json{{"source", "demo"}, {"id", "n3"}});
-  r = Put("/api/v1/sessions/n3/dome", dome);
-  EXPECT_EQ(r->status, 400) << r->body;
-  EXPECT_EQ(ErrorCode(r), "invalid_dome");
-  // A directional dome is fine there.
-  Dome directional = TestDome();
-  r = Put("/api/v1/sessions/n3/dome", Json{{"dome", proto::DomeToJson(directional)}});
+  auto r = Put("/api/v1/sessions/n3/dome", Json{{"dome", dome_json_}, {"world_per_dome_unit", 0.1}});
   EXPECT_EQ(r->status, 200) << r->body;
 }
 
