@@ -26,4 +26,16 @@ inline Scene NearLampScene(int lamps = 40) {
   return s;
 }
 
+// The parity tests' version: 120 lamps at a third of the intensity (so that the
+// highlights nearest the lamps, up to 2.8 times brighter than at the centre, do not
+// clip), a finer sphere (2562 vertices) and a 200 x 200 camera: the lobe is fitted at
+// many vertices.
+inline Scene NearLampParityScene() {
+  Scene s = NearLampScene(120);
+  s.lights.intensity = 1.0 / 3.0;
+  s.mesh.subdivisions = 4;
+  s.camera.width = s.camera.height = 200;
+  return s;
+}
+
 }  // namespace glint::testing

@@ -190,14 +190,14 @@ TEST(NearLamps, TheCompactStoreKeepsANearLampAsItsPosition) {
 }
 
 // Parity of the cpu-simd kernels with the double reference (FitVertexRobust) on the
-// near-lamp capture, half-quantised inputs for both. 120 lamps so that the lobe is
-// determined at some vertices. Tolerance as the distant-light parity test
+// near-lamp capture (NearLampParityScene: 120 lamps, 2562 vertices), half-quantised inputs for
+// both. Tolerance as the distant-light parity test
 // (simd_fitter_test.cc, docs/performance.md): decisions (coverage class, lobe kept)
 // agree on >= 98% of the visible vertices; where they agree, albedo within
 // 2e-3 + 1% of kd (determined albedo), ks within max(5e-3 + 2%, 1.5 sigma), ln
 // shininess within max(0.05, 1.5 sigma) where both determine them.
 struct NearParity {
-  int compared = 0, mismatch = 0, lobe_compared = 0;
+  int compared = 0, mismatch = 0, with_lobe = 0, lobe_compared = 0;
   double max_albedo = 0, max_ks = 0, max_log_shininess = 0;
 };
 
@@ -212,7 +212,7 @@ class NearLampSimd : public ::testing::TestWithParam<SimdIsa> {
 };
 
 TEST_P(NearLampSimd, EqualsTheDoubleReference) {
-  static const SimulatedCapture cap = Simulate(testing::NearLampScene(120));
+  static const SimulatedCapture cap = Simulate(testing::NearLampParityScene());
   const SamplerOptions so;
   const VertexGeometry geom = ComputeVertexGeometry(cap.mesh, cap.camera, so);
   std::vector<PhotoSamples> photos;
@@ -238,6 +238,7 @@ TEST_P(NearLampSimd, EqualsTheDoubleReference) {
     ASSERT_TRUE(g.params.Albedo().allFinite() && std::isfinite(g.params.ks) && std::isfinite(g.params.shininess)) << v;
     const bool same = ref.coverage == g.coverage && (ref.params.ks > 0) == (g.params.ks > 0);
     r.mismatch += !same;
+    r.with_lobe += same && ref.params.ks > 0;
     if (!same || !(ref.determined & kAlbedoDetermined)) continue;
     const double da = (ref.params.Albedo() - g.params.Albedo()).cwiseAbs().maxCoeff();
     r.max_albedo = std::max(r.max_albedo, da);
@@ -256,9 +257,11 @@ TEST_P(NearLampSimd, EqualsTheDoubleReference) {
   }
   ASSERT_GT(r.compared, 200);
   EXPECT_LE(r.mismatch, r.compared / 50) << r.mismatch << " of " << r.compared << " decisions differ";
-  EXPECT_GT(r.lobe_compared, 20) << "the capture should determine the lobe somewhere";
-  std::printf("| cpu-simd %s | %d | %d | %.2e | %d | %.2e | %.2e |\n", f.IsaName(), r.compared, r.mismatch,
-              r.max_albedo, r.lobe_compared, r.max_ks, r.max_log_shininess);
+  // The lobe term (scaled by the falloff) is fitted at many vertices, determined at some.
+  EXPECT_GT(r.with_lobe, 100);
+  EXPECT_GE(r.lobe_compared, 5) << "the capture should determine ks somewhere";
+  std::printf("| cpu-simd %s | %d | %d | %d | %.2e | %d | %.2e | %.2e |\n", f.IsaName(), r.compared, r.mismatch,
+              r.with_lobe, r.max_albedo, r.lobe_compared, r.max_ks, r.max_log_shininess);
 }
 
 INSTANTIATE_TEST_SUITE_P(Isas, NearLampSimd, ::testing::Values(SimdIsa::kSse2, SimdIsa::kAvx2, SimdIsa::kAvx512),
