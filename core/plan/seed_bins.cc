@@ -65,8 +65,11 @@ Eigen::Vector3d CandidateDirAt(const std::vector<ReachableLamp>& lamps, const st
   return NearLampAt(lamps[k].position_world, lamps[k].reference_distance, cands_world[k], geom.position_world[v]).dir_world;
 }
 
-// The bin of vertex v's mirror direction (fixed for a session). Near lamps: the bin of
-// the lamp whose direction from the vertex is nearest the mirror direction.
+// The bin of vertex v's mirror direction (fixed for a session). Near lamps: the mirror
+// direction moved by the parallax of the lamp whose direction from the vertex is
+// nearest it (its direction from the origin minus its direction from the vertex), i.e.
+// where, seen from the origin, a lamp stands that the vertex sees in its mirror
+// direction; far lamps have no parallax, and the bin is the distant mirror's.
 BinKey MirrorBin(int v, const Camera& camera, const VertexGeometry& geom, const PlannerOptions& po, int bands,
                  const std::vector<ReachableLamp>& lamps, const std::vector<Eigen::Vector3d>& cands,
                  const std::vector<Eigen::Vector3d>& cands_world) {
@@ -82,7 +85,9 @@ BinKey MirrorBin(int v, const Camera& camera, const VertexGeometry& geom, const 
       best = k;
     }
   }
-  return BinOf(cands[best], po, bands);
+  const Eigen::Vector3d parallax =
+      cands[best] - camera.RtiFromLightDirWorld(CandidateDirAt(lamps, cands_world, best, geom, v));
+  return BinOf((camera.RtiFromLightDirWorld(mirror_world) + parallax).normalized(), po, bands);
 }
 
 BinKey WantedBin(int v, const VertexModel& m, const Camera& camera, const VertexGeometry& geom, const FitOptions& fo,

@@ -166,10 +166,11 @@ TEST(SuggestLights, NearLampsAreWeighedByTheirDirectionAndFalloffAtEachVertex) {
       }
     const PlanResult plan = SuggestLights(mesh, camera, f->Geometry(), f->Photos(), f->Model(), FitOptions{},
                                           SamplerOptions{}, o);
-    std::vector<double> g(o.limits.reachable.size(), -1);
+    // Per lamp (the seed bins can map several bins to one lamp: their sum).
+    std::vector<double> g(o.limits.reachable.size(), 0.0);
     for (const LightSuggestion& sg : plan.suggestions) {
       EXPECT_GE(sg.lamp, 0);
-      g[sg.lamp] = sg.gain_fraction;
+      if (sg.lamp >= 0) g[sg.lamp] += sg.gain_fraction;
     }
     return g;
   };
@@ -184,6 +185,20 @@ TEST(SuggestLights, NearLampsAreWeighedByTheirDirectionAndFalloffAtEachVertex) {
     EXPECT_LT(mid[k], 0.5 * distant[k]) << "lamp " << k + 1;
     EXPECT_GE(close[k], 0) << "lamp " << k + 1;
   }
+  // The seed bins take a near lamp's direction from each vertex too: 1000 radii out the
+  // lamps want what the distant lights want, but for the few vertices on a bin's edge
+  // (the icosphere has many exactly there) that the lamps' 1e-3 parallax moves across
+  // it: at most 1% of the visible area per lamp.
+  po.method = PlannerMethod::kSeedBins;
+  const std::vector<double> bins_distant = gains(0), bins_far = gains(1000);
+  double total_distant = 0, total_far = 0;
+  for (std::size_t k = 0; k < bins_distant.size(); ++k) {
+    EXPECT_NEAR(bins_far[k], bins_distant[k], 0.01) << "seed bins, lamp " << k + 1;
+    total_distant += bins_distant[k];
+    total_far += bins_far[k];
+  }
+  EXPECT_GT(total_distant, 0.1);
+  EXPECT_NEAR(total_far, total_distant, 0.01);
 }
 
 // The cache (per-candidate shadow tests kept between calls) changes nothing; and an
