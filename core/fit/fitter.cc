@@ -61,7 +61,8 @@ void Fitter::Init(std::optional<VertexGeometry> geometry) {
   // Where near lamps are evaluated (a given geometry may come without the positions).
   if (geometry_.position_world.size() != mesh_.positions.size()) {
     geometry_.position_world.resize(mesh_.positions.size());
-    for (std::size_t v = 0; v < mesh_.positions.size(); ++v) geometry_.position_world[v] = mesh_.positions[v].cast<double>();
+    for (std::size_t v = 0; v < mesh_.positions.size(); ++v)
+      geometry_.position_world[v] = mesh_.positions[v].cast<double>();
   }
   // Pixel footprints only for a geometry computed here: a given one (core/rti's image grid) has none.
   if (!given && options_.model == ReflectanceModel::kShared)

@@ -236,7 +236,8 @@ int SampleStore::Append(const PhotoSamples& ps) {
     ram_.emplace_back();
     file_offset_.push_back(static_cast<int64_t>(offset));
   }
-  info_.push_back({ps.name, ps.light_dir_world, ps.light_rgb, ps.IsNear() ? ps.near_lamp : std::nullopt, next_serial_++});
+  info_.push_back(
+      {ps.name, ps.light_dir_world, ps.light_rgb, ps.IsNear() ? ps.near_lamp : std::nullopt, next_serial_++});
   return NumPhotos() - 1;
 }
 

@@ -143,7 +143,8 @@ void SimdFitter::AddPhotos(const SampleStore& store, std::size_t first) {
     GLINT_CHECK_INPUT(!info.near_lamp || !position_[0].empty(),
                       "cpu-simd: photo '" << info.name << "' is lit by a near lamp, but the vertex geometry has no "
                                           << "positions to evaluate it at");
-    for (int k = 0; k < 3; ++k) lamp_.push_back(info.near_lamp ? static_cast<float>(info.near_lamp->position_world[k]) : 0.f);
+    for (int k = 0; k < 3; ++k)
+      lamp_.push_back(info.near_lamp ? static_cast<float>(info.near_lamp->position_world[k]) : 0.f);
     lamp_.push_back(info.near_lamp ? static_cast<float>(info.near_lamp->reference_distance) : 0.f);
   }
   near_lamps_ = false;

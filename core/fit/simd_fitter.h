@@ -190,7 +190,8 @@ class SimdFitter {
   std::vector<float> position_[3];                           // [vertex] world, for near lamps; empty: not given
   std::vector<uint8_t> fit_vertex_;
   std::vector<float> light_dir_, light_rgb_;                 // [photo][3]
-  std::vector<float> lamp_;                                  // [photo][4] near lamp: position, reference distance (0: distant)
+  std::vector<float> lamp_;                                  // [photo][4] near lamp: position, reference distance
+                                                             // (0: a distant light)
   bool near_lamps_ = false;                                  // some photo is a near lamp's
   SampleStore own_store_;                                   // AddPhotos(photos, first) fills it
   const SampleStore* store_ = &own_store_;                  // the store read: own_store_ or the Fitter's

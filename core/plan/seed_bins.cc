@@ -62,7 +62,8 @@ BinKey BinOf(const Eigen::Vector3d& want_rti, const PlannerOptions& po, int band
 Eigen::Vector3d CandidateDirAt(const std::vector<ReachableLamp>& lamps, const std::vector<Eigen::Vector3d>& cands_world,
                                std::size_t k, const VertexGeometry& geom, int v) {
   if (lamps.empty() || geom.position_world.empty()) return cands_world[k];
-  return NearLampAt(lamps[k].position_world, lamps[k].reference_distance, cands_world[k], geom.position_world[v]).dir_world;
+  return NearLampAt(lamps[k].position_world, lamps[k].reference_distance, cands_world[k], geom.position_world[v])
+      .dir_world;
 }
 
 // The bin of vertex v's mirror direction (fixed for a session). Near lamps: the mirror

@@ -114,7 +114,8 @@ void Session::StartFitLocked() {
     if (record_.dome->HasNearLamps() && camera_)
       for (int k = 1; k <= record_.dome->dome.NumLamps(); ++k) {
         const LightSpec lamp = record_.dome->Lamp(k, *camera_);
-        if (lamp.IsNear()) live.planner.limits.reachable_lamps.push_back({*lamp.position_world, lamp.reference_distance});
+        if (lamp.IsNear())
+          live.planner.limits.reachable_lamps.push_back({*lamp.position_world, lamp.reference_distance});
       }
     if (live.planner.limits.reachable_lamps.size() != live.planner.limits.reachable.size())
       live.planner.limits.reachable_lamps.clear();  // (a dome mixing kinds: all weighed as distant)

@@ -150,7 +150,8 @@ TEST(NearLamps, TheCompactStoreKeepsANearLampAsItsPosition) {
   const VertexGeometry geom = ComputeVertexGeometry(cap.mesh, cap.camera, so);
   ASSERT_EQ(geom.position_world.size(), cap.mesh.positions.size());
   const SimulatedPhoto& p = cap.photos[0];
-  PhotoSamples ps = SamplePhoto(cap.mesh, cap.camera, geom, PhotoFromImage(p.image, {}, "photos/0000.png"), p.light, so);
+  PhotoSamples ps =
+      SamplePhoto(cap.mesh, cap.camera, geom, PhotoFromImage(p.image, {}, "photos/0000.png"), p.light, so);
   ASSERT_TRUE(ps.near_lamp.has_value());
   QuantizeSamplesToHalf(&ps);
   SampleStore bare;
@@ -217,7 +218,8 @@ TEST_P(NearLampSimd, EqualsTheDoubleReference) {
   const VertexGeometry geom = ComputeVertexGeometry(cap.mesh, cap.camera, so);
   std::vector<PhotoSamples> photos;
   for (const SimulatedPhoto& p : cap.photos) {
-    PhotoSamples ps = SamplePhoto(cap.mesh, cap.camera, geom, PhotoFromImage(p.image, {}, p.light.photo_path), p.light, so);
+    PhotoSamples ps =
+        SamplePhoto(cap.mesh, cap.camera, geom, PhotoFromImage(p.image, {}, p.light.photo_path), p.light, so);
     ASSERT_TRUE(ps.IsNear());
     QuantizeSamplesToHalf(&ps);
     photos.push_back(std::move(ps));
@@ -265,7 +267,9 @@ TEST_P(NearLampSimd, EqualsTheDoubleReference) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Isas, NearLampSimd, ::testing::Values(SimdIsa::kSse2, SimdIsa::kAvx2, SimdIsa::kAvx512),
-                         [](const ::testing::TestParamInfo<SimdIsa>& i) { return std::string(NameOf(kSimdIsaNames, i.param)); });
+                         [](const ::testing::TestParamInfo<SimdIsa>& i) {
+                           return std::string(NameOf(kSimdIsaNames, i.param));
+                         });
 
 // The Fitter on the cpu-simd backend takes near lamps (no refusal) and agrees with the
 // cpu backend's fit of the same photos: the near-lamp fit's figures hold on it.

@@ -130,7 +130,8 @@ TEST(GlFit, NearLampParityWithTheCpuReference) {
   const VertexGeometry geom = ComputeVertexGeometry(cap.mesh, cap.camera, so);
   std::vector<PhotoSamples> photos;
   for (const auto& p : cap.photos) {
-    PhotoSamples ps = SamplePhoto(cap.mesh, cap.camera, geom, PhotoFromImage(p.image, {}, p.light.photo_path), p.light, so);
+    PhotoSamples ps =
+        SamplePhoto(cap.mesh, cap.camera, geom, PhotoFromImage(p.image, {}, p.light.photo_path), p.light, so);
     ASSERT_TRUE(ps.IsNear());
     QuantizeToHalf(&ps);
     photos.push_back(std::move(ps));
