@@ -77,6 +77,10 @@ class FitBackend {
     (void)refine;
     *model = Fit(geom, store, options, warm, max_steps);
   }
+  // True when FitSubset refits only the vertices asked (its cost follows their number):
+  // an interruptible refinement then hands it a long refit in slices and asks its
+  // InterruptCheck between them (Fitter::Refine). False: the default FitSubset above.
+  virtual bool FitsSubsets() const { return false; }
   // From now on (and after SetGeometry) the backend's finished fits keep what
   // UpdateLinearised starts from (memory: about 100 bytes per vertex).
   virtual void KeepLinearisations() {}

@@ -20,7 +20,41 @@ void FitterOptions::Check() const {
   store.Check();
   linearised.Check();
   GLINT_CHECK_INPUT(incremental_steps >= 0 && incremental_steps <= 1000, "fitter: incremental_steps must be in 0..1000");
+  GLINT_CHECK_INPUT(interruptible_slice_vertices >= 64 && interruptible_slice_vertices <= (1 << 30),
+                    "fitter: interruptible_slice_vertices must be in 64..2^30");
 }
+
+namespace {
+
+// backend->FitSubset of the vertices of *refine in slices of about `slice` of them, on
+// vertex ranges that start at multiples of 64 (no kernel batch, 8 or 16 lanes, is cut),
+// `interrupt` asked before each. A stop throws Interrupted once *refine's entries of the
+// slices not fitted are 0; the slices fitted keep their models (every other vertex stays
+// bit for bit: FitBackend::FitsSubsets).
+void FitSubsetInSlices(FitBackend* backend, const VertexGeometry& geom, const SampleStore& store,
+                       const FitOptions& options, bool warm, int max_steps, int slice, const InterruptCheck& interrupt,
+                       std::vector<uint8_t>* refine, std::vector<VertexModel>* model) {
+  const std::size_t n = refine->size();
+  std::vector<uint8_t> part(n, 0);
+  std::size_t begin = 0;
+  while (begin < n) {
+    std::size_t end = begin;
+    int count = 0;
+    while (end < n && (count < slice || end % 64 != 0)) count += (*refine)[end++] != 0;
+    if (count == 0) return;  // nothing left to refit
+    if (interrupt && interrupt()) {
+      std::fill(refine->begin() + static_cast<std::ptrdiff_t>(begin), refine->end(), 0);
+      throw Interrupted();
+    }
+    std::copy(refine->begin() + static_cast<std::ptrdiff_t>(begin), refine->begin() + static_cast<std::ptrdiff_t>(end),
+              part.begin() + static_cast<std::ptrdiff_t>(begin));
+    backend->FitSubset(geom, store, options, warm, max_steps, part, model);
+    std::fill(part.begin() + static_cast<std::ptrdiff_t>(begin), part.begin() + static_cast<std::ptrdiff_t>(end), 0);
+    begin = end;
+  }
+}
+
+}  // namespace
 
 void LinearisedUpdateOptions::Check() const {
   GLINT_CHECK_INPUT(max_photos >= 1 && max_photos <= 255, "fitter: linearised.max_photos must be in 1..255");
@@ -204,11 +238,23 @@ bool Fitter::Update(bool warm, int max_steps, const char* stage, RefineScope sco
           const int rest = static_cast<int>(std::count(verify.begin(), verify.end(), 1));
           last_linearised_ = static_cast<int>(std::count(last_refined_.begin(), last_refined_.end(), 1)) - rest;
           if (rest > 0) backend_->FitSubset(geometry_, *store_, options_.fit, warm, max_steps, verify, &model);
+        } else if (interrupt && backend_->FitsSubsets() && store_->NumSpilled() == 0) {
+          FitSubsetInSlices(backend_, geometry_, *store_, options_.fit, warm, max_steps,
+                            options_.interruptible_slice_vertices, interrupt, &last_refined_, &model);
         } else {
           backend_->FitSubset(geometry_, *store_, options_.fit, warm, max_steps, last_refined_, &model);
         }
         if (store_->NumSpilled() > 0) model_ = std::move(copy);
       }
+    } catch (const Interrupted&) {
+      // Between two slices (nothing spilled: model_ itself was written): the slices
+      // fitted keep their models and stay marked in last_refined_; the others are due
+      // again as they were, and the shared model waits for a round that finishes.
+      for (int v = 0; v < n; ++v)
+        if (!last_refined_[v]) touched_[v] = touched_before[v];
+      all_stale_ = was_stale;
+      ++version_;
+      return false;
     } catch (...) {
       all_stale_ = true;  // the touched vertices are forgotten: the next update refits every vertex
       throw;

@@ -66,6 +66,12 @@ struct FitterOptions {
   // glintd ask for kShared.
   ReflectanceModel model = ReflectanceModel::kPerVertex;
   SharedLobeOptions shared;   // the shared model's options (used with model = kShared)
+  // An interruptible refinement (Refine with an InterruptCheck) on a backend that refits
+  // subsets (FitBackend::FitsSubsets: cpu-simd) hands it the refit in slices of about
+  // this many vertices and asks between them: the longest stretch a waiting photo
+  // waits on. 8192: a few ms a slice at 8 photos; the slices cost a pass over the
+  // vertex flags each.
+  int interruptible_slice_vertices = 8192;
   void Check() const;
 };
 
@@ -101,8 +107,10 @@ class Fitter {
   // stop keep their new model (LastRefined() marks them); the others keep theirs and
   // stay due for the next update (touched, or unconverged, as before); the shared model
   // and its materials are replaced only by a shared fit that ran to its end. The CPU
-  // reference and the shared stage stop between vertices; a backend's per-vertex fit
-  // (cpu-simd, GL) runs to its end before the shared stage is asked.
+  // reference and the shared stage stop between vertices, a backend that refits subsets
+  // (cpu-simd) between slices of options.interruptible_slice_vertices (not with photos
+  // spilled: the store would be read once a slice); the GL backend's per-vertex fit runs
+  // to its end before the shared stage is asked.
   bool Refine(int max_steps, RefineScope scope, const InterruptCheck& interrupt);
   // Vertices refitted by the last update (1) and left as they were (0).
   const std::vector<uint8_t>& LastRefined() const { return last_refined_; }

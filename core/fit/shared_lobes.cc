@@ -45,21 +45,42 @@ void SharedLobeOptions::Check() const {
   GLINT_CHECK_INPUT(refine_iterations >= 0 && refine_iterations <= 100, "shared: refine_iterations must be in 0..100");
 }
 
-std::vector<std::vector<int>> VertexNeighbours(const Mesh& mesh) {
-  std::vector<std::vector<int>> nb(mesh.NumVertices());
+std::vector<std::vector<int>> VertexNeighbours(const Mesh& mesh, const InterruptCheck& interrupt) {
+  constexpr std::size_t kInterruptEvery = 16384;
   const int n = mesh.NumVertices();
-  for (const auto& f : mesh.faces) {
+  auto edge_ok = [n](int a, int b) { return a >= 0 && b >= 0 && a < n && b < n && a != b; };
+  // Each list reserved at its edge count first: one allocation per vertex.
+  std::vector<int> count(n, 0);
+  for (std::size_t fi = 0; fi < mesh.faces.size(); ++fi) {
+    if (fi % kInterruptEvery == 0) ThrowIfInterrupted(interrupt);
+    const auto& f = mesh.faces[fi];
     for (int k = 0; k < 3; ++k) {
       const int a = f[k], b = f[(k + 1) % 3];
-      if (a < 0 || b < 0 || a >= n || b >= n || a == b) continue;
+      if (!edge_ok(a, b)) continue;
+      ++count[a];
+      ++count[b];
+    }
+  }
+  std::vector<std::vector<int>> nb(n);
+  for (int v = 0; v < n; ++v) nb[v].reserve(count[v]);
+  for (std::size_t fi = 0; fi < mesh.faces.size(); ++fi) {
+    if (fi % kInterruptEvery == 0) ThrowIfInterrupted(interrupt);
+    const auto& f = mesh.faces[fi];
+    for (int k = 0; k < 3; ++k) {
+      const int a = f[k], b = f[(k + 1) % 3];
+      if (!edge_ok(a, b)) continue;
       nb[a].push_back(b);
       nb[b].push_back(a);
     }
   }
-  for (auto& l : nb) {
-    std::sort(l.begin(), l.end());
-    l.erase(std::unique(l.begin(), l.end()), l.end());
-  }
+  ParallelFor(nb.size(), [&](std::size_t b, std::size_t e) {
+    for (std::size_t v = b; v < e; ++v) {
+      if ((v - b) % kInterruptEvery == 0) ThrowIfInterrupted(interrupt);
+      auto& l = nb[v];
+      std::sort(l.begin(), l.end());
+      l.erase(std::unique(l.begin(), l.end()), l.end());
+    }
+  }, 4096);
   return nb;
 }
 
@@ -654,15 +675,18 @@ int ChooseMaterialCount(const Profiles& p, std::size_t n, double sigma2, const S
 
 // ICM on the evidence vertices' labels: own cost (cost[i * k + c], the material's
 // prior included) plus the Potts prior over the mesh edges between evidence vertices
-// (weighted by albedo similarity), in noise variances.
+// (weighted by albedo similarity), in noise variances. `interrupt`: asked every 16384
+// vertices of a sweep (Interrupted, *label part-swept: the caller drops it).
 void SmoothLabels(const std::vector<double>& cost, int k, const Evidence& ev, const std::vector<std::vector<int>>& nb,
                   const std::vector<int>& evidence_index, const std::vector<Eigen::Vector3d>& albedo, double sigma2,
-                  const SharedLobeOptions& o, std::vector<int>* label) {
+                  const SharedLobeOptions& o, std::vector<int>* label, const InterruptCheck& interrupt) {
+  constexpr std::size_t kInterruptEvery = 16384;
   if (o.label_smoothness <= 0 || k < 2) return;
   const std::size_t n = ev.vertices.size();
   for (int sweep = 0; sweep < o.label_sweeps; ++sweep) {
     int changed = 0;
     for (std::size_t i = 0; i < n; ++i) {
+      if (i % kInterruptEvery == 0) ThrowIfInterrupted(interrupt);
       const int v = ev.vertices[i];
       double best = std::numeric_limits<double>::infinity();
       int best_k = (*label)[i];
@@ -1195,7 +1219,7 @@ std::vector<VertexModel> FitSharedLobes(const Mesh& mesh, const VertexGeometry& 
   std::vector<int> evidence_index(n, -1);
   for (std::size_t i = 0; i < ne; ++i) evidence_index[ev.vertices[i]] = static_cast<int>(i);
   ThrowIfInterrupted(interrupt);
-  const auto nb = VertexNeighbours(mesh);
+  const auto nb = VertexNeighbours(mesh, interrupt);
   ThrowIfInterrupted(interrupt);
   std::vector<Eigen::Vector3d> albedo(n);
   std::vector<uint8_t> albedo_known(n, 0);
@@ -1248,7 +1272,7 @@ std::vector<VertexModel> FitSharedLobes(const Mesh& mesh, const VertexGeometry& 
     for (std::size_t i = 0; i < ne; ++i)
       label[i] = static_cast<int>(std::min_element(cost.begin() + i * k, cost.begin() + (i + 1) * k) -
                                   (cost.begin() + i * k));
-    SmoothLabels(cost, k, ev, nb, evidence_index, albedo, sigma2, o, &label);
+    SmoothLabels(cost, k, ev, nb, evidence_index, albedo, sigma2, o, &label, interrupt);
     ThrowIfInterrupted(interrupt);
     // A label is confident where every other material costs the vertex at least
     // label_margin noise variances more (a likelihood ratio of e^(margin/2)).

@@ -244,6 +244,7 @@ void UpdateSharedLobes(const Mesh& mesh, const VertexGeometry& geom, const Photo
                        std::vector<VertexModel>* model, const std::vector<PixelFootprint>* footprint = nullptr);
 
 // The vertices adjacent to each vertex over the mesh's faces (sorted, no repeats).
-std::vector<std::vector<int>> VertexNeighbours(const Mesh& mesh);
+// `interrupt`: asked every 16384 faces and vertices (Interrupted, nothing returned).
+std::vector<std::vector<int>> VertexNeighbours(const Mesh& mesh, const InterruptCheck& interrupt = {});
 
 }  // namespace glint

@@ -664,6 +664,7 @@ class CpuSimdBackend : public FitBackend {
     if (&store != &f_.Store()) f_.AddPhotos(store, 0);
     f_.FitInto(geom, options, warm, max_steps, &refine, model);
   }
+  bool FitsSubsets() const override { return true; }
   void KeepLinearisations() override { f_.KeepLinearisations(); }
   bool UpdateLinearised(const VertexGeometry& geom, const SampleStore& store, const FitOptions& options,
                         const LinearisedUpdateOptions& lin, const std::vector<uint8_t>& refine,

@@ -129,8 +129,11 @@ struct LiveFit::Impl {
   }
 
   // Publishes the fitter's current state. `with_plan`: recompute the suggestion,
-  // else carry the last one over.
-  void Publish(SnapshotStage stage, bool with_plan, double last_photo_ms, PhotoFitTiming* timing = nullptr) {
+  // else carry the last one over. `interrupt` (a background round's): asked before the
+  // model's copy and before the plan; false, with nothing published, when it asks to stop.
+  bool Publish(SnapshotStage stage, bool with_plan, double last_photo_ms, PhotoFitTiming* timing = nullptr,
+               const InterruptCheck& interrupt = {}) {
+    if (interrupt && interrupt()) return false;
     const auto t_start = Clock::now();
     std::shared_ptr<FitSnapshot> s = NewSnapshot();
     s->stage = stage;
@@ -168,6 +171,7 @@ struct LiveFit::Impl {
       prev = snapshot;
     }
     s->version = prev->version + 1;
+    if (interrupt && interrupt()) return false;
     const auto t_plan = Clock::now();
     if (with_plan && options.plan) {
       s->plan = SuggestLights(mesh, fitter->GetCamera(), geom, fitter->Photos(), s->model, options.fitter.fit,
@@ -199,6 +203,7 @@ struct LiveFit::Impl {
     }
     snap_cv.notify_all();
     if (l) l(s);
+    return true;
   }
 
   // Photos queued together are sampled, appended and refined once. Returns whether
@@ -271,11 +276,13 @@ struct LiveFit::Impl {
   // stops it at a safe point: nothing is published then (the job publishes next) and
   // convergence stays pending.
   bool RunBackgroundRound() {
+    // A job queued meanwhile stops the publish too (its own snapshot follows at once).
+    const InterruptCheck job_waiting = [this] { return JobWaiting(); };
     // A shared model without its first full fit is due a round however converged the
     // per-vertex fit is (the first photo's update leaves it to the rounds).
     if ((AllConverged() && !fitter->SharedFitDue()) || steps_since_photo >= options.fitter.fit.max_cycles) {
-      Publish(SnapshotStage::kConverged, true, 0);
-      return false;
+      // Not published: convergence stays pending, checked again after the job.
+      return !Publish(SnapshotStage::kConverged, true, 0, nullptr, job_waiting);
     }
     std::function<void()> probe;
     {
@@ -300,7 +307,8 @@ struct LiveFit::Impl {
     const bool done =
         (AllConverged() && !fitter->SharedFitDue()) || steps_since_photo >= options.fitter.fit.max_cycles;
     // The suggestion is recomputed once convergence ends (it is the costly part).
-    Publish(done ? SnapshotStage::kConverged : SnapshotStage::kConverging, done, 0);
+    if (!Publish(done ? SnapshotStage::kConverged : SnapshotStage::kConverging, done, 0, nullptr, job_waiting))
+      return true;
     return !done;
   }
 

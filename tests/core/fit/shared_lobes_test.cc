@@ -6,10 +6,12 @@
 #include <cmath>
 #include <cstdio>
 #include <opencv2/core.hpp>
+#include <set>
 
 #include "core/fit/fitter.h"
 #include "core/fit/simd_fitter.h"
 #include "core/render/renderer.h"
+#include "core/sim/builtin_meshes.h"
 #include "tests/core/fit/rendered_capture.h"
 #include "tests/core/fit/shared_lobes_scenes.h"
 #include "tests/core/test_helpers.h"
@@ -598,6 +600,31 @@ TEST(SharedLobes, TheBatchedSolvesGiveTheSameModel) {
   }
   EXPECT_GE(solver.num_jobs, a.num_evidence_vertices * a.materials.size() + sampled);
   EXPECT_GE(solver.num_batches, 2u);
+}
+
+// The neighbour lists against a set of edges built face by face (a degenerate and an
+// out-of-range face among them are skipped), and a stop asked for ends the build.
+TEST(SharedLobes, VertexNeighboursListEachEdgeOnceAndStopWhenAsked) {
+  Mesh mesh = MakeConcaveRelief(40, 1.0);
+  mesh.faces.push_back(Eigen::Vector3i(3, 3, 7));
+  mesh.faces.push_back(Eigen::Vector3i(5, mesh.NumVertices(), 9));
+  const int n = mesh.NumVertices();
+  std::vector<std::set<int>> want(n);
+  for (const auto& f : mesh.faces)
+    for (int k = 0; k < 3; ++k) {
+      const int a = f[k], b = f[(k + 1) % 3];
+      if (a < 0 || b < 0 || a >= n || b >= n || a == b) continue;
+      want[a].insert(b);
+      want[b].insert(a);
+    }
+  const std::vector<std::vector<int>> nb = VertexNeighbours(mesh);
+  ASSERT_EQ(static_cast<int>(nb.size()), n);
+  for (int v = 0; v < n; ++v)
+    EXPECT_EQ(nb[v], std::vector<int>(want[v].begin(), want[v].end())) << "vertex " << v;
+  int asked = 0;
+  EXPECT_THROW(VertexNeighbours(mesh, [&] { return ++asked >= 2; }), Interrupted);
+  EXPECT_EQ(asked, 2);
+  EXPECT_EQ(VertexNeighbours(mesh, [] { return false; }), nb);
 }
 
 TEST(SharedLobes, NamesAndOptions) {

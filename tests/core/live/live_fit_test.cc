@@ -13,6 +13,7 @@
 #include <set>
 #include <thread>
 
+#include "core/fit/simd_fitter.h"
 #include "core/render/renderer.h"
 #include "core/util/error.h"
 #include "tests/core/fit/rendered_capture.h"
@@ -230,6 +231,147 @@ TEST(LiveFit, InterruptedRoundsKeepWhatFinishedAndConvergeAsUninterruptedOnes) {
 
   // The same model (tolerance: 1e-3 in albedo and ks, 1e-3 relative in a material's
   // shininess; an interrupted round's refitted vertices are a round ahead).
+  const auto& a = plain.Model();
+  const auto& b = stopped.Model();
+  int compared = 0;
+  for (std::size_t v = 0; v < a.size(); ++v) {
+    if (!(a[v].determined & kAlbedoDetermined)) continue;
+    ++compared;
+    EXPECT_NEAR(a[v].params.kd, b[v].params.kd, 1e-3) << "vertex " << v;
+    EXPECT_NEAR(a[v].params.ks, b[v].params.ks, 1e-3) << "vertex " << v;
+  }
+  EXPECT_GT(compared, 100);
+  ASSERT_EQ(plain.SharedFit().materials.size(), stopped.SharedFit().materials.size());
+  for (std::size_t m = 0; m < plain.SharedFit().materials.size(); ++m)
+    EXPECT_NEAR(plain.SharedFit().materials[m].shininess, stopped.SharedFit().materials[m].shininess,
+                1e-3 * plain.SharedFit().materials[m].shininess);
+}
+
+// cpu-simd, counting the refits of subsets handed to it (the last one's vertices kept).
+class CountingSimdBackend : public FitBackend {
+ public:
+  std::string Name() const override { return inner_->Name(); }
+  void SetGeometry(const VertexGeometry& geom) override { inner_->SetGeometry(geom); }
+  void AddPhotos(const SampleStore& store, std::size_t first) override { inner_->AddPhotos(store, first); }
+  std::vector<VertexModel> Fit(const VertexGeometry& geom, const SampleStore& store, const FitOptions& options,
+                               bool warm, int max_steps) override {
+    return inner_->Fit(geom, store, options, warm, max_steps);
+  }
+  void FitSubset(const VertexGeometry& geom, const SampleStore& store, const FitOptions& options, bool warm,
+                 int max_steps, const std::vector<uint8_t>& refine, std::vector<VertexModel>* model) override {
+    ++subsets;
+    last_refine = refine;
+    inner_->FitSubset(geom, store, options, warm, max_steps, refine, model);
+  }
+  bool FitsSubsets() const override { return inner_->FitsSubsets(); }
+  void KeepLinearisations() override { inner_->KeepLinearisations(); }
+  bool UpdateLinearised(const VertexGeometry& geom, const SampleStore& store, const FitOptions& options,
+                        const LinearisedUpdateOptions& lin, const std::vector<uint8_t>& refine,
+                        std::vector<uint8_t>* verify, std::vector<VertexModel>* model) override {
+    return inner_->UpdateLinearised(geom, store, options, lin, refine, verify, model);
+  }
+
+  int subsets = 0;
+  std::vector<uint8_t> last_refine;
+
+ private:
+  std::unique_ptr<FitBackend> inner_ = CreateCpuSimdBackend();
+};
+
+// The cpu-simd backend's refit in an interruptible round runs in slices (64 vertices
+// here: a few on the sphere) with the round's check between them: without a stop the
+// round is the one call's bit for bit; a stop after the first slice keeps that slice's
+// models and leaves every other vertex and the shared model as they were; and rounds
+// stopped again and again converge as uninterrupted ones do.
+TEST(LiveFit, InterruptedCpuSimdRoundsStopBetweenSlicesAndConvergeAsUninterruptedOnes) {
+  const Capture& c = SphereCapture();
+  FitterOptions options = SharedFitterOptions();
+  options.interruptible_slice_vertices = 64;
+  // plain: rounds with no check; once: one such round; sliced: one round with a check
+  // that never stops; stopped: rounds stopped again and again.
+  std::vector<std::unique_ptr<CountingSimdBackend>> backends;
+  std::vector<std::unique_ptr<Fitter>> fitters;
+  for (int f = 0; f < 4; ++f) {
+    backends.push_back(std::make_unique<CountingSimdBackend>());
+    fitters.push_back(std::make_unique<Fitter>(c.mesh, c.camera, options));
+    fitters.back()->SetBackend(backends.back().get());
+    for (int i = 0; i < 8; ++i) fitters.back()->AddPhoto(c.photos[i], c.lights[i]);
+  }
+  Fitter &plain = *fitters[0], &once = *fitters[1], &sliced = *fitters[2], &stopped = *fitters[3];
+  ASSERT_FALSE(AllConverged(stopped)) << "the test needs rounds to run";
+
+  for (auto& b : backends) b->subsets = 0;
+  once.Refine(4, RefineScope::kUnconverged);
+  ASSERT_TRUE(sliced.Refine(4, RefineScope::kUnconverged, [] { return false; }));
+  EXPECT_EQ(backends[1]->subsets, 1);
+  EXPECT_GE(backends[2]->subsets, 3) << "the refit ran in slices";
+  for (std::size_t v = 0; v < once.PerVertexModel().size(); ++v) {
+    const VertexModel &a = once.PerVertexModel()[v], &b = sliced.PerVertexModel()[v];
+    EXPECT_EQ(a.params.kd, b.params.kd) << "vertex " << v;
+    EXPECT_EQ(a.params.ks, b.params.ks) << "vertex " << v;
+    EXPECT_EQ(a.params.shininess, b.params.shininess) << "vertex " << v;
+    EXPECT_EQ(a.converged, b.converged) << "vertex " << v;
+    EXPECT_EQ(once.Model()[v].params.kd, sliced.Model()[v].params.kd) << "vertex " << v;
+    EXPECT_EQ(once.Model()[v].params.ks, sliced.Model()[v].params.ks) << "vertex " << v;
+  }
+
+  // Checks: the round's first, then one before each slice: the third stops after one slice.
+  {
+    const std::vector<VertexModel> before = stopped.PerVertexModel();
+    const std::vector<VertexModel> shared_before = stopped.Model();
+    int asked = 0;
+    EXPECT_FALSE(stopped.Refine(4, RefineScope::kUnconverged, [&] { return ++asked == 3; }));
+    EXPECT_EQ(asked, 3);
+    ASSERT_EQ(backends[3]->subsets, 1);
+    const std::vector<uint8_t>& slice = backends[3]->last_refine;
+    int reached = 0;
+    for (std::size_t v = 0; v < before.size(); ++v) {
+      EXPECT_EQ(stopped.LastRefined()[v], slice[v]) << "vertex " << v;
+      EXPECT_EQ(stopped.Model()[v].params.kd, shared_before[v].params.kd) << "vertex " << v;
+      if (slice[v]) {
+        ++reached;
+        continue;
+      }
+      EXPECT_EQ(stopped.PerVertexModel()[v].params.kd, before[v].params.kd) << "vertex " << v;
+      EXPECT_EQ(stopped.PerVertexModel()[v].params.ks, before[v].params.ks) << "vertex " << v;
+      EXPECT_EQ(stopped.PerVertexModel()[v].converged, before[v].converged) << "vertex " << v;
+    }
+    EXPECT_GE(reached, 64);
+    EXPECT_LT(reached, 64 + 64);
+  }
+
+  // Stops at ever later checks, as in the CPU reference's test above.
+  long checks = 0, next_stop = 1;
+  int k = 0;
+  const InterruptCheck interrupt = [&] {
+    if (++checks < next_stop) return false;
+    ++k;
+    next_stop = checks + 2L + k * k;
+    return true;
+  };
+  int finished = 0, interrupted = 0, spent = options.incremental_steps;
+  while (!AllConverged(stopped) && spent < options.fit.max_cycles) {
+    const std::vector<VertexModel> before = stopped.PerVertexModel();
+    const std::vector<VertexModel> shared_before = stopped.Model();
+    if (stopped.Refine(4, RefineScope::kUnconverged, interrupt)) {
+      ++finished;
+      spent += 4;
+      continue;
+    }
+    ++interrupted;
+    for (std::size_t v = 0; v < before.size(); ++v) {
+      EXPECT_EQ(stopped.Model()[v].params.kd, shared_before[v].params.kd) << "vertex " << v;
+      EXPECT_EQ(stopped.Model()[v].converged, shared_before[v].converged) << "vertex " << v;
+      if (stopped.LastRefined()[v]) continue;
+      EXPECT_EQ(stopped.PerVertexModel()[v].params.kd, before[v].params.kd) << "vertex " << v;
+      EXPECT_EQ(stopped.PerVertexModel()[v].converged, before[v].converged) << "vertex " << v;
+    }
+  }
+  int none = 0;
+  EXPECT_GE(ConvergeInRounds(&plain, 4, {}, &none), 1);
+  EXPECT_EQ(none, 0);
+  EXPECT_GE(interrupted, 5) << "rounds stopped many times";
+  EXPECT_GE(finished, 1);
   const auto& a = plain.Model();
   const auto& b = stopped.Model();
   int compared = 0;
