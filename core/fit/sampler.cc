@@ -198,8 +198,13 @@ PhotoSamples SamplePhoto(const Mesh& mesh, const Camera& camera, const VertexGeo
   if (options.cast_shadows) shadow.emplace(mesh, ps.light_dir_world, options.shadow);
   const double cos_light = CosDeg(options.grazing_light_deg);
   const double cos_highlight = CosDeg(options.highlight_deg);
+  // The photo's pixels are read kPrefetchAhead vertices after they are asked for
+  // (PrefetchBilinear): a 12 MP frame's reads wait on memory otherwise.
+  constexpr std::size_t kPrefetchAhead = 16;
   ParallelFor(n, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
+      if (i + kPrefetchAhead < e && geom.visible[i + kPrefetchAhead])
+        PrefetchBilinear(photo, geom.pixel[i + kPrefetchAhead]);
       uint8_t f = 0;
       if (!geom.visible[i]) f |= kSampleHidden;
       const Eigen::Vector3d& nrm = geom.normal_world[i];

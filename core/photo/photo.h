@@ -88,6 +88,19 @@ std::optional<BilinearFootprint> BilinearFootprintAt(int width, int height, cons
 // PixelFlag bits of the footprint.
 bool SampleBilinear(const Photo& photo, const Eigen::Vector2d& px, Eigen::Vector3f* rgb, uint8_t* pixel_flags);
 
+// Asks the CPU to start loading the pixels SampleBilinear(photo, px, ...) reads, so that
+// a loop over vertices can ask a few vertices ahead of its reads (a 2x2's two rows are a
+// frame's stride apart, and the next vertex's often on other rows). Changes no value;
+// nothing for a position outside the image.
+inline void PrefetchBilinear(const Photo& photo, const Eigen::Vector2d& px) {
+  const cv::Mat& m = photo.ReadsFrame() ? photo.frame : photo.rgb;
+  if (!(px.x() >= 0 && px.y() >= 0 && px.x() < m.cols - 1 && px.y() < m.rows - 1)) return;
+  const int x = static_cast<int>(px.x()), y = static_cast<int>(px.y());
+  const std::size_t offset = static_cast<std::size_t>(x) * m.elemSize();
+  __builtin_prefetch(m.ptr(y) + offset);
+  __builtin_prefetch(m.ptr(y + 1) + offset);
+}
+
 // Writes linear RGB as 16-bit linear PNG (or 8-bit sRGB when `srgb8` is true).
 void WriteLinearImage(const std::string& path, const cv::Mat& rgb_linear, bool srgb8 = false);
 
