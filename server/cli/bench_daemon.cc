@@ -210,6 +210,7 @@ struct Config {
   int photos = 64;
   int upload_frames = 0;  // 0: each upload photo its own render
   bool background = true;  // glintd's background convergence between photos (off: --no-background-converge)
+  Backend backend = Backend::kCpu;  // glintd's --backend (its default: the double CPU reference)
 };
 
 // The session's event stream on its own connection and thread: when each photo's
@@ -334,6 +335,7 @@ Run RunPath(const Config& c, UploadPath path, const FrameSize& size, int bits, b
                         "0", "--camera", "sim", "--pixel-format", run.format, "--store-format", store_format,
                         "--max-photo-mb", "1024", "--tokens", std::string("operator:") + kToken};
   if (!c.background) daemon_args.push_back("--no-background-converge");
+  daemon_args.insert(daemon_args.end(), {"--backend", BackendName(c.backend)});
   DaemonProcess daemon(c.glintd, daemon_args, dir);
   httplib::Client http("127.0.0.1", daemon.Port());
   http.set_read_timeout(600, 0);
@@ -463,6 +465,8 @@ const Command& BenchDaemonCommand() {
                   "glintd's stored photo formats to compare"),
        Choice("background", kBackgroundRefitNames, BackgroundRefit::kConverge,
               "glintd's background convergence between photos"),
+       Choice("backend", kBackendNames, Backend::kCpu, "glintd's fit backend (auto: cpu-simd without a hardware GPU)",
+              {Backend::kCpu, Backend::kGl, Backend::kAuto}),
        Text("glintd", "PATH", "the daemon (default: the glintd beside this program)"),
        Text("work-dir", "DIR", "glintd's data folder (default: a temporary one, removed after)"),
        Switch("keep", "keep the temporary data folder")}};
@@ -476,6 +480,7 @@ int RunBenchDaemon(const std::vector<std::string>& argv, std::ostream& out, std:
   GLINT_CHECK_INPUT(c.photos >= 2 && c.photos <= 10000, "--photos must be in [2, 10000]");
   c.upload_frames = args.GetInt("upload-frames", 0);
   c.background = args.GetEnum(kBackgroundRefitNames, "background") == BackgroundRefit::kConverge;
+  c.backend = args.GetEnum(kBackendNames, "backend");
   GLINT_CHECK_INPUT(c.upload_frames >= 0 && c.upload_frames <= c.photos, "--upload-frames must be in [0, --photos]");
   const std::vector<std::string> sizes = SplitList(args.Get("sizes", "12"));
   const std::vector<SensorDepth> depths = args.GetEnumList(kSensorDepthNames, "depths");
@@ -534,8 +539,8 @@ int RunBenchDaemon(const std::vector<std::string>& argv, std::ostream& out, std:
   out << "glint bench-daemon";
   for (const auto& a : argv) out << " " << a;
   out << "\n\nthrough glintd (a subprocess, HTTP on 127.0.0.1; background convergence between photos "
-      << (c.background ? "on, glintd's default" : "off: --no-background-converge")
-      << "), one photo at a time, ms from the moment the request "
+      << (c.background ? "on, glintd's default" : "off: --no-background-converge") << "; --backend "
+      << BackendName(c.backend) << "), one photo at a time, ms from the moment the request "
          "is sent: suggestion = until this client reads the photo's fit_updated event (the fit's snapshot with the new "
          "suggestion) on the session's event stream; 201 = until the answer (the photo durable). Both less the "
          "simulated camera's render (camera). The stage columns are medians: receive (of 201: the request's time "
