@@ -124,6 +124,7 @@ Json PhotoAddedToJson(const PhotoRecord& photo, const PhotoAddedTimingMs& t, con
               {"encode", t.encode},                   {"sha256", t.sha256},
               {"write", t.write},                     {"fsync", t.fsync},
               {"fit_wait", t.fit_wait}};
+  if (upload) timing["receive"] = t.receive;
   return WithSession(Json{{"photo", PhotoRecordToJson(photo)}, {"timing_ms", std::move(timing)}}, session);
 }
 

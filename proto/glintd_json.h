@@ -108,12 +108,14 @@ Json EventTicketToJson(const std::string& session_id, const std::string& ticket,
 // --- Photos ----------------------------------------------------------------------
 
 // Where a request that added a photo spent its time, in ms (the fit runs while the photo
-// is stored): the path's own stages before the store (an upload: "parse", "decode"; a
+// is stored): an upload's "receive" (its body read, from the end of its headers to the
+// last byte), the path's own stages before the store (an upload: "parse", "decode"; a
 // capture: "camera", "frame"), then the store's (Session::AddPhoto) and the wait for the
 // fit (0 without ?wait=fit).
 struct PhotoAddedTimingMs {
   enum class Path { kUpload, kCapture };
   Path path = Path::kUpload;
+  double receive = 0;            // upload only
   double first = 0, second = 0;  // upload: parse, decode; capture: camera, frame
   double prepare = 0, store = 0, encode = 0, sha256 = 0, write = 0, fsync = 0, fit_wait = 0;
 };

@@ -55,7 +55,7 @@ glint_add_library(glint_cameras
 find_package(OpenSSL REQUIRED)
 glint_add_library(glint_glintd
   SRCS glintd/options.cc glintd/auth.cc glintd/store.cc glintd/events.cc glintd/metrics.cc
-       glintd/capture_service.cc glintd/decode_queue.cc glintd/photo_file.cc glintd/session.cc glintd/align_service.cc glintd/server.cc glintd/tiff_file.cc glintd/request_deadline.cc
+       glintd/capture_service.cc glintd/decode_queue.cc glintd/photo_file.cc glintd/session.cc glintd/align_service.cc glintd/server.cc glintd/tiff_file.cc glintd/shared_bytes.cc glintd/request_deadline.cc
        glintd/body_cache.cc glintd/handler_util.cc glintd/routes_system.cc glintd/routes_sessions.cc glintd/routes_photos.cc
        glintd/routes_fit.cc glintd/routes_align.cc glintd/routes_camera.cc
   PUBLIC_DEPS glint_proto glint_live glint_cameras glint_plan glint_photo glint_common

@@ -59,6 +59,13 @@ struct Job {
 
 }  // namespace
 
+// RoundHolds held, and how a release wakes the worker (cleared when the fit stops).
+struct LiveFit::HoldState {
+  std::atomic<int> count{0};
+  std::mutex mu;
+  std::function<void()> wake;  // under mu
+};
+
 struct LiveFit::Impl {
   Impl(Mesh mesh, Camera camera, LiveFitOptions options, BackendFactory factory)
       : options(std::move(options)), make_backend(std::move(factory)) {
@@ -80,6 +87,10 @@ struct LiveFit::Impl {
   }
 
   ~Impl() {
+    {
+      std::lock_guard<std::mutex> lock(holds->mu);  // a hold released from now on wakes nothing
+      holds->wake = nullptr;
+    }
     {
       std::lock_guard<std::mutex> lock(mu);
       stop = true;
@@ -262,9 +273,10 @@ struct LiveFit::Impl {
     }
   }
 
-  // A job (or the shutdown) waits for the worker: a background round is to stop.
+  // A job (or the shutdown, or a RoundHold) waits for the worker: a background round is to stop.
   bool JobWaiting() const {
-    return jobs_waiting.load(std::memory_order_acquire) > 0 || stopping.load(std::memory_order_acquire);
+    return jobs_waiting.load(std::memory_order_acquire) > 0 || stopping.load(std::memory_order_acquire) ||
+           holds->count.load(std::memory_order_acquire) > 0;
   }
 
   // One background round; false when convergence is finished. A job queued meanwhile
@@ -318,7 +330,9 @@ struct LiveFit::Impl {
       std::unique_ptr<Job> remove;
       {
         std::unique_lock<std::mutex> lock(mu);
-        work_cv.wait(lock, [&] { return stop || !queue.empty() || background_pending; });
+        work_cv.wait(lock, [&] {
+          return stop || !queue.empty() || (background_pending && holds->count.load(std::memory_order_acquire) == 0);
+        });
         if (stop) return;
         if (!queue.empty()) {
           if (queue.front()->kind == Job::Kind::kRemove) {
@@ -379,6 +393,7 @@ struct LiveFit::Impl {
   std::atomic<int> jobs_waiting{0};       // queue.size(), for the rounds' interruption checks
   std::atomic<uint64_t> rounds_finished{0}, rounds_interrupted{0};
   std::function<void()> round_probe;
+  std::shared_ptr<HoldState> holds = std::make_shared<HoldState>();
   bool busy = true;                       // a job (or the start-up) is running
   bool background_pending = false;        // background convergence still to run
   std::shared_ptr<const FitSnapshot> snapshot;
@@ -390,7 +405,37 @@ struct LiveFit::Impl {
 };
 
 LiveFit::LiveFit(Mesh mesh, Camera camera, LiveFitOptions options, BackendFactory backend)
-    : impl_(std::make_unique<Impl>(std::move(mesh), std::move(camera), std::move(options), std::move(backend))) {}
+    : impl_(std::make_unique<Impl>(std::move(mesh), std::move(camera), std::move(options), std::move(backend))) {
+  impl_->holds->wake = [impl = impl_.get()] {
+    { std::lock_guard<std::mutex> lock(impl->mu); }  // the worker is waiting or sees the count
+    impl->work_cv.notify_all();
+  };
+}
+
+LiveFit::RoundHold LiveFit::HoldRounds() {
+  RoundHold h;
+  h.state_ = impl_->holds;
+  h.state_->count.fetch_add(1, std::memory_order_acq_rel);
+  return h;
+}
+
+LiveFit::RoundHold& LiveFit::RoundHold::operator=(RoundHold&& o) noexcept {
+  if (this != &o) {
+    Release();
+    state_ = std::move(o.state_);
+  }
+  return *this;
+}
+
+void LiveFit::RoundHold::Release() {
+  if (!state_) return;
+  state_->count.fetch_sub(1, std::memory_order_acq_rel);
+  {
+    std::lock_guard<std::mutex> lock(state_->mu);
+    if (state_->wake) state_->wake();
+  }
+  state_.reset();
+}
 
 LiveFit::~LiveFit() = default;
 

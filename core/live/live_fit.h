@@ -120,6 +120,27 @@ class LiveFit {
   void SetRoundProbe(std::function<void()> probe);
   std::string BackendName() const; // "cpu", or the GL backend's name once the worker made it
 
+  struct HoldState;
+  // While a RoundHold lives, a background round in flight stops at its next safe point
+  // (as for a queued job) and none starts; jobs run as always. For a photo on its way to
+  // AddPhoto (its body being received and decoded), which then has the cores to itself.
+  // Release (or the destructor) lets the rounds go on; it may outlive the LiveFit.
+  class RoundHold {
+   public:
+    RoundHold() = default;
+    RoundHold(RoundHold&& o) noexcept : state_(std::move(o.state_)) {}
+    RoundHold& operator=(RoundHold&& o) noexcept;
+    RoundHold(const RoundHold&) = delete;
+    RoundHold& operator=(const RoundHold&) = delete;
+    ~RoundHold() { Release(); }
+    void Release();
+
+   private:
+    friend class LiveFit;
+    std::shared_ptr<HoldState> state_;
+  };
+  RoundHold HoldRounds();
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

@@ -190,6 +190,7 @@ struct PhotoTimes {
   double to_201 = 0;         // request sent -> the 201 read (durable), less the camera's own time
   double camera = 0;         // the sim camera's render (camera path)
   double receive = 0;        // of to_201: outside the handler's stages (body transfer, answer)
+  double body_read = 0;      // of receive: glintd's read of an upload's body (timing_ms.receive)
   double decode = 0;         // frame as stored (camera) or body decoded (upload), and the request's parsing
   double prepare = 0, store = 0, encode = 0, sha256 = 0, write = 0, fsync = 0;
   double queued = 0, sample = 0, refine = 0, coverage = 0, plan = 0;
@@ -431,6 +432,7 @@ Run RunPath(const Config& c, UploadPath path, const FrameSize& size, int bits, b
     p.to_201 = std::chrono::duration<double, std::milli>(t1 - t0).count() - p.camera;
     p.to_suggestion = std::chrono::duration<double, std::milli>(seen->at - t0).count() - p.camera;
     p.receive = std::max(0.0, p.to_201 - p.decode - p.prepare - p.store);
+    p.body_read = Num(t, "receive");
     p.queued = Num(f, "queued");
     p.sample = Num(f, "sample");
     p.refine = Num(f, "refine");
@@ -539,14 +541,15 @@ int RunBenchDaemon(const std::vector<std::string>& argv, std::ostream& out, std:
          "is sent: suggestion = until this client reads the photo's fit_updated event (the fit's snapshot with the new "
          "suggestion) on the session's event stream; 201 = until the answer (the photo durable). Both less the "
          "simulated camera's render (camera). The stage columns are medians: receive (of 201: the request's time "
-         "outside the handler's stages, mostly the body's transfer and the answer), decode (the frame as stored "
+         "outside the handler's stages, mostly the body's transfer and the answer), body read (of receive: glintd's "
+         "read of an upload's body, from the end of its headers to its last byte), decode (the frame as stored "
          "(camera) or the body decoded), prepare (the fit's photo and light), store (encode, SHA-256, write, fsync; "
          "beside the fit), encode / sha256 / write / fsync (of store), queued ... plan (the fit's own stages, from "
          "the event)\n\n";
   out << "| path | frame | pixel format | stored as | vertices | photos | suggestion median | suggestion p95 | suggestion max | "
-         "201 median | 201 p95 | receive | decode | prepare | store | encode | sha256 | write | fsync | queued | "
-         "sample | refine | coverage | plan | camera | session setup s |\n"
-         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+         "201 median | 201 p95 | receive | body read | decode | prepare | store | encode | sha256 | write | fsync | "
+         "queued | sample | refine | coverage | plan | camera | session setup s |\n"
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   char buf[768];
   for (const Run& r : runs) {
     auto col = [&](double PhotoTimes::*m) {
@@ -558,12 +561,12 @@ int RunBenchDaemon(const std::vector<std::string>& argv, std::ostream& out, std:
     const std::vector<double> to_201 = col(&PhotoTimes::to_201);
     auto med = [&](double PhotoTimes::*m) { return Percentile(col(m), 0.5); };
     std::snprintf(buf, sizeof buf,
-                  "| %s | %s (%dx%d) | %s | %s | %d | %d | %.0f | %.0f | %.0f | %.0f | %.0f | %.1f | %.1f | %.1f | %.1f | "
+                  "| %s | %s (%dx%d) | %s | %s | %d | %d | %.0f | %.0f | %.0f | %.0f | %.0f | %.1f | %.1f | %.1f | %.1f | %.1f | "
                   "%.1f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f |\n",
                   r.path.c_str(), r.size.c_str(), r.width, r.height, r.format.c_str(), r.stored.c_str(), r.vertices, r.photos,
                   Percentile(total, 0.5), Percentile(total, 0.95), *std::max_element(total.begin(), total.end()),
                   Percentile(to_201, 0.5), Percentile(to_201, 0.95), med(&PhotoTimes::receive),
-                  med(&PhotoTimes::decode), med(&PhotoTimes::prepare), med(&PhotoTimes::store),
+                  med(&PhotoTimes::body_read), med(&PhotoTimes::decode), med(&PhotoTimes::prepare), med(&PhotoTimes::store),
                   med(&PhotoTimes::encode), med(&PhotoTimes::sha256), med(&PhotoTimes::write),
                   med(&PhotoTimes::fsync), med(&PhotoTimes::queued), med(&PhotoTimes::sample),
                   med(&PhotoTimes::refine), med(&PhotoTimes::coverage), med(&PhotoTimes::plan),
@@ -572,8 +575,8 @@ int RunBenchDaemon(const std::vector<std::string>& argv, std::ostream& out, std:
   }
   // What makes the slow photos slow: each run's slowest (by suggestion), every stage.
   out << "\nslowest photos (by suggestion; # counts from 1), ms:\n\n"
-         "| path | vertices | # | suggestion | 201 | receive | decode | store | queued | sample | refine | coverage | "
-         "plan |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+         "| path | vertices | # | suggestion | 201 | receive | body read | decode | store | queued | sample | refine | "
+         "coverage | plan |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const Run& r : runs) {
     std::vector<int> order(r.times.size());
     for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
@@ -582,8 +585,9 @@ int RunBenchDaemon(const std::vector<std::string>& argv, std::ostream& out, std:
     const int shown = std::min<int>(static_cast<int>(order.size()), std::max(3, static_cast<int>(order.size()) / 10));
     for (int k = 0; k < shown; ++k) {
       const PhotoTimes& t = r.times[order[k]];
-      std::snprintf(buf, sizeof buf, "| %s | %d | %d | %.0f | %.0f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f |\n",
-                    r.path.c_str(), r.vertices, order[k] + 1, t.to_suggestion, t.to_201, t.receive, t.decode, t.store,
+      std::snprintf(buf, sizeof buf,
+                    "| %s | %d | %d | %.0f | %.0f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f |\n",
+                    r.path.c_str(), r.vertices, order[k] + 1, t.to_suggestion, t.to_201, t.receive, t.body_read, t.decode, t.store,
                     t.queued, t.sample, t.refine, t.coverage, t.plan);
       out << buf;
     }

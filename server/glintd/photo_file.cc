@@ -53,7 +53,7 @@ FileParts EncodePhotoFileParts(const cv::Mat& image, PhotoFileFormat f) {
   return parts;
 }
 
-cv::Mat DecodePhotoFile(const std::string& bytes) {
+cv::Mat DecodePhotoFile(std::string_view bytes) {
   if (std::optional<cv::Mat> tiff = ReadUncompressedTiff(bytes)) return *tiff;
   return cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data())),
                       cv::IMREAD_UNCHANGED);
@@ -62,7 +62,7 @@ cv::Mat DecodePhotoFile(const std::string& bytes) {
 namespace {
 
 // Reads n bytes at `at` as an unsigned integer in the given byte order; false past the end.
-bool ReadUint(const std::string& b, std::size_t at, int n, bool big_endian, uint32_t* v) {
+bool ReadUint(std::string_view b, std::size_t at, int n, bool big_endian, uint32_t* v) {
   if (at > b.size() || b.size() - at < static_cast<std::size_t>(n)) return false;
   *v = 0;
   for (int i = 0; i < n; ++i) {
@@ -72,7 +72,7 @@ bool ReadUint(const std::string& b, std::size_t at, int n, bool big_endian, uint
   return true;
 }
 
-std::optional<HeaderSize> TiffSize(const std::string& b) {
+std::optional<HeaderSize> TiffSize(std::string_view b) {
   const bool be = b[0] == 'M';
   uint32_t ifd = 0, count = 0;
   if (!ReadUint(b, 4, 4, be, &ifd) || !ReadUint(b, ifd, 2, be, &count)) return std::nullopt;
@@ -96,7 +96,7 @@ std::optional<HeaderSize> TiffSize(const std::string& b) {
   return HeaderSize{*width, *height};
 }
 
-std::optional<HeaderSize> JpegSize(const std::string& b) {
+std::optional<HeaderSize> JpegSize(std::string_view b) {
   std::size_t at = 2;
   while (at + 4 <= b.size()) {
     if (static_cast<uint8_t>(b[at]) != 0xff) return std::nullopt;
@@ -125,7 +125,7 @@ std::optional<HeaderSize> JpegSize(const std::string& b) {
 
 }  // namespace
 
-std::optional<HeaderSize> ImageSizeFromHeader(const std::string& b) {
+std::optional<HeaderSize> ImageSizeFromHeader(std::string_view b) {
   auto starts = [&](const char* magic, std::size_t n) { return b.size() >= n && b.compare(0, n, magic, n) == 0; };
   if (starts("\x89PNG\r\n\x1a\n", 8)) {
     uint32_t w = 0, h = 0;

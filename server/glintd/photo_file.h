@@ -42,7 +42,7 @@ FileParts EncodePhotoFileParts(const cv::Mat& image, PhotoFileFormat f);
 // A stored or uploaded file decoded as cv::imdecode(IMREAD_UNCHANGED) would: an
 // uncompressed TIFF by ReadUncompressedTiff (a copy of its strips), the rest by OpenCV
 // (which throws cv::Exception or returns an empty image for a corrupt file).
-cv::Mat DecodePhotoFile(const std::string& bytes);
+cv::Mat DecodePhotoFile(std::string_view bytes);
 
 // An uploaded file's width and height read from its header, without decoding it: PNG
 // (IHDR), TIFF (the first IFD's ImageWidth and ImageLength) and JPEG (the first SOF
@@ -51,6 +51,6 @@ cv::Mat DecodePhotoFile(const std::string& bytes);
 struct HeaderSize {
   uint32_t width = 0, height = 0;
 };
-std::optional<HeaderSize> ImageSizeFromHeader(const std::string& bytes);
+std::optional<HeaderSize> ImageSizeFromHeader(std::string_view bytes);
 
 }  // namespace glint::glintd

@@ -22,7 +22,7 @@ using proto::Json;
 
 namespace {
 
-std::string ImageExt(const std::string& bytes) {
+std::string ImageExt(std::string_view bytes) {
   auto starts = [&](const char* magic, std::size_t n) { return bytes.size() >= n && bytes.compare(0, n, magic, n) == 0; };
   if (starts("\x89PNG\r\n\x1a\n", 8)) return "png";
   if (starts("II*\0", 4) || starts("MM\0*", 4)) return "tif";
@@ -32,7 +32,7 @@ std::string ImageExt(const std::string& bytes) {
 
 // Checks an uploaded image file against the session's camera from its first bytes and
 // its header, before anything is decoded (`ext` set; the decode is DecodeUploadPixels).
-IncomingPhoto CheckUpload(const ServerContext& m, const std::string& bytes, const Session& s) {
+IncomingPhoto CheckUpload(const ServerContext& m, std::string_view bytes, const Session& s) {
   if (bytes.empty()) throw ApiError(400, "missing_image", "image: empty (upload the photo file)");
   if (bytes.size() > m.options.max_photo_bytes)
     throw ApiError(413, "payload_too_large", "image: " + std::to_string(bytes.size()) + " bytes, above the limit of " +
@@ -60,7 +60,7 @@ IncomingPhoto CheckUpload(const ServerContext& m, const std::string& bytes, cons
 
 // An uploaded file's pixels and their bit depth (8, 16, 32); 400 corrupt_image when it
 // cannot be decoded, 415 for another depth. Runs on a decode worker (DecodeQueue).
-std::pair<cv::Mat, int> DecodeUploadPixels(const std::string& bytes, const std::string& ext) {
+std::pair<cv::Mat, int> DecodeUploadPixels(std::string_view bytes, const std::string& ext) {
   cv::Mat decoded;
   try {
     decoded = DecodePhotoFile(bytes);
@@ -77,20 +77,40 @@ std::pair<cv::Mat, int> DecodeUploadPixels(const std::string& bytes, const std::
   }
 }
 
-// Checks an uploaded file (CheckUpload), then decodes it on a decode worker while this
-// thread digests its bytes for the store; the bytes move into the photo (stored as sent).
-IncomingPhoto DecodeUpload(ServerContext& m, std::string bytes, const Session& s) {
-  IncomingPhoto in = CheckUpload(m, bytes, s);
-  auto decoded = m.decoder.Submit([&bytes, ext = in.ext] { return DecodeUploadPixels(bytes, ext); });
+// Checks an uploaded file (CheckUpload) and decodes it; the file moves into the photo
+// (stored as sent). An uncompressed TIFF is read here at once, a mono one as its own
+// strips (no copy), and the store digests it once the fit has it; any other file is
+// decoded on a decode worker while this thread digests it for the store.
+IncomingPhoto DecodeUpload(ServerContext& m, SharedBytes file, const Session& s) {
+  IncomingPhoto in = CheckUpload(m, file.View(), s);
+  if (in.ext == "tif") {
+    if (std::optional<cv::Mat> image = ReadUncompressedTiff(file)) {
+      in.image = *image;
+      in.bit_depth = in.image.depth() == CV_16U ? 16 : 8;
+      in.shared_bytes = std::move(file);
+      return in;
+    }
+  }
+  auto decoded = m.decoder.Submit([&file, ext = in.ext] { return DecodeUploadPixels(file.View(), ext); });
   try {
-    in.sha256 = Sha256Hex(bytes);
+    in.sha256 = Sha256Hex(std::vector<std::string_view>{file.View()});
   } catch (...) {
-    decoded.wait();  // the worker reads `bytes`
+    decoded.wait();  // the worker reads `file`
     throw;
   }
   std::tie(in.image, in.bit_depth) = decoded.get();
-  in.bytes = std::move(bytes);
+  in.shared_bytes = std::move(file);
   return in;
+}
+
+// A raw frame's image: a mono frame is the body's own bytes (shared, not copied); RGB is
+// reordered to BGR and a Bayer mosaic demosaiced into a new image.
+cv::Mat RawFrameImage(PixelFormat format, const SharedBytes& file, int width, int height) {
+  if (!PixelFormatIsColor(format))
+    if (std::optional<cv::Mat> image = file.ImageAt(0, height, width, PixelFormatIs16Bit(format) ? CV_16UC1 : CV_8UC1))
+      return *image;
+  const std::string_view bytes = file.View();
+  return DecodeRawImage(format, bytes.data(), bytes.size(), width, height, "image");
 }
 
 // A raw frame body (Content-Type application/octet-stream): its layout from the query
@@ -98,7 +118,8 @@ IncomingPhoto DecodeUpload(ServerContext& m, std::string bytes, const Session& s
 // X-Glint-Width, X-Glint-Height, X-Glint-Pixel-Format, X-Glint-Bit-Depth. Every field
 // is checked (400 naming it), the size against the camera (422) and the body's length
 // against the layout (400) before anything is decoded; stored as options.store_format.
-IncomingPhoto DecodeRawUpload(const ServerContext& m, const httplib::Request& req, const std::string& bytes, const Session& s) {
+IncomingPhoto DecodeRawUpload(const ServerContext& m, const httplib::Request& req, const SharedBytes& bytes,
+                              const Session& s) {
   if (bytes.empty()) throw ApiError(400, "missing_image", "image: empty (send the raw frame as the body)");
   if (bytes.size() > m.options.max_photo_bytes)
     throw ApiError(413, "payload_too_large", "image: " + std::to_string(bytes.size()) + " bytes, above the limit of " +
@@ -147,7 +168,7 @@ IncomingPhoto DecodeRawUpload(const ServerContext& m, const httplib::Request& re
                                                  std::to_string(width) + " x height " + std::to_string(height) + " of " +
                                                  PixelFormatName(*format) + " is " + std::to_string(expected) + " bytes");
   Frame frame;
-  frame.image = DecodeRawImage(*format, bytes.data(), bytes.size(), width, height, "image");
+  frame.image = RawFrameImage(*format, bytes, width, height);
   frame.bit_depth = bits;
   if (bits < container) {
     double lo = 0, hi = 0;
@@ -205,12 +226,23 @@ void ListPhotos(ServerContext& m, const httplib::Request& req, httplib::Response
   SendJson(res, 200, proto::PhotoListToJson(*s->PhotoRecords()));
 }
 
-// The request is RouteWithBody's own: the image moves out of it.
-void PostPhoto(ServerContext& m, httplib::Request& req, httplib::Response& res) {
+// Before a photo's body is read: the session's background rounds stop and wait until the
+// photo is in the fit's queue (IncomingPhoto::on_queued) or the request ends, so that the
+// body's read and decode do not share the cores with them.
+std::shared_ptr<void> HoldFitForPhoto(ServerContext& m, const httplib::Request& req) {
+  try {
+    return m.FindSession(req.matches[1])->HoldFitRounds();
+  } catch (const ApiError&) {
+    return nullptr;  // the handler answers it
+  }
+}
+
+// The request and its body are RouteWithBody's own: the image moves out of them.
+void PostPhoto(ServerContext& m, httplib::Request& req, RequestBody& body, httplib::Response& res) {
   const auto t0 = std::chrono::steady_clock::now();
   auto s = m.FindSession(req.matches[1]);
   const bool wait = m.WantsFitWait(req);
-  std::string bytes;
+  SharedBytes bytes;
   proto::LightRequest light;
   if (req.is_multipart_form_data()) {
     for (const auto& [name, part] : req.files)
@@ -221,7 +253,11 @@ void PostPhoto(ServerContext& m, httplib::Request& req, httplib::Response& res) 
     if (!req.has_file("meta") && !sphere)
       throw ApiError(400, "missing_light", "meta: the form has no \"meta\" part ({\"light_dir_rti\": [x, y, z]}) "
                                            "and the session has no chrome sphere to detect it from");
-    bytes = std::move(req.files.find("image")->second.content);
+    {
+      std::string content = std::move(req.files.find("image")->second.content);
+      bytes.Reserve(content.size());
+      bytes.Append(content.data(), content.size());
+    }
     if (req.has_file("meta"))
       light = proto::LightRequestFromJson(proto::ParseJson(req.get_file_value("meta").content, "meta"), "meta",
                                           !sphere);
@@ -234,7 +270,7 @@ void PostPhoto(ServerContext& m, httplib::Request& req, httplib::Response& res) 
       throw ApiError(400, "invalid_lamp", "lamp: not with ?light= (the dome's lamp gives the light)");
     if (req.has_param("light")) light.light_dir_rti = proto::ParseLightDirText(req.get_param_value("light"), "light");
     if (req.has_param("lamp")) light.lamp = proto::ParseLampNumberText(req.get_param_value("lamp"), "lamp");
-    bytes = std::move(req.body);
+    bytes = std::move(body.bytes);
   }
   std::optional<LightSpec> lamp_light;  // the dome's lamp: checked before the image is decoded
   if (light.lamp) lamp_light = s->LampLight(*light.lamp);
@@ -250,12 +286,14 @@ void PostPhoto(ServerContext& m, httplib::Request& req, httplib::Response& res) 
   in.light = light;
   in.lamp_light = lamp_light;
   in.source = proto::PhotoSource::kUpload;
+  in.on_queued = [&body] { body.hold.reset(); };
   const auto t2 = std::chrono::steady_clock::now();
   AddPhotoTiming added;
   const proto::PhotoRecord rec = s->AddPhoto(in, nullptr, &added);
-  // Where this request's time went once its body was read (the fit runs while the photo is stored).
-  AnswerPhotoAdded(m, *s, rec, added, wait, PathTiming(proto::PhotoAddedTimingMs::Path::kUpload, Ms(t0, t1), Ms(t1, t2)),
-                   res);
+  // Where this request's time went (the fit runs while the photo is stored).
+  proto::PhotoAddedTimingMs timing = PathTiming(proto::PhotoAddedTimingMs::Path::kUpload, Ms(t0, t1), Ms(t1, t2));
+  timing.receive = body.read_ms;
+  AnswerPhotoAdded(m, *s, rec, added, wait, timing, res);
 }
 
 void GetPhoto(ServerContext& m, const httplib::Request& req, httplib::Response& res) {
@@ -481,7 +519,7 @@ void GetLights(ServerContext& m, const httplib::Request& req, httplib::Response&
 void InstallPhotoRoutes(ServerContext& m) {
   const std::string S = "/api/v1/sessions/{id}";
   m.Route("GET", S + "/photos", Role::kViewer, ListPhotos);
-  m.RouteWithBody("POST", S + "/photos", Role::kOperator, PostPhoto);
+  m.RouteWithBody("POST", S + "/photos", Role::kOperator, PostPhoto, HoldFitForPhoto);
   m.Route("GET", S + "/photos/{number}", Role::kViewer, GetPhoto);
   m.Route("GET", S + "/photos/{number}/image", Role::kViewer, GetPhotoImage);
   m.Route("DELETE", S + "/photos/{number}", Role::kOperator, DeletePhoto);

@@ -99,18 +99,19 @@ void DeleteSession(ServerContext& m, const httplib::Request& req, httplib::Respo
   SendJson(res, 200, proto::SessionDeletedToJson(s->Id()));
 }
 
-void PutMesh(ServerContext& m, httplib::Request& req, httplib::Response& res) {
+void PutMesh(ServerContext& m, httplib::Request& req, RequestBody& body, httplib::Response& res) {
   auto s = m.FindSession(req.matches[1]);
-  if (req.body.size() > m.options.max_mesh_bytes)
-    throw ApiError(413, "payload_too_large", "mesh: " + std::to_string(req.body.size()) +
+  const std::string_view bytes = body.bytes.View();
+  if (bytes.size() > m.options.max_mesh_bytes)
+    throw ApiError(413, "payload_too_large", "mesh: " + std::to_string(bytes.size()) +
                                                  " bytes, above the limit of " +
                                                  std::to_string(m.options.max_mesh_bytes) + " (max_mesh_mb)");
-  if (req.body.empty()) throw ApiError(400, "missing_mesh", "mesh: empty body (upload a PLY or OBJ file)");
+  if (bytes.empty()) throw ApiError(400, "missing_mesh", "mesh: empty body (upload a PLY or OBJ file)");
   std::string format = req.has_param("format") ? req.get_param_value("format") : "";
-  if (format.empty()) format = req.body.compare(0, 3, "ply") == 0 ? "ply" : "obj";
+  if (format.empty()) format = bytes.substr(0, 3) == "ply" ? "ply" : "obj";
   if (format != "ply" && format != "obj")
     throw ApiError(400, "invalid_parameter", "format: must be ply or obj (got " + proto::Quoted(format) + ")");
-  const MeshReport report = s->SetMesh(req.body, format);
+  const MeshReport report = s->SetMesh(bytes, format);
   SendJson(res, 200, proto::SessionWithMeshReportToJson(s->ToJson(), report.Messages()));
 }
 

@@ -95,7 +95,7 @@ void ServerContext::Route(const std::string& method, const std::string& path, st
   // The event stream also takes ?ticket= (POST .../events/ticket) instead of the header.
   const bool takes_ticket = path == "/api/v1/sessions/{id}/events";
   auto wrapped = [this, needed, takes_ticket, h](const httplib::Request& req, httplib::Response& res) {
-    Serve(req, res, needed, takes_ticket, [&] { h(*this, req, res); });
+    Serve(req, res, needed, takes_ticket, req.body.size(), [&] { h(*this, req, res); });
   };
   if (method == "GET") http.Get(pattern, wrapped);
   else if (method == "POST") http.Post(pattern, wrapped);
@@ -122,16 +122,20 @@ std::string ServerContext::RoutePattern(const std::string& path) {
 }
 
 void ServerContext::RouteWithBody(const std::string& method, const std::string& path, std::optional<Role> needed,
-                                  BodyHandlerFn h) {
+                                  BodyHandlerFn h, BodyStartFn start) {
   GLINT_CHECK(method == "POST" || method == "PUT", "RouteWithBody: " << method << " has no body");
   routes.push_back(RouteInfo{method, path, needed});
   // The body is read here, before the checks (as httplib reads it for Route): into one
-  // buffer of the request's Content-Length, reserved before its first byte, where
+  // shared buffer of the request's Content-Length, reserved before its first byte, where
   // httplib's own reading grows req.body 4 KiB at a time (a 24 MB photo: two dozen
-  // reallocations and as many copies of what came before).
-  auto wrapped = [this, needed, h](const httplib::Request& req, httplib::Response& res,
-                                   const httplib::ContentReader& reader) {
+  // reallocations and as many copies of what came before); a frame read from it shares it.
+  auto wrapped = [this, needed, h, start](const httplib::Request& req, httplib::Response& res,
+                                          const httplib::ContentReader& reader) {
     httplib::Request full = req;  // its matches point into req's path, which outlives it
+    RequestBody body;
+    if (start && (!needed || auth->Check(req.get_header_value("Authorization"), *needed, nullptr) == AuthOutcome::kAllowed))
+      body.hold = start(*this, req);
+    const auto t0 = std::chrono::steady_clock::now();
     bool read = false;
     if (req.is_multipart_form_data()) {
       httplib::MultipartFormDataMap::iterator part = full.files.end();
@@ -145,12 +149,13 @@ void ServerContext::RouteWithBody(const std::string& method, const std::string& 
             return true;
           });
     } else {
-      full.body.reserve(ReservedBodyBytes(req));
+      body.bytes.Reserve(ReservedBodyBytes(req));
       read = reader([&](const char* data, std::size_t n) {
-        full.body.append(data, n);
+        body.bytes.Append(data, n);
         return true;
       });
     }
+    body.read_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (!read) {
       // As httplib answers a body it cannot read (the error handler words it: 408 past
       // the request deadline, 413 above the payload limit, 400 else); the rest of the
@@ -159,7 +164,7 @@ void ServerContext::RouteWithBody(const std::string& method, const std::string& 
       res.set_header("Connection", "close");
       return;
     }
-    Serve(full, res, needed, false, [&] { h(*this, full, res); });
+    Serve(full, res, needed, false, body.bytes.size(), [&] { h(*this, full, body, res); });
   };
   const std::string pattern = RoutePattern(path);
   if (method == "POST") http.Post(pattern, wrapped);
@@ -177,7 +182,7 @@ uint64_t ServerContext::ReservedBodyBytes(const httplib::Request& req) const {
 }
 
 void ServerContext::Serve(const httplib::Request& req, httplib::Response& res, std::optional<Role> needed,
-                          bool takes_ticket, const std::function<void()>& call) {
+                          bool takes_ticket, uint64_t body_bytes, const std::function<void()>& call) {
   std::optional<Role> have;
   const Role role = needed.value_or(Role::kViewer);
   const std::string authorization = req.get_header_value("Authorization");
@@ -208,9 +213,9 @@ void ServerContext::Serve(const httplib::Request& req, httplib::Response& res, s
                        std::string("Authorization: role ") + RoleName(*have) + " may not " + req.method + " " +
                            req.path + " (needs " + RoleName(role) + ")");
   }
-  if (req.body.size() > BodyLimit(req))
+  if (body_bytes > BodyLimit(req))
     return SendError(res, 413, "payload_too_large",
-                     "request body: " + std::to_string(req.body.size()) + " bytes, above the limit of " +
+                     "request body: " + std::to_string(body_bytes) + " bytes, above the limit of " +
                          std::to_string(BodyLimit(req)) + " bytes for " + req.method + " " + req.path + " (" +
                          BodyLimitName(req) + ")");
   try {

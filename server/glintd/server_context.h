@@ -27,6 +27,7 @@
 #include "server/glintd/options.h"
 #include "server/glintd/server.h"
 #include "server/glintd/session.h"
+#include "server/glintd/shared_bytes.h"
 #include "server/glintd/store.h"
 // Last: httplib.h pulls in <resolv.h>, whose _res macro breaks Eigen's headers.
 #include <httplib.h>
@@ -83,9 +84,21 @@ using HttpServer = DeadlineHttpServer;
 struct ServerContext;
 // A route's handler: the server's state, the request, the answer to fill.
 using HandlerFn = void (*)(ServerContext&, const httplib::Request&, httplib::Response&);
-// A route's handler that may take the request's body (RouteWithBody: the request is the
+// A body as RouteWithBody read it: into one shared buffer (a multipart form's parts are
+// in the request's files instead), how long that took, and what the route's
+// BodyStartFn gave for it before its first byte.
+struct RequestBody {
+  SharedBytes bytes;
+  double read_ms = 0;          // from the end of the request's headers to the body's last byte
+  std::shared_ptr<void> hold;  // BodyStartFn's; the handler may drop it early
+};
+// A route's handler that takes the request's body (RouteWithBody: the request is the
 // route's own copy).
-using BodyHandlerFn = void (*)(ServerContext&, httplib::Request&, httplib::Response&);
+using BodyHandlerFn = void (*)(ServerContext&, httplib::Request&, RequestBody&, httplib::Response&);
+// Called before a body is read, for a request whose token has the route's role; what it
+// returns is kept (RequestBody::hold) while the body is read and the handler runs. It
+// must not throw (the handler answers what is wrong with the request).
+using BodyStartFn = std::shared_ptr<void> (*)(ServerContext&, const httplib::Request&);
 
 struct ServerContext {
   GlintdOptions options;
@@ -150,12 +163,13 @@ struct ServerContext {
   // throws become their answers.
   void Route(const std::string& method, const std::string& path, std::optional<Role> needed, HandlerFn h);
   // The same for a route with a large body (a photo, a mesh): glintd reads the body itself
-  // into one buffer of its Content-Length, and the handler may move it out.
+  // into one shared buffer of its Content-Length (RequestBody), after `start` (optional).
   void RouteWithBody(const std::string& method, const std::string& path, std::optional<Role> needed,
-                     BodyHandlerFn h);
-  // Route's checks (role or ticket, body limit) and then `call`, its errors answered.
+                     BodyHandlerFn h, BodyStartFn start = nullptr);
+  // Route's checks (role or ticket, the body's `body_bytes` against its limit) and then
+  // `call`, its errors answered.
   void Serve(const httplib::Request& req, httplib::Response& res, std::optional<Role> needed, bool takes_ticket,
-             const std::function<void()>& call);
+             uint64_t body_bytes, const std::function<void()>& call);
   // The route pattern (a regex) of an OpenAPI path.
   static std::string RoutePattern(const std::string& path);
   // The body bytes to reserve for a request: its Content-Length, at most what the

@@ -272,7 +272,7 @@ void Session::SetCamera(const Camera& camera) {
   if (mesh_) StartFitLocked();
 }
 
-MeshReport Session::SetMesh(const std::string& bytes, const std::string& ext) {
+MeshReport Session::SetMesh(std::string_view bytes, const std::string& ext) {
   std::lock_guard<CountingMutex> lock(mu_);
   if (!photos_.empty() || stores_in_flight_ > 0 || (fit_ && fit_->Snapshot()->num_photos > 0))
     throw proto::CodedInputError("session_has_photos",
@@ -533,6 +533,7 @@ Session::PendingPhoto Session::BeginPhoto(const IncomingPhoto& in, AddPhotoTimin
     fit_order_.push_back(rec.number);
     pending_adds_.push_back(p.fit);
   }
+  if (in.on_queued) in.on_queued();
   ++next_number_;
   ++stores_in_flight_;
   return p;
@@ -541,7 +542,7 @@ Session::PendingPhoto Session::BeginPhoto(const IncomingPhoto& in, AddPhotoTimin
 void Session::StorePendingPhoto(const IncomingPhoto& in, PendingPhoto* p, AddPhotoTiming* timing) {
   const auto t0 = Clock::now();
   FileParts encoded;
-  std::vector<std::string_view> pieces{in.bytes};
+  std::vector<std::string_view> pieces{in.File()};
   if (in.encode) {
     encoded = EncodePhotoFileParts(in.image, *in.encode);
     pieces = encoded.Pieces();
@@ -760,6 +761,12 @@ bool Session::WaitForFit(std::chrono::milliseconds timeout) const {
 int Session::FitQueueDepth() const {
   std::lock_guard<std::mutex> lock(fit_mu_);
   return fit_ ? fit_->QueueDepth() : 0;
+}
+
+std::shared_ptr<void> Session::HoldFitRounds() {
+  std::lock_guard<std::mutex> lock(fit_mu_);
+  if (!fit_) return nullptr;
+  return std::make_shared<LiveFit::RoundHold>(fit_->HoldRounds());
 }
 
 std::string Session::FitBackendName() const {

@@ -4,11 +4,13 @@
 // event log. Photos are acknowledged once durably stored; the fit follows.
 #include <atomic>
 #include <condition_variable>
+#include <functional>
 #include <future>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -25,6 +27,7 @@
 #include "server/glintd/events.h"
 #include "server/glintd/metrics.h"
 #include "server/glintd/photo_file.h"
+#include "server/glintd/shared_bytes.h"
 #include "server/glintd/store.h"
 
 namespace glint::glintd {
@@ -52,6 +55,8 @@ inline const char* SessionStateName(SessionState s) { return NameOf(kSessionStat
 // A photo ready to be stored: the exact bytes to keep and the decoded image.
 struct IncomingPhoto {
   std::string bytes;            // the file as it will be stored (lossless); empty with `encode`
+                                // or `shared_bytes`
+  SharedBytes shared_bytes;     // or the file as the request's body (which `image` may share)
   std::string ext;              // "png", "tif" or "jpg"; unused with `encode`
   std::optional<PhotoFileFormat> encode;  // set (camera frames): `image` is stored in this format,
                                 // encoded while the fit already samples it
@@ -66,7 +71,13 @@ struct IncomingPhoto {
   // brackets/ before the photo's record, so the answer waits for all of them.
   std::optional<proto::BracketRecord> bracket;
   std::vector<cv::Mat> bracket_frames;
-  std::string sha256;           // of `bytes` when already computed (while the decode ran); empty: the store's
+  std::string sha256;           // of the file when already computed (while the decode ran); empty: the store's
+  // Called once the photo is in the fit's queue (or known not to enter the fit), before
+  // it is stored: an upload's hold on the fit's background rounds ends there.
+  std::function<void()> on_queued;
+
+  // The file to store: `bytes` or `shared_bytes` (empty with `encode`).
+  std::string_view File() const { return shared_bytes.empty() ? std::string_view(bytes) : shared_bytes.View(); }
 };
 
 // Where AddPhoto's time went, in milliseconds (for the capture's answer and benchmarks).
@@ -109,7 +120,7 @@ class Session {
   // afterwards). The mesh is stored first, then read back (InputError for a bad mesh:
   // the file is removed again and nothing changes).
   void SetCamera(const Camera& camera);
-  MeshReport SetMesh(const std::string& bytes, const std::string& ext);
+  MeshReport SetMesh(std::string_view bytes, const std::string& ext);
 
   // The session's fixed dome: stored durably in its record (session.json), replacing a
   // previous one, before any photo (CodedInputError "session_has_photos" afterwards);
@@ -185,6 +196,9 @@ class Session {
   bool WaitForFit(std::chrono::milliseconds timeout) const;
   int FitQueueDepth() const;
   std::string FitBackendName() const;
+  // Holds the fit's background rounds (LiveFit::HoldRounds) while it lives, for a photo
+  // on its way; nullptr while the session has no fit.
+  std::shared_ptr<void> HoldFitRounds();
   std::vector<std::string> ReplayProblems() const;
   // Stored photos not yet fed back into the fit after a restart (0 once the replay is done).
   int ReplayPending() const { return replay_total_ - replay_done_; }

@@ -222,10 +222,10 @@ std::optional<Camera> SessionStore::ReadCamera(const std::string& id) const {
   return proto::CameraFromJson(proto::ParseJson(ReadFileBytes(path), path), path);
 }
 
-std::string SessionStore::WriteSessionFile(const std::string& id, const std::string& name, const std::string& bytes) {
+std::string SessionStore::WriteSessionFile(const std::string& id, const std::string& name, std::string_view bytes) {
   GLINT_CHECK(name.find('/') == std::string::npos);
   const std::string path = SessionDir(id) + "/" + name;
-  WriteFileDurably(path, bytes, options_.write);
+  WriteFileDurably(path, std::vector<std::string_view>{bytes}, options_.write);
   return path;
 }
 

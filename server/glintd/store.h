@@ -98,7 +98,7 @@ class SessionStore {
   void WriteCamera(const std::string& id, const Camera& camera);
   std::optional<Camera> ReadCamera(const std::string& id) const;
   // Stores a session file (mesh.ply, scene.json, ...) durably; returns its path.
-  std::string WriteSessionFile(const std::string& id, const std::string& name, const std::string& bytes);
+  std::string WriteSessionFile(const std::string& id, const std::string& name, std::string_view bytes);
   void RemoveSessionFile(const std::string& id, const std::string& name);
 
   // The next unused photo number (over photos/ and removed/).

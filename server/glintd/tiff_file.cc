@@ -189,9 +189,16 @@ bool ReadValues(std::string_view b, uint64_t entry_at, std::vector<uint32_t>* ou
   return true;
 }
 
-}  // namespace
+// An uncompressed TIFF's pixels: its size and OpenCV type, and where its strips are.
+struct TiffLayout {
+  int width = 0, height = 0, type = 0;
+  uint64_t rows_per_strip = 0, row_bytes = 0;
+  std::vector<uint32_t> offsets;  // of each strip, in row order
+};
 
-std::optional<cv::Mat> ReadUncompressedTiff(std::string_view b) {
+// Where an uncompressed TIFF of the kind ReadUncompressedTiff reads keeps its pixels;
+// nullopt for any other file, or one whose header does not hold together.
+std::optional<TiffLayout> ParseUncompressedTiff(std::string_view b) {
   if (b.size() < 8 || b.compare(0, 4, std::string_view("II*\0", 4)) != 0) return std::nullopt;
   uint32_t ifd = 0, count = 0;
   if (!Read32(b, 4, &ifd) || !Read16(b, ifd, &count) || count == 0) return std::nullopt;
@@ -262,13 +269,41 @@ std::optional<cv::Mat> ReadUncompressedTiff(std::string_view b) {
     const uint64_t rows = std::min<uint64_t>(rows_per_strip, height - k * rows_per_strip);
     if (counts[k] < rows * row_bytes || uint64_t(offsets[k]) + rows * row_bytes > b.size()) return std::nullopt;
   }
-  cv::Mat image(int(height), int(width), CV_MAKETYPE(bits == 16 ? CV_16U : CV_8U, int(spp)));
-  for (uint64_t k = 0; k < strips; ++k) {
-    const uint64_t rows = std::min<uint64_t>(rows_per_strip, height - k * rows_per_strip);
-    std::memcpy(image.ptr(int(k * rows_per_strip)), b.data() + offsets[k], rows * row_bytes);
+  TiffLayout layout;
+  layout.width = int(width);
+  layout.height = int(height);
+  layout.type = CV_MAKETYPE(bits == 16 ? CV_16U : CV_8U, int(spp));
+  layout.rows_per_strip = rows_per_strip;
+  layout.row_bytes = row_bytes;
+  layout.offsets = std::move(offsets);
+  return layout;
+}
+
+}  // namespace
+
+std::optional<cv::Mat> ReadUncompressedTiff(std::string_view b) {
+  const std::optional<TiffLayout> t = ParseUncompressedTiff(b);
+  if (!t) return std::nullopt;
+  cv::Mat image(t->height, t->width, t->type);
+  for (std::size_t k = 0; k < t->offsets.size(); ++k) {
+    const uint64_t rows = std::min<uint64_t>(t->rows_per_strip, t->height - k * t->rows_per_strip);
+    std::memcpy(image.ptr(int(k * t->rows_per_strip)), b.data() + t->offsets[k], rows * t->row_bytes);
   }
-  if (spp == 3) cv::cvtColor(image, image, cv::COLOR_RGB2BGR);
+  if (image.channels() == 3) cv::cvtColor(image, image, cv::COLOR_RGB2BGR);
   return image;
+}
+
+std::optional<cv::Mat> ReadUncompressedTiff(const SharedBytes& file) {
+  const std::optional<TiffLayout> t = ParseUncompressedTiff(file.View());
+  if (!t) return std::nullopt;
+  // One sample per pixel (no RGB to BGR to do) and the strips one after the other in
+  // row order: the pixels are one run of the file, read where they lie.
+  bool in_order = CV_MAT_CN(t->type) == 1;
+  for (std::size_t k = 1; in_order && k < t->offsets.size(); ++k)
+    in_order = t->offsets[k] == uint64_t(t->offsets[0]) + k * t->rows_per_strip * t->row_bytes;
+  if (in_order)
+    if (std::optional<cv::Mat> image = file.ImageAt(t->offsets[0], t->height, t->width, t->type)) return image;
+  return ReadUncompressedTiff(file.View());
 }
 
 }  // namespace glint::glintd

@@ -11,8 +11,10 @@
 //
 // Reading: a TIFF as that writer and most cameras' software write it (little-endian,
 // uncompressed, chunky, 8 or 16 bits, 1 or 3 samples, BlackIsZero or RGB, strips) is
-// copied into a cv::Mat as cv::imdecode would return it (BGR), without libtiff; anything
-// else (compressed, tiled, big-endian, planar, palette, float ...) is left to OpenCV.
+// read as cv::imdecode would return it (BGR), without libtiff: a mono file whose strips
+// lie in row order, one after the other, is its own image (shared, not copied), any
+// other is copied; anything else (compressed, tiled, big-endian, planar, palette,
+// float ...) is left to OpenCV.
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -20,6 +22,8 @@
 #include <vector>
 
 #include <opencv2/core.hpp>
+
+#include "server/glintd/shared_bytes.h"
 
 namespace glint::glintd {
 
@@ -42,5 +46,10 @@ FileParts UncompressedTiff(const cv::Mat& image);
 // (including any header that does not hold together: truncated, strips outside the
 // file). The caller then decodes with cv::imdecode, which says what is wrong.
 std::optional<cv::Mat> ReadUncompressedTiff(std::string_view bytes);
+// The same from a shared buffer: one sample per pixel with the strips in row order, one
+// after the other (as this writer, libtiff and so OpenCV write them) and aligned for the
+// samples, the image is the file's own bytes (no copy: it shares `file`, which must not
+// be written to again); else a copy as above.
+std::optional<cv::Mat> ReadUncompressedTiff(const SharedBytes& file);
 
 }  // namespace glint::glintd

@@ -153,15 +153,17 @@ TEST(GlintdJson, SessionListDeletedTicketAndMeshReport) {
 TEST(GlintdJson, PhotoAnswersCarryTheSessionOnlyWhenWaitedFor) {
   const PhotoRecord p = SomePhoto(7);
   PhotoAddedTimingMs up;
+  up.receive = 30;
   up.second = 1.5;
   up.fsync = 0.25;
   Json j = PhotoAddedToJson(p, up, std::nullopt);
   EXPECT_FALSE(j.contains("session"));
   EXPECT_EQ(j["photo"]["number"], 7);
+  EXPECT_DOUBLE_EQ(j["timing_ms"]["receive"].get<double>(), 30);
   EXPECT_DOUBLE_EQ(j["timing_ms"]["decode"].get<double>(), 1.5);
   EXPECT_DOUBLE_EQ(j["timing_ms"]["fsync"].get<double>(), 0.25);
-  EXPECT_EQ(Keys(j["timing_ms"]), (std::set<std::string>{"parse", "decode", "prepare", "store", "encode", "sha256",
-                                                         "write", "fsync", "fit_wait"}));
+  EXPECT_EQ(Keys(j["timing_ms"]), (std::set<std::string>{"receive", "parse", "decode", "prepare", "store", "encode",
+                                                         "sha256", "write", "fsync", "fit_wait"}));
   PhotoAddedTimingMs cap;
   cap.path = PhotoAddedTimingMs::Path::kCapture;
   cap.first = 12;

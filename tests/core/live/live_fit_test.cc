@@ -311,6 +311,76 @@ TEST(LiveFit, APhotoQueuedDuringABackgroundRoundIsFittedBeforeTheRoundEnds) {
   EXPECT_EQ(heard.entries.back().num_photos, 2);
 }
 
+// A RoundHold (a photo on its way) stops the round in flight at its next check as a
+// queued job does, and no round starts while it is held; jobs still run, and the rounds
+// go on once it is released.
+TEST(LiveFit, AHoldStopsTheRoundInFlightAndStartsNoneUntilReleased) {
+  const Capture& c = SphereCapture();
+  LiveFitOptions options = Options(/*background=*/true, /*plan=*/false);
+  options.fitter = SharedFitterOptions();
+  LiveFit live(c.mesh, c.camera, options);
+  std::mutex mu;
+  std::condition_variable cv;
+  bool in_round = false, held = false;
+  int checks = 0;  // interruption checks of background rounds
+  live.SetRoundProbe([&] {
+    std::unique_lock<std::mutex> lock(mu);
+    ++checks;
+    if (!in_round) {
+      in_round = true;
+      cv.notify_all();
+    }
+    cv.wait(lock, [&] { return held; });  // the first round waits for the hold
+  });
+  ASSERT_EQ(live.AddPhoto(c.photos[0], c.lights[0]).get(), 0);
+  {
+    std::unique_lock<std::mutex> lock(mu);
+    ASSERT_TRUE(cv.wait_for(lock, 60s, [&] { return in_round; })) << "no background round started";
+  }
+  LiveFit::RoundHold hold = live.HoldRounds();
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    held = true;
+  }
+  cv.notify_all();
+  for (int i = 0; i < 6000 && live.Stats().rounds_interrupted == 0; ++i) std::this_thread::sleep_for(10ms);
+  ASSERT_EQ(live.Stats().rounds_interrupted, 1u) << "the hold stopped the round in flight";
+  const uint64_t finished = live.Stats().rounds_finished;
+  int checks_when_stopped = 0;
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    checks_when_stopped = checks;
+  }
+  // A job runs while held; no round starts after it (nor before: a round would check at
+  // once), however long the hold lasts.
+  EXPECT_EQ(live.AddPhoto(c.photos[1], c.lights[1]).get(), 1);
+  EXPECT_EQ(live.Snapshot()->stage, SnapshotStage::kIncremental);
+  std::this_thread::sleep_for(300ms);
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    EXPECT_EQ(checks, checks_when_stopped) << "a round ran while held";
+  }
+  EXPECT_EQ(live.Stats().rounds_finished, finished);
+  EXPECT_EQ(live.Snapshot()->stage, SnapshotStage::kIncremental) << "nothing published after the photo while held";
+  hold.Release();
+  live.WaitIdle();
+  EXPECT_GT(live.Stats().rounds_finished, finished) << "the rounds went on once released";
+  EXPECT_EQ(live.Snapshot()->stage, SnapshotStage::kConverged);
+  EXPECT_EQ(live.Snapshot()->num_photos, 2);
+}
+
+TEST(LiveFit, AHoldMayOutliveItsFit) {
+  const Capture& c = SphereCapture();
+  LiveFit::RoundHold hold;
+  {
+    LiveFit live(c.mesh, c.camera, Options(/*background=*/true, /*plan=*/false));
+    hold = live.HoldRounds();
+    EXPECT_EQ(live.AddPhoto(c.photos[0], c.lights[0]).get(), 0) << "jobs run while held";
+  }
+  hold.Release();  // after the fit stopped: nothing to wake
+  hold.Release();  // once is enough
+}
+
 // With background convergence the photo path never runs the shared model's full fit,
 // the first photo's included: its snapshot carries the per-vertex fit (a plain Fitter's
 // after that photo), and the round after it fits the shared model as the Fitter's own

@@ -47,7 +47,7 @@ TEST(BenchDaemon, EveryPathAndFormatGetsARowOfFiguresThatHangTogether) {
     else if (line.rfind("| camera |", 0) == 0 || line.rfind("| raw |", 0) == 0 || line.rfind("| tiff |", 0) == 0)
       rows.push_back(Cells(line));
   }
-  ASSERT_EQ(header.size(), 26u) << t;
+  ASSERT_EQ(header.size(), 27u) << t;
   ASSERT_EQ(rows.size(), 20u) << "camera and raw stored as tiff and png, tiff as sent; 2 depths x mono and Bayer\n"
                                << t;
   auto col = [&](const char* name) {
@@ -84,6 +84,8 @@ TEST(BenchDaemon, EveryPathAndFormatGetsARowOfFiguresThatHangTogether) {
     for (const char* part : {"encode", "sha256", "write", "fsync"})
       EXPECT_LE(std::stod(r[col(part)]), store + 0.1) << part << " is a part of store";
     if (r[0] == "tiff") EXPECT_EQ(std::stod(r[col("encode")]), 0) << "an uploaded file is stored as sent";
+    if (r[0] == "camera") EXPECT_EQ(std::stod(r[col("body read")]), 0) << "a capture has no body to read";
+    else EXPECT_LE(std::stod(r[col("body read")]), std::stod(r[col("receive")]) + 0.1) << "a part of receive";
     const std::string stored = r[col("stored as")];
     EXPECT_TRUE(r[0] == "tiff" ? stored == "as sent" : stored == "tiff" || stored == "png") << stored;
     stored_as[r[0] + " " + stored] += 1;

@@ -402,7 +402,7 @@ TEST_F(GlintdServerTest, RawFrameUploadsAreStoredAsTiffAndBadLayoutsAre4xx) {
   EXPECT_EQ(JsonOf(r)["session"]["fit"]["num_photos"], 1);
   // Where the upload's time went, and the fit's stages for it.
   const auto timing = JsonOf(r)["timing_ms"];
-  for (const char* k : {"parse", "decode", "prepare", "store", "fit_wait"})
+  for (const char* k : {"receive", "parse", "decode", "prepare", "store", "fit_wait"})
     EXPECT_TRUE(timing.contains(k) && timing[k].is_number() && timing[k].get<double>() >= 0) << k << ": " << timing;
   EXPECT_GT(timing["store"].get<double>(), 0);
   const auto fit_timing = JsonOf(r)["session"]["fit"]["last_photo_timing_ms"];
@@ -465,6 +465,46 @@ TEST_F(GlintdServerTest, RawFrameUploadsAreStoredAsTiffAndBadLayoutsAre4xx) {
     EXPECT_NE(ErrorMessage(res).find(b.piece), std::string::npos) << res->body;
   }
   EXPECT_EQ(JsonOf(c.Get("/api/v1/sessions/raw/photos"))["photos"].size(), 2u) << "nothing of the bad uploads stored";
+}
+
+// An uncompressed TIFF body is read where it lies (mono) or copied (RGB) and stored as
+// sent; a compressed one goes to a decode worker; a truncated one is a 400.
+TEST_F(GlintdServerTest, TiffUploadsAreReadAsSentAndStoredByteForByte) {
+  StartServer();
+  auto c = Client();
+  CreateDemo("tif");
+  const auto op = Bearer(kOperatorToken);
+  static const CaptureRenderer renderer(SmallScene());
+  const cv::Mat rgb = renderer.Render({0.2, 0.3, 0.9}, 0).image;
+  cv::Mat mono;
+  cv::extractChannel(rgb, mono, 1);
+  auto tiff = [](const cv::Mat& image, int compression) {
+    std::vector<uchar> buf;
+    EXPECT_TRUE(cv::imencode(".tif", image, buf, {cv::IMWRITE_TIFF_COMPRESSION, compression}));
+    return std::string(buf.begin(), buf.end());
+  };
+  const std::vector<std::pair<std::string, cv::Mat>> sent = {
+      {tiff(mono, 1), mono}, {tiff(rgb, 1), rgb}, {tiff(mono, 8), mono}};  // uncompressed, uncompressed, deflate
+  for (std::size_t i = 0; i < sent.size(); ++i) {
+    SCOPED_TRACE("photo " + std::to_string(i));
+    auto r = c.Post("/api/v1/sessions/tif/photos?light=0.2,0.3,0.9&wait=fit", op, sent[i].first, "image/tiff");
+    ASSERT_EQ(r->status, 201) << r->body;
+    const Json j = JsonOf(r);
+    EXPECT_EQ(j["photo"]["file"], "000" + std::to_string(i) + ".tif");
+    EXPECT_EQ(j["photo"]["sha256"], Sha256Hex(sent[i].first));
+    EXPECT_EQ(j["photo"]["channels"], sent[i].second.channels());
+    EXPECT_EQ(j["session"]["fit"]["num_photos"], int(i) + 1);
+    EXPECT_GE(j["timing_ms"]["receive"].get<double>(), 0) << j["timing_ms"];
+    auto img = c.Get(("/api/v1/sessions/tif/photos/" + std::to_string(i) + "/image").c_str());
+    ASSERT_EQ(img->status, 200);
+    EXPECT_EQ(img->body, sent[i].first) << "stored as sent";
+  }
+  std::string truncated = sent[0].first;
+  truncated.resize(truncated.size() / 2);
+  auto bad = c.Post("/api/v1/sessions/tif/photos?light=0,0,1", op, truncated, "image/tiff");
+  EXPECT_EQ(bad->status, 400) << bad->body;
+  EXPECT_EQ(ErrorCode(bad), "corrupt_image");
+  EXPECT_EQ(JsonOf(c.Get("/api/v1/sessions/tif/photos"))["photos"].size(), sent.size());
 }
 
 TEST_F(GlintdServerTest, CatalogueOfBadRequests) {

@@ -73,6 +73,37 @@ TEST_F(SessionTest, ABadMeshChangesNothing) {
   EXPECT_TRUE(s.Record().mesh_file.empty());
 }
 
+// An upload holds the fit's background rounds while its body arrives (HoldFitRounds);
+// the hold ends once the photo is in the fit's queue, before the store. The file may be
+// the request's shared body, stored from there.
+TEST_F(SessionTest, AHoldOnTheFitsRoundsEndsOnceThePhotoIsQueued) {
+  Session s(store_.get(), "s1", config_, &metrics_);
+  EXPECT_EQ(s.HoldFitRounds(), nullptr) << "no fit before the mesh";
+  s.SetMesh(mesh_bytes_, "ply");
+  std::shared_ptr<void> hold = s.HoldFitRounds();
+  ASSERT_NE(hold, nullptr);
+  IncomingPhoto p = Photo({0.2, 0.1, 0.95}, 0);
+  const std::string png = p.bytes;
+  p.bytes.clear();
+  p.shared_bytes.Append(png.data(), png.size());
+  int queued = 0;
+  bool stored_when_queued = true;
+  p.on_queued = [&] {
+    ++queued;
+    stored_when_queued = fs::exists(store_->PhotoPath("s1", 0, "png"));
+    hold.reset();
+  };
+  std::shared_future<int> fit;
+  const proto::PhotoRecord rec = s.AddPhoto(p, &fit);
+  EXPECT_EQ(queued, 1);
+  EXPECT_FALSE(stored_when_queued) << "the hold ends before the store";
+  EXPECT_EQ(hold, nullptr);
+  EXPECT_EQ(fit.get(), 0) << "fitted";
+  EXPECT_EQ(ReadFileBytes(store_->PhotoPath("s1", 0, "png")), png) << "stored as sent from the shared body";
+  EXPECT_EQ(rec.sha256, Sha256Hex(png));
+  EXPECT_EQ(rec.bytes, png.size());
+}
+
 TEST_F(SessionTest, PhotosAreStoredFittedRemovedAndReplayed) {
   {
     Session s(store_.get(), "s1", config_, &metrics_);

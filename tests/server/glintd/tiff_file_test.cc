@@ -61,6 +61,72 @@ TEST(UncompressedTiff, AMonoFrameIsWrittenFromItsOwnRowsAndAViewIsCopiedFirst) {
   EXPECT_EQ(cv::norm(OpenCvDecode(file), view, cv::NORM_INF), 0);
 }
 
+SharedBytes Shared(std::string_view bytes) {
+  SharedBytes b;
+  b.Append(bytes.data(), bytes.size());
+  return b;
+}
+
+// From a shared buffer, a mono file with its strips in row order (this writer's,
+// OpenCV's) is read where its pixels lie; an RGB one (to BGR) is copied; both read as
+// OpenCV reads them, and the image keeps the buffer alive.
+TEST(ReadUncompressedTiff, AMonoFileFromASharedBufferIsItsOwnImage) {
+  for (const bool opencv : {false, true}) {
+    for (int type : {CV_8UC1, CV_16UC1, CV_16UC3}) {
+      SCOPED_TRACE(std::string(opencv ? "OpenCV's" : "glintd's") + " TIFF, type " + std::to_string(type));
+      const cv::Mat frame = RandomFrame(523, 611, type, 5 + type);
+      const std::string file = opencv ? OpenCvTiff(frame, 1) : UncompressedTiff(frame).Joined();
+      std::optional<cv::Mat> image;
+      const char* begin = nullptr;
+      {
+        SharedBytes shared = Shared(file);
+        begin = shared.View().data();
+        image = ReadUncompressedTiff(shared);
+      }  // the buffer now lives in the image alone
+      ASSERT_TRUE(image);
+      ASSERT_EQ(image->type(), frame.type());
+      EXPECT_EQ(cv::norm(*image, frame, cv::NORM_INF), 0);
+      EXPECT_EQ(cv::norm(*image, OpenCvDecode(file), cv::NORM_INF), 0);
+      const bool inside = reinterpret_cast<const char*>(image->data) >= begin &&
+                          reinterpret_cast<const char*>(image->data) < begin + file.size();
+      EXPECT_EQ(inside, frame.channels() == 1) << "mono: the file's bytes; RGB: a BGR copy";
+    }
+  }
+}
+
+TEST(ReadUncompressedTiff, StripsOutOfOrderAreCopied) {
+  const cv::Mat frame = RandomFrame(858, 611, CV_16UC1, 9);  // two strips of 429 rows
+  const FileParts parts = UncompressedTiff(frame);
+  // The strips swapped on disk (the offsets say where each one is): read as a copy.
+  const std::string in_order = parts.Joined();
+  std::string swapped = in_order;
+  const std::optional<cv::Mat> copy = ReadUncompressedTiff(in_order);
+  ASSERT_TRUE(copy);
+  {
+    // This writer's strips are about 512 KiB: two of the same size here, swapped.
+    const std::size_t row_bytes = frame.cols * 2, rows_per_strip = (512 << 10) / row_bytes;
+    const std::size_t strip = rows_per_strip * row_bytes, at = parts.header.size();
+    ASSERT_EQ(frame.rows, int(2 * rows_per_strip));
+    std::string a = swapped.substr(at, strip), b = swapped.substr(at + strip, strip);
+    swapped.replace(at, strip, b);
+    swapped.replace(at + strip, strip, a);
+    // ... and the offsets: find the two little-endian values in the header and swap them.
+    auto le32 = [](uint32_t v) { return std::string{char(v), char(v >> 8), char(v >> 16), char(v >> 24)}; };
+    const std::size_t first = swapped.find(le32(uint32_t(at)) + le32(uint32_t(at + strip)));
+    ASSERT_NE(first, std::string::npos);
+    ASSERT_LT(first, parts.header.size());
+    swapped.replace(first, 8, le32(uint32_t(at + strip)) + le32(uint32_t(at)));
+  }
+  const SharedBytes shared = Shared(swapped);
+  const std::optional<cv::Mat> image = ReadUncompressedTiff(shared);
+  ASSERT_TRUE(image);
+  EXPECT_EQ(cv::norm(*image, frame, cv::NORM_INF), 0);
+  EXPECT_EQ(cv::norm(*image, OpenCvDecode(swapped), cv::NORM_INF), 0);
+  EXPECT_TRUE(reinterpret_cast<const char*>(image->data) < shared.View().data() ||
+              reinterpret_cast<const char*>(image->data) >= shared.View().data() + swapped.size())
+      << "copied";
+}
+
 TEST(UncompressedTiff, OtherImagesAreInputErrors) {
   EXPECT_THROW(UncompressedTiff(cv::Mat(4, 4, CV_32FC1, cv::Scalar(0.5))), InputError);
   EXPECT_THROW(UncompressedTiff(cv::Mat(4, 4, CV_8UC4, cv::Scalar::all(1))), InputError);
