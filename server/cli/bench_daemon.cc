@@ -411,8 +411,14 @@ Run RunPath(const Config& c, UploadPath path, const FrameSize& size, int bits, b
       }
       url = "/api/v1/sessions/bench/photos" + query;
     }
+    // The body goes out from this buffer, as a rig sends its frame: httplib's overload
+    // for a string body copies it into the request first (24 MB at 12 MP 16-bit, inside
+    // the timed interval though it is no part of glintd's work).
+    const auto provide = [&body](size_t offset, size_t length, httplib::DataSink& sink) {
+      return sink.write(body.data() + offset, length);
+    };
     const auto t0 = Clock::now();
-    const httplib::Result r = http.Post(url, auth, body, content_type);
+    const httplib::Result r = http.Post(url, auth, body.size(), provide, content_type);
     const auto t1 = Clock::now();
     Json j = Checked(r, 201, run.path + " photo " + std::to_string(i), daemon);
     const auto seen = watcher.WaitFor(i + 1, std::chrono::seconds(600));
