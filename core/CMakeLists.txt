@@ -101,7 +101,7 @@ find_package(JPEG REQUIRED)
 glint_add_library(glint_rti
   SRCS rti/rti_stack.cc rti/image_grid.cc rti/normal_maps.cc rti/photometric_stereo.cc rti/image_fit.cc
        rti/ptm.cc rti/holdout.cc rti/maps_io.cc rti/image_quality.cc rti/rti_export.cc rti/heights.cc
-       rti/cast_shadows.cc rti/hybrid.cc
+       rti/cast_shadows.cc rti/hybrid.cc rti/hybrid_fit.cc
   PUBLIC_DEPS glint_fit glint_photo glint_lights glint_camera glint_mesh glint_model glint_render glint_util
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs JPEG::JPEG)
 # core/calib: light directions from chrome spheres, colour correction from a ColorChecker

@@ -4,6 +4,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "core/rti/hybrid_fit.h"
 #include "core/rti/image_quality.h"
 #include "core/util/error.h"
 #include "core/util/parallel.h"
@@ -83,12 +84,8 @@ HoldoutRow EvaluateHoldout(const RtiStack& stack, const ImageGrid& grid, int k, 
     return Eigen::Vector3d(DisplayFromLinear(lin.x(), stack.encoding), DisplayFromLinear(lin.y(), stack.encoding),
                            DisplayFromLinear(lin.z(), stack.encoding));
   };
-  std::vector<std::vector<Eigen::Vector3d>> base(rest.NumPhotos(), std::vector<Eigen::Vector3d>(n));
-  ParallelFor(rest.NumPhotos(), [&](std::size_t b, std::size_t e) {
-    for (std::size_t j = b; j < e; ++j)
-      for (int v = 0; v < n; ++v) base[j][v] = display(RelightVertex(fit_s, v, rest.lights[j], fit_s.occlusion[j][v]));
-  }, 1);
-  const HybridModel hybrid = FitHybrid(rest, grid, base, hybrid_options);
+  const HybridImageFit hybrid_fit = FitHybridImage(rest, grid, input, options, hybrid_options, &fit_s);
+  const HybridModel& hybrid = hybrid_fit.hybrid;
   const PtmModel ptm = FitPtm(rest, grid);
   const LightSpec& light = stack.lights[k];
   const std::vector<float> occlusion = FitOcclusion(fit_s, light);
@@ -98,9 +95,8 @@ HoldoutRow EvaluateHoldout(const RtiStack& stack, const ImageGrid& grid, int k, 
   row.light_dir_rti = light.dir_rti;
   for (int v = 0; v < n; ++v) {
     const int c = hybrid.choice[v];
-    if (c == 0) ++row.hybrid_choice[0];
-    else if (hybrid.candidates[c - 1].zero_base) ++row.hybrid_choice[kHybridMaxDegree + 1];
-    else ++row.hybrid_choice[hybrid.candidates[c - 1].degree];
+    ++row.hybrid_choice[c == 0 ? 0 : hybrid.candidates[c - 1].degree];
+    row.hybrid_blend += hybrid.blend[v] / std::max(n, 1);
   }
   std::vector<int> vertices;
   cv::Mat mask(stack.rows, stack.cols, CV_8U, cv::Scalar(0));
@@ -170,7 +166,8 @@ std::string FormatHoldoutTable(const std::vector<HoldoutRow>& rows) {
   for (int m = 0; m < kNumRtiModels; ++m) o << "---|---|---|---|";
   o << "\n";
   std::array<ModelScore, kNumRtiModels> mean{};
-  std::array<double, kHybridMaxDegree + 2> choice{};
+  std::array<double, kHybridMaxDegree + 1> choice{};
+  double blend = 0;
   int hybrid_wins = 0, hybrid_within_1db = 0, worst_photo = -1;
   double worst_gap = INFINITY;
   auto scores = [&](const std::array<ModelScore, kNumRtiModels>& score) {
@@ -191,6 +188,7 @@ std::string FormatHoldoutTable(const std::vector<HoldoutRow>& rows) {
     int vertices = 0;
     for (int c : r.hybrid_choice) vertices += c;
     for (std::size_t c = 0; c < choice.size(); ++c) choice[c] += r.hybrid_choice[c] / std::max(1.0, 1.0 * vertices);
+    blend += r.hybrid_blend;
     const double gap = r.Of(RtiModelKind::kHybrid).psnr - r.Of(RtiModelKind::kPtm).psnr;
     hybrid_wins += gap > 0;
     hybrid_within_1db += gap >= -1.0;
@@ -203,11 +201,11 @@ std::string FormatHoldoutTable(const std::vector<HoldoutRow>& rows) {
     scores(mean);
     o << "\nhybrid - ptm, mask PSNR: worst " << std::setprecision(2) << worst_gap << " dB (photo " << worst_photo
       << "); within 1 dB of ptm or better on " << hybrid_within_1db << " of " << rows.size() << " photos\n";
-    o << "hybrid's choice (share of the grid's vertices, mean over the fits): base alone " << std::setprecision(1)
+    o << "hybrid's physical part (share of the grid's vertices, mean over the fits): base alone " << std::setprecision(1)
       << 100 * choice[0] / n << "%";
     for (int d = 1; d <= kHybridMaxDegree; ++d)
       if (choice[d] > 0) o << ", base + degree " << d << " residual " << 100 * choice[d] / n << "%";
-    o << ", zero base (ptm-like) " << 100 * choice[kHybridMaxDegree + 1] / n << "%\n";
+    o << "; the zero-base polynomial's mean weight " << 100 * blend / n << "%\n";
   }
   return o.str();
 }

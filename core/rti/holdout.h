@@ -56,10 +56,11 @@ struct HoldoutRow {
   int vertices = 0;               // vertices compared (the mask)
   int image_cells = 0;            // cells compared over the whole image
   std::array<ModelScore, kNumRtiModels> score;  // indexed by RtiModelKind
-  // The hybrid's choice over the grid's vertices: [0] the base alone, [d] the base plus
-  // a residual of degree d (1..kHybridMaxDegree), [kHybridMaxDegree + 1] a residual on a
-  // zero base (degree 2: the plain PTM).
-  std::array<int, kHybridMaxDegree + 2> hybrid_choice{};
+  // The hybrid's physical part over the grid's vertices: [0] the base alone, [d] the
+  // base plus a residual of degree d (1..kHybridMaxDegree); and the mean weight of its
+  // zero-base polynomial (HybridModel::blend).
+  std::array<int, kHybridMaxDegree + 1> hybrid_choice{};
+  double hybrid_blend = 0;
   const ModelScore& Of(RtiModelKind m) const { return score[static_cast<int>(m)]; }
 };
 
@@ -82,7 +83,7 @@ std::vector<HoldoutRow> EvaluateHoldouts(const RtiStack& stack, const ImageGrid&
 // A markdown table, one row per held-out photo and a mean row: per model side by side
 // PSNR (mask, image, dB) and SSIM (mask, image); then a line with the hybrid's worst
 // photo against the PTM (mask PSNR) and how many photos it is within 1 dB of the PTM or
-// better, and the hybrid's mean choice shares.
+// better, and the hybrid's mean choice shares and blend weight.
 std::string FormatHoldoutTable(const std::vector<HoldoutRow>& rows);
 
 // Error of predicted display values against the stack's photo k over `vertices`.

@@ -22,6 +22,8 @@ void HybridOptions::Check() const {
   GLINT_CHECK_INPUT(photos_per_term >= 1 && std::isfinite(photos_per_term), "hybrid: photos_per_term must be >= 1");
   GLINT_CHECK_INPUT(choice_radius >= 0 && choice_radius <= 50, "hybrid: choice_radius must be in [0, 50] cells");
   GLINT_CHECK_INPUT(leverage_gate >= 0 && std::isfinite(leverage_gate), "hybrid: leverage_gate must be >= 0");
+  GLINT_CHECK_INPUT(refit_base_photos >= 0, "hybrid: refit_base_photos must be >= 0");
+  GLINT_CHECK_INPUT(stack_min_photos >= 0, "hybrid: stack_min_photos must be >= 0");
 }
 
 double HybridGate(double leverage, double leverage_limit) {
@@ -55,13 +57,6 @@ Eigen::Matrix<double, kHybridMaxTerms, 1> HybridBasis(const Eigen::Vector3d& lig
   return b;
 }
 
-std::vector<int> HybridModel::ChoiceCounts(int num_candidates) const {
-  std::vector<int> out(num_candidates, 0);
-  for (uint8_t c : choice)
-    if (c < num_candidates) ++out[c];
-  return out;
-}
-
 namespace {
 
 // One residual candidate: coefficients = solve * values, LOO residual = (values -
@@ -72,7 +67,24 @@ struct Candidate {
   Eigen::MatrixXd solve;       // terms x photos
   Eigen::VectorXd hat;         // photos
   Eigen::VectorXd loo_weight;  // photos: the gate at each left-out photo's leverage against the others
+  // Row j: the residual's prediction at photo j from the other photos' values (column j
+  // 0), b_j^T (B_-j^T B_-j + lambda photos I)^-1 B_-j^T; only for the nested leave-one-out.
+  Eigen::MatrixXd loo_smoother;
 };
+
+// Fills c->loo_smoother (photos x photos).
+void MakeLooSmoother(Candidate* c) {
+  const int np = static_cast<int>(c->design.rows()), terms = static_cast<int>(c->design.cols());
+  c->loo_smoother = Eigen::MatrixXd::Zero(np, np);
+  const Eigen::MatrixXd gram = c->design.transpose() * c->design;
+  for (int j = 0; j < np; ++j) {
+    const Eigen::VectorXd bj = c->design.row(j).transpose();
+    const Eigen::MatrixXd normal = gram - bj * bj.transpose() + c->what.ridge * np * Eigen::MatrixXd::Identity(terms, terms);
+    Eigen::RowVectorXd row = normal.ldlt().solve(bj).transpose() * c->design.transpose();
+    row(j) = 0;
+    c->loo_smoother.row(j) = row;
+  }
+}
 
 Eigen::MatrixXd Design(const RtiStack& stack, int degree) {
   const int np = stack.NumPhotos(), terms = HybridTerms(degree);
@@ -150,14 +162,23 @@ void PoolOverNeighbours(const ImageGrid& grid, int radius, std::vector<std::vect
 }  // namespace
 
 HybridModel FitHybrid(const RtiStack& stack, const ImageGrid& grid,
-                      const std::vector<std::vector<Eigen::Vector3d>>& base_display, const HybridOptions& options) {
+                      const std::vector<std::vector<Eigen::Vector3d>>& base_display, const HybridOptions& options,
+                      const HybridBaseWithout* base_without) {
   options.Check();
   const int np = stack.NumPhotos(), n = grid.NumVertices();
   GLINT_CHECK_INPUT(np >= 7, "hybrid: needs at least 7 photos (got " << np << ")");
   GLINT_CHECK(static_cast<int>(base_display.size()) == np);
   GLINT_CHECK_INPUT(Determines(Design(stack, 2)),
                     "hybrid: the " << np << " light directions do not determine a biquadratic");
-  const std::vector<Candidate> cands = MakeCandidates(stack, options);
+  std::vector<Candidate> cands = MakeCandidates(stack, options);
+  if (base_without) {
+    GLINT_CHECK(static_cast<int>(base_without->size()) == np);
+    for (const auto& fold : *base_without) {
+      GLINT_CHECK(static_cast<int>(fold.size()) == np);
+      for (const auto& photo : fold) GLINT_CHECK(static_cast<int>(photo.size()) == n);
+    }
+    for (Candidate& c : cands) MakeLooSmoother(&c);
+  }
   GLINT_CHECK_INPUT(!cands.empty() || options.ridge.empty(),
                     "hybrid: a photo's light alone determines the residual (leave-one-out undefined)");
   HybridModel m;
@@ -174,46 +195,99 @@ HybridModel FitHybrid(const RtiStack& stack, const ImageGrid& grid,
       }
     }
   };
-  // Each candidate's leave-one-out squared error per vertex (candidate 0: the base alone,
-  // its left-out error is its error).
+  // Candidate i's (0: the base alone) left-out prediction of every photo of vertex v,
+  // np x 3 (gated, not clamped).
+  auto loo_prediction = [&](int v, int i, const Eigen::MatrixXd& photo, const Eigen::MatrixXd& rest,
+                            Eigen::MatrixXd* pred) {
+    pred->resize(np, 3);
+    if (base_without) {
+      // Nested: fold j's base (fitted without photo j) predicts j; each residual is
+      // fitted to the other photos' photo - that base.
+      Eigen::MatrixXd rest_j(np, 3);
+      for (int j = 0; j < np; ++j) {
+        const std::vector<std::vector<Eigen::Vector3f>>& fold = (*base_without)[j];
+        for (int k = 0; k < np; ++k)
+          for (int c = 0; c < 3; ++c) rest_j(k, c) = photo(k, c) - std::clamp(static_cast<double>(fold[k][v][c]), 0.0, 1.0);
+        const Eigen::RowVector3d base_j = photo.row(j) - rest_j.row(j);
+        if (i == 0) {
+          pred->row(j) = base_j;
+          continue;
+        }
+        const Candidate& cd = cands[i - 1];
+        const double w = cd.loo_weight[j];
+        const Eigen::RowVector3d poly = cd.loo_smoother.row(j) * (cd.what.zero_base ? photo : rest_j);
+        pred->row(j) = cd.what.zero_base ? Eigen::RowVector3d(w * poly + (1 - w) * base_j) : Eigen::RowVector3d(base_j + w * poly);
+      }
+      return;
+    }
+    const Eigen::MatrixXd base = photo - rest;
+    if (i == 0) {
+      *pred = base;  // its left-out error is its error
+      return;
+    }
+    // Closed form: the left-out residual of photo k is e_k / (1 - h_kk); the gate blends
+    // the left-out polynomial with the base (a zero-base candidate falls back to it too).
+    const Candidate& cd = cands[i - 1];
+    const Eigen::MatrixXd& values = cd.what.zero_base ? photo : rest;
+    const Eigen::MatrixXd fitted = cd.design * (cd.solve * values);
+    for (int k = 0; k < np; ++k) {
+      const double w = cd.loo_weight[k];
+      const Eigen::RowVector3d poly = values.row(k) - (values.row(k) - fitted.row(k)) / (1 - cd.hat[k]);
+      pred->row(k) = cd.what.zero_base ? Eigen::RowVector3d(w * poly + (1 - w) * base.row(k))
+                                       : Eigen::RowVector3d(base.row(k) + w * poly);
+    }
+  };
+  // Each candidate's leave-one-out squared error per vertex.
   std::vector<std::vector<float>> loo(nc, std::vector<float>(n));
   ParallelFor(n, [&](std::size_t b, std::size_t e) {
-    Eigen::MatrixXd photo(np, 3), rest(np, 3), coeffs, fitted;
+    Eigen::MatrixXd photo(np, 3), rest(np, 3), pred;
     for (std::size_t v = b; v < e; ++v) {
       values_of(static_cast<int>(v), &photo, &rest);
-      loo[0][v] = static_cast<float>(rest.squaredNorm());
-      for (std::size_t i = 0; i < cands.size(); ++i) {
-        const Candidate& cd = cands[i];
-        const Eigen::MatrixXd& values = cd.what.zero_base ? photo : rest;
-        coeffs.noalias() = cd.solve * values;
-        fitted.noalias() = cd.design * coeffs;
-        // The gated left-out prediction errs by w e_k + (1 - w) (photo - base)_k for
-        // both kinds (a zero-base candidate falls back to the base as well).
-        double sum = 0;
-        for (int k = 0; k < np; ++k) {
-          const double w = cd.loo_weight[k];
-          sum += (w * (values.row(k) - fitted.row(k)) / (1 - cd.hat[k]) + (1 - w) * rest.row(k)).squaredNorm();
-        }
-        loo[i + 1][v] = static_cast<float>(sum);
+      for (int i = 0; i < nc; ++i) {
+        loo_prediction(static_cast<int>(v), i, photo, rest, &pred);
+        loo[i][v] = static_cast<float>((photo - pred).squaredNorm());
       }
     }
   });
   if (options.choice_radius > 0) PoolOverNeighbours(grid, options.choice_radius, &loo);
   m.residual.assign(n, HybridCoefficients::Zero());
-  m.base_used.assign(n, 1);
+  m.ptm_residual.assign(n, HybridCoefficients::Zero());
   m.choice.assign(n, 0);
+  m.ptm_choice.assign(n, 0);
+  m.blend.assign(n, 0.f);
   ParallelFor(n, [&](std::size_t b, std::size_t e) {
-    Eigen::MatrixXd photo(np, 3), rest(np, 3);
+    Eigen::MatrixXd photo(np, 3), rest(np, 3), physical, polynomial;
     for (std::size_t v = b; v < e; ++v) {
-      int best = 0;
-      for (int c = 1; c < nc; ++c)
-        if (loo[c][v] < loo[best][v]) best = c;
-      m.choice[v] = static_cast<uint8_t>(best);
-      if (best == 0) continue;
-      const Candidate& cd = cands[best - 1];
+      int best = 0, best_zero = 0;  // the physical part (0: the base alone), the zero-base one (0: none)
+      for (int c = 1; c < nc; ++c) {
+        if (cands[c - 1].what.zero_base) {
+          if (best_zero == 0 || loo[c][v] < loo[best_zero][v]) best_zero = c;
+        } else if (loo[c][v] < loo[best][v]) {
+          best = c;
+        }
+      }
       values_of(static_cast<int>(v), &photo, &rest);
-      m.residual[v].topRows(cd.solve.rows()) = (cd.solve * (cd.what.zero_base ? photo : rest)).cast<float>();
-      m.base_used[v] = cd.what.zero_base ? 0 : 1;
+      m.choice[v] = static_cast<uint8_t>(best);
+      if (best > 0) m.residual[v].topRows(cands[best - 1].solve.rows()) = (cands[best - 1].solve * rest).cast<float>();
+      if (best_zero == 0) continue;
+      m.ptm_choice[v] = static_cast<uint8_t>(best_zero);
+      m.ptm_residual[v].topRows(cands[best_zero - 1].solve.rows()) = (cands[best_zero - 1].solve * photo).cast<float>();
+      if (np < options.stack_min_photos) {
+        m.blend[v] = 1.f;  // too few photos to trust a vertex's own choice: the gated polynomial
+        continue;
+      }
+      if (!options.blend) {
+        m.blend[v] = loo[best_zero][v] < loo[best][v] ? 1.f : 0.f;
+        continue;
+      }
+      // The weight of the two left-out predictions' convex combination with the least
+      // left-out error: <photo - A, Z - A> / |Z - A|^2, clamped to [0, 1].
+      loo_prediction(static_cast<int>(v), best, photo, rest, &physical);
+      loo_prediction(static_cast<int>(v), best_zero, photo, rest, &polynomial);
+      const Eigen::MatrixXd apart = polynomial - physical;
+      const double norm = apart.squaredNorm();
+      m.blend[v] = norm > 1e-20 ? static_cast<float>(std::clamp((photo - physical).cwiseProduct(apart).sum() / norm, 0.0, 1.0))
+                                : 0.f;
     }
   });
   return m;
@@ -222,14 +296,22 @@ HybridModel FitHybrid(const RtiStack& stack, const ImageGrid& grid,
 Eigen::Vector3d EvaluateHybrid(const HybridModel& model, int v, const Eigen::Vector3d& light_dir_rti,
                                const Eigen::Vector3d& base_display) {
   const Eigen::Vector3d base = base_display.cwiseMax(0.0).cwiseMin(1.0);
-  const int c = model.choice[v];
-  if (c == 0) return base;
-  const HybridCandidate& cd = model.candidates[c - 1];
-  const Eigen::Vector3d r =
-      (HybridBasis(light_dir_rti, cd.degree).transpose() * model.residual[v].cast<double>()).transpose();
-  const double w = HybridGate(cd, light_dir_rti);
-  const Eigen::Vector3d out = model.base_used[v] ? Eigen::Vector3d(base + w * r) : Eigen::Vector3d(w * r + (1 - w) * base);
-  return out.cwiseMax(0.0).cwiseMin(1.0);
+  Eigen::Vector3d physical = base, polynomial = base;
+  if (const int c = model.choice[v]; c > 0) {
+    const HybridCandidate& cd = model.candidates[c - 1];
+    const Eigen::Vector3d r =
+        (HybridBasis(light_dir_rti, cd.degree).transpose() * model.residual[v].cast<double>()).transpose();
+    physical = base + HybridGate(cd, light_dir_rti) * r;
+  }
+  const double alpha = model.blend[v];
+  if (const int c = model.ptm_choice[v]; c > 0 && alpha > 0) {
+    const HybridCandidate& cd = model.candidates[c - 1];
+    const Eigen::Vector3d p =
+        (HybridBasis(light_dir_rti, cd.degree).transpose() * model.ptm_residual[v].cast<double>()).transpose();
+    const double w = HybridGate(cd, light_dir_rti);
+    polynomial = w * p + (1 - w) * base;
+  }
+  return ((1 - alpha) * physical + alpha * polynomial).cwiseMax(0.0).cwiseMin(1.0);
 }
 
 }  // namespace glint

@@ -12,9 +12,9 @@
 // the final prediction and in each leave-one-out prediction alike (the left-out photo's
 // leverage against the others, h_kk / (1 - h_kk), h the unregularised hat matrix).
 //
-// Per vertex, leave-one-out over the photos of the fit picks the candidate with the
-// least squared prediction error of a left-out photo (closed form for linear least
-// squares: e_k / (1 - h_kk), h the hat matrix's diagonal):
+// Per vertex, leave-one-out over the photos of the fit scores each candidate by the
+// squared prediction error of a left-out photo (closed form for linear least squares:
+// e_k / (1 - h_kk), h the hat matrix's diagonal; nested with base_without below):
 //   - the base alone (no residual);
 //   - the base plus the residual of each degree at each ridge weight of `ridge`
 //     (lambda * photos * I);
@@ -23,8 +23,11 @@
 //     physical base helps nowhere.
 // With choice_radius > 0 the errors compared are their means over a vertex's
 // neighbourhood (fewer noisy choices with few photos). A degree is a candidate only with at least `photos_per_term` photos per monomial
-// (sparse sets keep the biquadratic alone). So a vertex takes a residual only where it
-// predicted the fit's own left-out photos better. The design matrix is the same for
+// (sparse sets keep the biquadratic alone). The best physical candidate (the base,
+// alone or with a residual) and the best zero-base one are then stacked: the convex
+// weight of the two whose combined left-out predictions err least (HybridOptions::blend).
+// So a vertex leans on a residual or the polynomial only as far as that predicted the
+// fit's own left-out photos better. The design matrix is the same for
 // every vertex (every photo is used, as the PTM uses them), so one hat matrix per
 // candidate serves all vertices.
 #include <Eigen/Core>
@@ -60,6 +63,23 @@ struct HybridOptions {
   // The choice pools each candidate's leave-one-out error over the grid vertices within
   // this many cells (0: each vertex alone), so neighbours of one material choose alike.
   int choice_radius = 0;
+  // With at most this many photos FitHybridImage (hybrid_fit.h) refits the physical base
+  // without each photo in turn for the choice's leave-one-out (FitHybrid's base_without):
+  // with few photos the base's error on photos it was fitted to flatters it (the UW
+  // sets' 11 photos against ~5 parameters a pixel). Above, its own error stands in. Only
+  // where vertices choose (stack_min_photos); off by default: refitting 40+ times per
+  // fit is costly and the default choosing sets (40+ photos) are flattered little.
+  int refit_base_photos = 0;
+  // Per vertex the best physical candidate (the base alone or with a residual) and the
+  // best zero-base one are combined, with the convex weight whose combination of their
+  // left-out predictions errs least (stacking); false: the one that errs less alone.
+  bool blend = true;
+  // With fewer photos than this no vertex chooses: each takes the zero-base polynomial
+  // (blend 1; its degree still chosen by leave-one-out) gated by leverage, i.e. the
+  // polynomial texture inside the photos' lights and the physical base beyond them.
+  // Measured on the UW sets (11 photos a fit): every vertex's own choice, nested or not,
+  // predicts held-out photos worse than this rule (docs/rti.md).
+  int stack_min_photos = 40;
   void Check() const;
 };
 
@@ -82,20 +102,35 @@ double HybridGate(double leverage, double leverage_limit);
 double HybridGate(const HybridCandidate& candidate, const Eigen::Vector3d& light_dir_rti);
 
 struct HybridModel {
-  std::vector<HybridCandidate> candidates;  // what choice 1..candidates.size() means
-  std::vector<HybridCoefficients> residual;  // per vertex, display values (zero: none)
-  std::vector<uint8_t> base_used;            // per vertex: 1 when the physical base is added
-// Per vertex the candidate picked: 0 the base alone, 1..ridge.size() the base plus
-  // the residual at ridge[i - 1], ridge.size() + 1 the plain PTM.
+  std::vector<HybridCandidate> candidates;  // what a choice i > 0 means: candidates[i - 1]
+  // Per vertex the physical part: 0 the base alone, else the base plus the residual of
+  // the residual candidate `choice` (display values in `residual`).
   std::vector<uint8_t> choice;
-  std::vector<int> ChoiceCounts(int num_candidates) const;
+  std::vector<HybridCoefficients> residual;
+  // Per vertex the zero-base part (0: none; else that zero-base candidate, its
+  // polynomial in `ptm_residual`) and its weight `blend` in [0, 1]:
+  //   hybrid(l) = clamp((1 - blend) physical(l) + blend polynomial(l), 0, 1).
+  std::vector<uint8_t> ptm_choice;
+  std::vector<HybridCoefficients> ptm_residual;
+  std::vector<float> blend;
 };
 
+// base_without[j][i][v]: the base fitted without photo j, display RGB of vertex v under
+// photo i (every i, j of the stack).
+using HybridBaseWithout = std::vector<std::vector<std::vector<Eigen::Vector3f>>>;
+
 // `base_display[k][v]`: the base model's display RGB (unclamped is fine) of vertex v
-// under photo k of `stack`. InputError when fewer than 6 photos or their (lu, lv) do
+// under photo k of `stack`. InputError when fewer than 7 photos or their (lu, lv) do
 // not determine a biquadratic.
+//
+// Without `base_without` a candidate's leave-one-out error of photo j takes the base
+// as fitted to every photo (j included). With it the leave-one-out is nested and
+// exact: the base fitted without j predicts j, and each residual is refitted to the
+// other photos' photo - that base (so the base alone is scored on photos it never saw,
+// as the residual candidates are). The coefficients kept are fitted to every photo.
 HybridModel FitHybrid(const RtiStack& stack, const ImageGrid& grid,
-                      const std::vector<std::vector<Eigen::Vector3d>>& base_display, const HybridOptions& options);
+                      const std::vector<std::vector<Eigen::Vector3d>>& base_display, const HybridOptions& options,
+                      const HybridBaseWithout* base_without = nullptr);
 
 // The hybrid's display RGB of vertex v under a light, given the base's display RGB there.
 Eigen::Vector3d EvaluateHybrid(const HybridModel& model, int v, const Eigen::Vector3d& light_dir_rti,

@@ -12,7 +12,10 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <Eigen/Dense>
+
 #include "core/util/error.h"
+#include "core/util/parallel.h"
 
 namespace glint {
 
@@ -265,6 +268,61 @@ BrdfLayerInfo WriteBrdfLayer(const std::string& dir, const RtiStack& stack, cons
   WritePng((fs::path(dir) / "gloss.png").string(), gloss);
   WritePng((fs::path(dir) / "normals.png").string(), normals);
   return info;
+}
+
+std::vector<Eigen::Vector3d> ProjectionLights(const RtiStack& stack, int count) {
+  GLINT_CHECK_INPUT(count >= 6, "projection: at least 6 lights (got " << count << ")");
+  GLINT_CHECK_INPUT(stack.NumPhotos() > 0, "projection: no photos");
+  double max_polar = 0;
+  for (const LightSpec& l : stack.lights)
+    max_polar = std::max(max_polar, std::acos(std::clamp(l.dir_rti.normalized().z(), -1.0, 1.0)));
+  max_polar = std::min(max_polar, M_PI / 2);
+  const double z_min = std::cos(max_polar), golden = M_PI * (3.0 - std::sqrt(5.0));
+  std::vector<Eigen::Vector3d> out;
+  for (int i = 0; i < count; ++i) {
+    const double z = 1.0 - (1.0 - z_min) * (i + 0.5) / count;  // equal areas of the cap
+    const double r = std::sqrt(std::max(0.0, 1.0 - z * z)), phi = golden * i;
+    out.emplace_back(r * std::cos(phi), r * std::sin(phi), z);
+  }
+  return out;
+}
+
+PtmModel ProjectOntoPtm(const std::vector<Eigen::Vector3d>& lights_rti,
+                        const std::vector<std::vector<Eigen::Vector3d>>& display, PhotoEncoding encoding) {
+  const int nl = static_cast<int>(lights_rti.size());
+  GLINT_CHECK(static_cast<int>(display.size()) == nl && nl >= 6);
+  const int n = static_cast<int>(display[0].size());
+  Eigen::MatrixXd a(nl, 6);
+  for (int i = 0; i < nl; ++i) a.row(i) = PtmBasis(lights_rti[i]).transpose();
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  const Eigen::VectorXd sv = svd.singularValues();
+  GLINT_CHECK_INPUT(sv(5) > 1e-6 * sv(0), "projection: the lights do not determine a biquadratic");
+  const Eigen::MatrixXd pinv = svd.matrixV() * sv.cwiseInverse().asDiagonal() * svd.matrixU().transpose();
+  PtmModel m;
+  m.encoding = encoding;
+  m.coeffs.resize(n);
+  ParallelFor(n, [&](std::size_t b, std::size_t e) {
+    Eigen::MatrixXd values(nl, 3);
+    for (std::size_t v = b; v < e; ++v) {
+      for (int i = 0; i < nl; ++i) values.row(i) = display[i][v].cwiseMax(0.0).cwiseMin(1.0).transpose();
+      m.coeffs[v] = (pinv * values).cast<float>();
+    }
+  });
+  return m;
+}
+
+double ProjectionPsnr(const PtmModel& ptm, const std::vector<Eigen::Vector3d>& lights_rti,
+                      const std::vector<std::vector<Eigen::Vector3d>>& display) {
+  GLINT_CHECK(display.size() == lights_rti.size());
+  double sse = 0, count = 0;
+  for (std::size_t i = 0; i < lights_rti.size(); ++i)
+    for (std::size_t v = 0; v < display[i].size(); ++v) {
+      const Eigen::Vector3d d =
+          EvaluatePtm(ptm, static_cast<int>(v), lights_rti[i]) - display[i][v].cwiseMax(0.0).cwiseMin(1.0);
+      sse += d.squaredNorm(), count += 3;
+    }
+  const double rmse = count > 0 ? std::sqrt(sse / count) : 0;
+  return rmse > 0 ? 20 * std::log10(1.0 / rmse) : INFINITY;
 }
 
 }  // namespace glint

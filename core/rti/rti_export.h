@@ -69,6 +69,26 @@ struct QuantisedPtm {
 // polynomials are proportional (a grey or constant-colour surface in linear values).
 QuantisedPtm QuantisePtm(const PtmModel& ptm, const ImageGrid& grid, PtmColorLayout layout);
 
+// ---- Models the formats cannot hold (phong+shadows, hybrid): projected onto the PTM --
+// The viewers' formats hold a basis the viewer knows (PTM's biquadratic here), so a
+// model outside it is projected: its display values relit under many lights, fitted
+// per vertex and channel by least squares with the PTM's basis (one pseudo-inverse for
+// all vertices). The loss is the model's own structure the biquadratic cannot hold
+// (cast shadow edges, higher-degree residuals); ProjectionPsnr states it.
+
+// `count` light directions (RTI frame) on a Fibonacci spiral over the cap of the
+// hemisphere up to the photos' largest polar angle: the lights a viewer relights with,
+// inside what the capture photographed (count >= 6; InputError otherwise).
+std::vector<Eigen::Vector3d> ProjectionLights(const RtiStack& stack, int count);
+
+// display[i][v]: the model's display RGB of vertex v under lights_rti[i].
+PtmModel ProjectOntoPtm(const std::vector<Eigen::Vector3d>& lights_rti,
+                        const std::vector<std::vector<Eigen::Vector3d>>& display, PhotoEncoding encoding);
+
+// PSNR (dB, display values, clamped) of the PTM against `display` over every light and vertex.
+double ProjectionPsnr(const PtmModel& ptm, const std::vector<Eigen::Vector3d>& lights_rti,
+                      const std::vector<std::vector<Eigen::Vector3d>>& display);
+
 // Writes `path` (.ptm, PTM 1.2, raw bytes). InputError when it cannot be written.
 void WritePtmFile(const std::string& path, const QuantisedPtm& q);
 

@@ -11,6 +11,7 @@
 #include "core/fit/model_io.h"
 #include "core/lights/lp_file.h"
 #include "core/rti/holdout.h"
+#include "core/rti/hybrid_fit.h"
 #include "core/rti/image_fit.h"
 #include "core/rti/maps_io.h"
 #include "core/rti/normal_maps.h"
@@ -142,6 +143,33 @@ void PrintFitSummary(const ImageFit& fit, std::ostream& out) {
   }
 }
 
+constexpr int kDefaultProjectionLights = 400;
+
+// A model other than the PTM fitted to every photo of the setup: phong or
+// phong+shadows (the base alone) or the hybrid.
+HybridImageFit FitForExport(const RtiSetup& s, RtiModelKind model) {
+  GLINT_CHECK(model != RtiModelKind::kPtm);
+  if (model == RtiModelKind::kHybrid) return FitHybridImage(s.stack, s.grid, s.input, s.options, HybridOptions{});
+  ImageFitOptions o = s.options;
+  o.cast_shadows = model == RtiModelKind::kPhongShadows;
+  HybridImageFit fit;
+  fit.base = FitImageSpace(s.stack, s.grid, s.input, o);
+  fit.encoding = s.stack.encoding;
+  return fit;
+}
+
+// Its display RGB of every grid vertex under each light (unit white, RTI frame).
+std::vector<std::vector<Eigen::Vector3d>> RelightForExport(const HybridImageFit& fit, RtiModelKind model,
+                                                           const std::vector<Eigen::Vector3d>& lights_rti) {
+  std::vector<std::vector<Eigen::Vector3d>> out;
+  for (const Eigen::Vector3d& l : lights_rti) {
+    LightSpec light;
+    light.dir_rti = l;
+    out.push_back(model == RtiModelKind::kHybrid ? RelightHybrid(fit, light) : BaseDisplay(fit.base, light, fit.encoding));
+  }
+  return out;
+}
+
 }  // namespace
 
 const Command& FitRtiCommand() {
@@ -176,7 +204,11 @@ const Command& EvaluateCommand() {
           Int("hybrid-radius", "the hybrid chooses per vertex by the leave-one-out error over the vertices within N "
                                "cells (0: its own)").Default(HybridOptions{}.choice_radius),
           Number("hybrid-gate", "the hybrid's residual fades to the physical base at lights whose leverage exceeds X "
-                                "times the mean (beyond the photos' lights; 0: never)").Default(HybridOptions{}.leverage_gate)})
+                                "times the mean (beyond the photos' lights; 0: never)").Default(HybridOptions{}.leverage_gate),
+          Int("hybrid-stack-min-photos", "with fewer photos each vertex takes the gated polynomial instead of choosing "
+                                         "by leave-one-out (0: always choose)").Default(HybridOptions{}.stack_min_photos),
+          Int("hybrid-refit-base", "where vertices choose, refit the physical base without each photo for the "
+                                   "choice with at most N photos (0: never)").Default(HybridOptions{}.refit_base_photos)})
       c.flags.push_back(f);
     c.description = "Without --rti: held-out relighting of a mesh capture (glint evaluate --help).";
     return c;
@@ -259,6 +291,8 @@ int RunEvaluate(const std::vector<std::string>& argv, std::ostream& out, std::os
   for (int d = 2; d <= max_degree; ++d) hybrid.degrees.push_back(d);
   hybrid.choice_radius = args.GetInt("hybrid-radius");
   hybrid.leverage_gate = args.GetDouble("hybrid-gate");
+  hybrid.stack_min_photos = args.GetInt("hybrid-stack-min-photos");
+  hybrid.refit_base_photos = args.GetInt("hybrid-refit-base");
   hybrid.Check();
   const auto t1 = std::chrono::steady_clock::now();
   std::vector<cv::Mat> figures;
@@ -287,12 +321,16 @@ const Command& ExportRtiCommand() {
               "PTM 1.2, a BRDF layer",
               "", 0, RtiFlags()};
     const RelightExportOptions ro;
-    Flag format = Text("format", "F", "phong: brdf; ptm: relight, relight-lrgb, ptm-rgb, ptm-lrgb").Required();
+    Flag format = Text("format", "F", "phong: brdf; every model: relight, relight-lrgb, ptm-rgb, ptm-lrgb").Required();
     format.Choices(common::ChoiceNames(kRtiExportFormatNames));
     c.flags.insert(c.flags.begin() + 1, Text("out", "PATH", "the folder (relight, brdf) or .ptm file").Required());
-    for (const Flag& f : {Choice("model", kRtiModelKindNames, RtiModelKind::kPtm, "the model exported (phong or ptm)"),
+    for (const Flag& f : {Choice("model", kRtiModelKindNames, RtiModelKind::kPtm, "the model exported (ptm as fitted; "
+                                                                                  "the others projected onto the PTM basis, or phong as a brdf layer)"),
                           format,
-                          Int("quality", "JPEG quality of relight's planes (1..100)").Default(ro.jpeg_quality)})
+                          Int("quality", "JPEG quality of relight's planes (1..100)").Default(ro.jpeg_quality),
+                          Int("projection-lights", "phong, phong+shadows, hybrid in a PTM format: projected onto the "
+                                                   "PTM basis by least squares over N lights within the photos' "
+                                                   "cone").Default(kDefaultProjectionLights)})
       c.flags.push_back(f);
     return c;
   }();
@@ -303,14 +341,14 @@ int RunExportRti(const std::vector<std::string>& argv, std::ostream& out, std::o
   const Args args(ExportRtiCommand(), argv);
   const RtiModelKind model = args.GetEnum(kRtiModelKindNames, "model");
   const RtiExportFormat format = args.GetEnum(kRtiExportFormatNames, "format");
-  GLINT_CHECK_INPUT(model == RtiModelKind::kPhong || model == RtiModelKind::kPtm,
-                    "export-rti: --model " << NameOf(kRtiModelKindNames, model)
-                                           << " has no export format yet (phong: brdf; ptm: relight, relight-lrgb, "
-                                              "ptm-rgb, ptm-lrgb)");
-  GLINT_CHECK_INPUT((model == RtiModelKind::kPhong) == (format == RtiExportFormat::kBrdf),
+  GLINT_CHECK_INPUT((model == RtiModelKind::kPhong) == (format == RtiExportFormat::kBrdf) ||
+                        (model != RtiModelKind::kPtm && format != RtiExportFormat::kBrdf),
                     "--format " << NameOf(kRtiExportFormatNames, format) << " does not hold --model "
                                 << NameOf(kRtiModelKindNames, model)
-                                << " (phong: brdf; ptm: relight, relight-lrgb, ptm-rgb, ptm-lrgb)");
+                                << " (phong: brdf; every model: relight, relight-lrgb, ptm-rgb, ptm-lrgb)");
+  const int projection_lights = args.GetInt("projection-lights");
+  GLINT_CHECK_INPUT(projection_lights >= 6 && projection_lights <= 100000,
+                    "--projection-lights must be in [6, 100000] (got " << projection_lights << ")");
   RelightExportOptions ro;
   ro.jpeg_quality = args.GetInt("quality");
   ro.Check();
@@ -324,7 +362,23 @@ int RunExportRti(const std::vector<std::string>& argv, std::ostream& out, std::o
         << "/{kd,ks,gloss,normals}.png, brdf.json\n";
     return 0;
   }
-  const PtmModel ptm = FitPtm(s.stack, s.grid);
+  PtmModel ptm;
+  if (model == RtiModelKind::kPtm) {
+    ptm = FitPtm(s.stack, s.grid);
+  } else {
+    // A model the formats cannot hold: relit under a dense cap of lights and projected
+    // onto the PTM's biquadratic; the loss is printed.
+    const HybridImageFit fit = FitForExport(s, model);
+    const std::vector<Eigen::Vector3d> lights = ProjectionLights(s.stack, projection_lights);
+    const std::vector<std::vector<Eigen::Vector3d>> display = RelightForExport(fit, model, lights);
+    ptm = ProjectOntoPtm(lights, display, s.stack.encoding);
+    std::vector<Eigen::Vector3d> photo_lights;
+    for (const LightSpec& l : s.stack.lights) photo_lights.push_back(l.dir_rti);
+    const double at_photos = ProjectionPsnr(ptm, photo_lights, RelightForExport(fit, model, photo_lights));
+    out << NameOf(kRtiModelKindNames, model) << " projected onto the PTM basis over " << lights.size()
+        << " lights: PSNR against the model's own prediction " << std::fixed << std::setprecision(2)
+        << ProjectionPsnr(ptm, lights, display) << " dB (" << at_photos << " dB at the photos' lights)\n";
+  }
   const bool lrgb = format == RtiExportFormat::kRelightLrgb || format == RtiExportFormat::kPtmLrgb;
   const QuantisedPtm q = QuantisePtm(ptm, s.grid, lrgb ? PtmColorLayout::kLrgb : PtmColorLayout::kRgb);
   if (format == RtiExportFormat::kPtmRgb || format == RtiExportFormat::kPtmLrgb) {

@@ -19,7 +19,9 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "core/rti/hybrid_fit.h"
 #include "core/util/color.h"
+#include "core/util/error.h"
 #include "proto/rti_manifest.h"
 #include "tests/core/rti/rti_test_scene.h"
 #include "tests/core/test_helpers.h"
@@ -363,6 +365,93 @@ TEST(RtiExport, BrdfLayerRelightsLikeThePhongFit) {
   EXPECT_LE(good.first, 8.0 / 255);
   EXPECT_GT(unshifted.second, 4 * 2.0 / 255);
   EXPECT_GT(unscaled.first, 2 * 8.0 / 255);
+}
+
+// ---- phong+shadows and the hybrid, projected onto the PTM basis --------------------
+// Neither format holds them, so they are projected (ProjectOntoPtm over
+// ProjectionLights) and written as any PTM; the file, read back by the readers above
+// and rendered under lights the projection never saw, is compared with the model's own
+// prediction. The loss is the projection's (a biquadratic cannot hold a cast shadow's
+// edge) plus the quantisation's and JPEG's: stated as a PSNR bound.
+double Psnr(const std::vector<double>& squared_errors) {
+  double sum = 0;
+  for (double e : squared_errors) sum += e;
+  return -10 * std::log10(sum / squared_errors.size());
+}
+
+TEST(RtiExport, ShadowedAndHybridModelsProjectedOntoThePtmRoundTrip) {
+  testing::RtiSceneSpec spec;
+  spec.size = 32;
+  spec.num_lights = 30;
+  spec.relief_scale = 0.3;  // cast shadows, gentle enough for the photos' normals
+  spec.material = PhongParams::FromAlbedo(Eigen::Vector3d(0.6, 0.45, 0.3), 0.0, 1.0);
+  testing::RtiScene scene = testing::MakeRtiScene(spec);
+  Capture c;
+  c.stack = StackFromPhotos(scene.photos, scene.lights, scene.mask, {});
+  c.grid = MakeImageGrid(c.stack.cell_mask);
+  HybridOptions choosing;
+  choosing.stack_min_photos = 0;  // 30 photos: the vertices choose (else the gated PTM, trivially projected)
+  const HybridImageFit hybrid = FitHybridImage(c.stack, c.grid, {}, ImageFitOptions{}, choosing);
+  const std::vector<Eigen::Vector3d> lights = ProjectionLights(c.stack, 400);
+  const std::vector<Eigen::Vector3d> unseen = ProjectionLights(c.stack, 37);  // other directions of the same cap
+  for (const bool hybrid_model : {false, true}) {
+    auto model = [&](const Eigen::Vector3d& l) {
+      LightSpec light;
+      light.dir_rti = l;
+      std::vector<Eigen::Vector3d> d =
+          hybrid_model ? RelightHybrid(hybrid, light) : BaseDisplay(hybrid.base, light, c.stack.encoding);
+      for (Eigen::Vector3d& x : d) x = x.cwiseMax(0.0).cwiseMin(1.0);
+      return d;
+    };
+    std::vector<std::vector<Eigen::Vector3d>> display;
+    for (const Eigen::Vector3d& l : lights) display.push_back(model(l));
+    const PtmModel ptm = ProjectOntoPtm(lights, display, c.stack.encoding);
+    const QuantisedPtm q = QuantisePtm(ptm, c.grid, PtmColorLayout::kRgb);
+    const testing::TempDir tmp;
+    WritePtmFile(tmp.File("m.ptm"), q);
+    const PtmFile p = ReadPtm(tmp.File("m.ptm"));
+    const RelightFile r = WriteAndReadRelight(q, tmp);
+    std::vector<double> projected, in_ptm, in_relight;
+    for (const Eigen::Vector3d& l : unseen) {
+      const std::vector<Eigen::Vector3d> want = model(l);
+      for (int v = 0; v < c.grid.NumVertices(); ++v) {
+        const int row = c.grid.Row(v), col = c.grid.Col(v);
+        projected.push_back((EvaluatePtm(ptm, v, l) - want[v]).squaredNorm() / 3);
+        in_ptm.push_back((RenderPtm(p, row, col, l) - want[v]).squaredNorm() / 3);
+        in_relight.push_back((RenderRelight(r, row, col, l) - want[v]).squaredNorm() / 3);
+      }
+    }
+    std::cerr << (hybrid_model ? "hybrid" : "phong+shadows") << " projected onto the PTM, PSNR against the model at "
+              << unseen.size() << " unseen lights: projection " << Psnr(projected) << " dB, .ptm " << Psnr(in_ptm)
+              << " dB, relight " << Psnr(in_relight) << " dB (over the 400: " << ProjectionPsnr(ptm, lights, display)
+              << " dB)\n";
+    // Stated bounds: the projection and both files within 35 dB of the model, the files
+    // within 1 dB of the projection or above 45 dB (quantisation and JPEG 100 cap them).
+    EXPECT_GT(Psnr(projected), 35.0);
+    EXPECT_GT(Psnr(in_ptm), std::min(Psnr(projected) - 1.0, 45.0));
+    EXPECT_GT(Psnr(in_relight), std::min(Psnr(projected) - 1.0, 45.0));
+  }
+}
+
+TEST(RtiExport, ProjectionLightsCoverThePhotosCap) {
+  RtiStack s;
+  for (const Eigen::Vector3d& l : {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0.6, 0, 0.8), Eigen::Vector3d(0, -0.3, 0.95)}) {
+    LightSpec spec;
+    spec.dir_rti = l;
+    s.lights.push_back(spec);
+  }
+  const std::vector<Eigen::Vector3d> lights = ProjectionLights(s, 200);
+  ASSERT_EQ(lights.size(), 200u);
+  double lowest = 1, mean_x = 0;
+  for (const Eigen::Vector3d& l : lights) {
+    EXPECT_NEAR(l.norm(), 1.0, 1e-12);
+    lowest = std::min(lowest, l.z());
+    mean_x += l.x() / lights.size();
+  }
+  EXPECT_GE(lowest, 0.8 - 1e-12);  // within the photos' largest polar angle (0.6, 0, 0.8)
+  EXPECT_LT(lowest, 0.805);        // and reaching it
+  EXPECT_NEAR(mean_x, 0.0, 0.02);  // all around the pole
+  EXPECT_THROW(ProjectionLights(s, 5), InputError);
 }
 
 }  // namespace

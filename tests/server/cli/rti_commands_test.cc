@@ -176,11 +176,31 @@ TEST_F(RtiCommands, ExportRtiWritesEachViewerFormat) {
   EXPECT_EQ(proto::ReadJsonFile(brdf + "/brdf.json").at("format"), "glint-phong-brdf");
   for (const char* f : {"kd.png", "ks.png", "gloss.png", "normals.png"})
     EXPECT_TRUE(std::filesystem::exists(brdf + "/" + f)) << f;
-  EXPECT_THROW(RunExportRti({"--rti", lp_, "--model", "phong", "--format", "relight", "--out", relight}, out, err),
+  EXPECT_THROW(RunExportRti({"--rti", lp_, "--model", "ptm", "--format", "brdf", "--out", brdf}, out, err),
+               InputError);
+  EXPECT_THROW(RunExportRti({"--rti", lp_, "--model", "hybrid", "--format", "brdf", "--out", brdf}, out, err),
                InputError);
   EXPECT_THROW(RunExportRti({"--rti", lp_, "--format", "tiff", "--out", relight}, out, err), InputError);
-  EXPECT_THROW(RunExportRti({"--rti", lp_, "--model", "hybrid", "--format", "relight", "--out", relight}, out, err),
-               InputError);  // no export format for the hybrid yet
+  // The models no format holds are projected onto the PTM basis, the loss printed.
+  for (const char* model : {"hybrid", "phong+shadows"}) {
+    std::ostringstream projected;
+    const std::string dir = tmp_.File(std::string("projected-") + model);
+    ASSERT_EQ(RunExportRti({"--rti", lp_, "--mask", mask_, "--model", model, "--format", "relight", "--out", dir,
+                            "--projection-lights", "100"},
+                           projected, err),
+              0);
+    EXPECT_NE(projected.str().find(std::string(model) + " projected onto the PTM basis over 100 lights"),
+              std::string::npos)
+        << projected.str();
+    EXPECT_EQ(proto::ReadJsonFile(dir + "/info.json").at("nplanes"), 18);
+  }
+  ASSERT_EQ(RunExportRti({"--rti", lp_, "--model", "hybrid", "--format", "ptm-rgb", "--out", tmp_.File("h.ptm")}, out,
+                         err),
+            0);
+  EXPECT_THROW(RunExportRti({"--rti", lp_, "--model", "hybrid", "--format", "relight", "--projection-lights", "5",
+                             "--out", relight},
+                            out, err),
+               InputError);
   EXPECT_THROW(RunExportRti({"--rti", lp_, "--format", "relight", "--quality", "0", "--out", relight}, out, err),
                InputError);
 }
