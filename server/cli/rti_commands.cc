@@ -57,6 +57,19 @@ std::vector<Flag> RtiFlags() {
           .Default(mo.min_lit_photos),
       EncodingFlag()};
   for (const Flag& f : FitMethodFlags()) flags.push_back(f);
+  // Heights and cast shadows (fit --heights, the phong+shadows and hybrid models).
+  const HeightOptions ho;
+  const CastShadowOptions co;
+  for (const Flag& f :
+       {Choice("height-method", kHeightMethodNames, ho.method,
+               "heights from the normals: robust (reweighted least squares, discontinuities stay local) or "
+               "frankot-chellappa (FFT)"),
+        Number("height-min-nz", "the normals' nz floor when integrating (slopes at most sqrt(1 - X^2) / X a cell)")
+            .Default(ho.min_nz),
+        Number("height-edge-sigma", "robust heights: Cauchy scale of an edge's residual, cells of height")
+            .Default(ho.edge_sigma),
+        Int("shadow-texels", "cast shadows: shadow-map texels per grid cell (1..16)").Default(co.texels_per_cell)})
+    flags.push_back(f);
   return flags;
 }
 
@@ -94,6 +107,10 @@ RtiSetup LoadSetup(const Args& args, std::ostream& err) {
   fo.fit.loss = args.GetEnum(kRobustLossNames, "loss");
   fo.fit.max_cycles = args.GetInt("cycles");
   fo.fit.loss_scale = args.GetDouble("loss-scale");
+  s.options.heights.method = args.GetEnum(kHeightMethodNames, "height-method");
+  s.options.heights.min_nz = args.GetDouble("height-min-nz");
+  s.options.heights.edge_sigma = args.GetDouble("height-edge-sigma");
+  s.options.shadows.texels_per_cell = args.GetInt("shadow-texels");
   s.options.Check();
 
   const std::string normals = args.Get("normals");

@@ -122,6 +122,24 @@ TEST_F(RtiCommands, FitWithHeightsWritesTheIntegratedSurface) {
   std::nth_element(slope_error.begin(), slope_error.begin() + slope_error.size() / 2, slope_error.end());
   EXPECT_LT(slope_error[slope_error.size() / 2], 0.1) << "median |dz/dx + nx/nz| along the rows";
   EXPECT_GT(z_max - z_min, 1.0) << "a relief, not a plane";
+  // The height and shadow options: another integrator gives other heights; bad values are input errors.
+  ASSERT_EQ(RunFitRti({"--rti", lp_, "--mask", mask_, "--heights", "--height-method", "frankot-chellappa",
+                       "--shadow-texels", "2", "--out", tmp_.File("fc")},
+                      out, err),
+            0);
+  const auto& fc = ReadModelPly(tmp_.File("fc/model.ply")).mesh.positions;
+  ASSERT_EQ(fc.size(), pos.size());
+  double moved = 0;
+  for (std::size_t v = 0; v < pos.size(); ++v) moved = std::max(moved, std::abs(double(fc[v].z()) - pos[v].z()));
+  EXPECT_GT(moved, 1e-3) << "frankot-chellappa's heights are not the robust ones";
+  for (const std::vector<std::string>& bad : {std::vector<std::string>{"--height-min-nz", "0"},
+                                              {"--height-method", "poisson"},
+                                              {"--height-edge-sigma", "-1"},
+                                              {"--shadow-texels", "0"}}) {
+    std::vector<std::string> argv = {"--rti", lp_, "--mask", mask_, "--heights", "--out", tmp_.File("bad")};
+    argv.insert(argv.end(), bad.begin(), bad.end());
+    EXPECT_THROW(RunFitRti(argv, out, err), InputError) << bad[0] << " " << bad[1];
+  }
 }
 
 TEST_F(RtiCommands, EvaluatePrintsTheHoldoutTableAndNormalError) {
