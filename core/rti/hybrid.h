@@ -27,7 +27,9 @@
 // alone or with a residual) and the best zero-base one are then stacked: the convex
 // weight of the two whose combined left-out predictions err least (HybridOptions::blend).
 // So a vertex leans on a residual or the polynomial only as far as that predicted the
-// fit's own left-out photos better. The design matrix is the same for
+// fit's own left-out photos better. With fewer than `stack_min_photos` photos no vertex
+// chooses: the gated zero-base polynomial everywhere (the PTM inside the photos' lights,
+// the base beyond). The design matrix is the same for
 // every vertex (every photo is used, as the PTM uses them), so one hat matrix per
 // candidate serves all vertices.
 #include <Eigen/Core>
