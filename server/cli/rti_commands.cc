@@ -334,8 +334,8 @@ int RunEvaluate(const std::vector<std::string>& argv, std::ostream& out, std::os
 const Command& ExportRtiCommand() {
   static const Command c = [] {
     Command c{"export-rti",
-              "an RTI capture's PTM or Phong fit in the viewers' formats: relight's web format (OpenLIME), legacy "
-              "PTM 1.2, a BRDF layer",
+              "an RTI capture's fit in the viewers' formats: relight's web format (OpenLIME), legacy PTM 1.2 "
+              "(Phong+shadows and the hybrid projected onto the PTM basis), a BRDF layer",
               "", 0, RtiFlags()};
     const RelightExportOptions ro;
     Flag format = Text("format", "F", "phong: brdf; every model: relight, relight-lrgb, ptm-rgb, ptm-lrgb").Required();
