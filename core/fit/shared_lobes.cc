@@ -48,31 +48,29 @@ void SharedLobeOptions::Check() const {
 std::vector<std::vector<int>> VertexNeighbours(const Mesh& mesh, const InterruptCheck& interrupt) {
   constexpr std::size_t kInterruptEvery = 16384;
   const int n = mesh.NumVertices();
-  auto edge_ok = [n](int a, int b) { return a >= 0 && b >= 0 && a < n && b < n && a != b; };
+  // Each face's valid edges (a, b), asking for a stop every kInterruptEvery faces.
+  auto for_each_edge = [&](auto&& edge) {
+    for (std::size_t fi = 0; fi < mesh.faces.size(); ++fi) {
+      if (fi % kInterruptEvery == 0) ThrowIfInterrupted(interrupt);
+      const auto& f = mesh.faces[fi];
+      for (int k = 0; k < 3; ++k) {
+        const int a = f[k], b = f[(k + 1) % 3];
+        if (a >= 0 && b >= 0 && a < n && b < n && a != b) edge(a, b);
+      }
+    }
+  };
   // Each list reserved at its edge count first: one allocation per vertex.
   std::vector<int> count(n, 0);
-  for (std::size_t fi = 0; fi < mesh.faces.size(); ++fi) {
-    if (fi % kInterruptEvery == 0) ThrowIfInterrupted(interrupt);
-    const auto& f = mesh.faces[fi];
-    for (int k = 0; k < 3; ++k) {
-      const int a = f[k], b = f[(k + 1) % 3];
-      if (!edge_ok(a, b)) continue;
-      ++count[a];
-      ++count[b];
-    }
-  }
+  for_each_edge([&](int a, int b) {
+    ++count[a];
+    ++count[b];
+  });
   std::vector<std::vector<int>> nb(n);
   for (int v = 0; v < n; ++v) nb[v].reserve(count[v]);
-  for (std::size_t fi = 0; fi < mesh.faces.size(); ++fi) {
-    if (fi % kInterruptEvery == 0) ThrowIfInterrupted(interrupt);
-    const auto& f = mesh.faces[fi];
-    for (int k = 0; k < 3; ++k) {
-      const int a = f[k], b = f[(k + 1) % 3];
-      if (!edge_ok(a, b)) continue;
-      nb[a].push_back(b);
-      nb[b].push_back(a);
-    }
-  }
+  for_each_edge([&](int a, int b) {
+    nb[a].push_back(b);
+    nb[b].push_back(a);
+  });
   ParallelFor(nb.size(), [&](std::size_t b, std::size_t e) {
     for (std::size_t v = b; v < e; ++v) {
       if ((v - b) % kInterruptEvery == 0) ThrowIfInterrupted(interrupt);

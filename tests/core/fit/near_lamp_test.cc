@@ -20,6 +20,7 @@
 #include "core/sim/simulator.h"
 #include "core/util/error.h"
 #include "tests/core/fit/near_lamp_scene.h"
+#include "tests/core/fit/simd_isa_test.h"
 
 namespace glint {
 namespace {
@@ -202,15 +203,7 @@ struct NearParity {
   double max_albedo = 0, max_ks = 0, max_log_shininess = 0;
 };
 
-class NearLampSimd : public ::testing::TestWithParam<SimdIsa> {
- protected:
-  void SetUp() override {
-    if (GetParam() == SimdIsa::kAvx2 && !SimdFitter::CpuHasAvx2())
-      GTEST_SKIP() << "this CPU has no AVX2+FMA+F16C: the AVX2 kernel cannot run here";
-    if (GetParam() == SimdIsa::kAvx512 && !SimdFitter::CpuHasAvx512())
-      GTEST_SKIP() << "this CPU has no AVX-512 F/BW/DQ/VL: the AVX-512 kernel cannot run here";
-  }
-};
+class NearLampSimd : public testing::SimdIsaTest {};
 
 TEST_P(NearLampSimd, EqualsTheDoubleReference) {
   static const SimulatedCapture cap = Simulate(testing::NearLampParityScene());

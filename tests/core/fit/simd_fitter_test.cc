@@ -17,6 +17,7 @@
 #include "core/sim/simulator.h"
 #include "core/util/error.h"
 #include "tests/core/fit/parity_scenes.h"
+#include "tests/core/fit/simd_isa_test.h"
 #include "core/sim/synthetic_samples.h"
 
 namespace glint {
@@ -45,15 +46,7 @@ Sampled SampleScene(const Scene& scene) {
   return s;
 }
 
-class SimdParity : public ::testing::TestWithParam<SimdIsa> {
- protected:
-  void SetUp() override {
-    if (GetParam() == SimdIsa::kAvx2 && !SimdFitter::CpuHasAvx2())
-      GTEST_SKIP() << "this CPU has no AVX2+FMA+F16C: the AVX2 kernel cannot run here";
-    if (GetParam() == SimdIsa::kAvx512 && !SimdFitter::CpuHasAvx512())
-      GTEST_SKIP() << "this CPU has no AVX-512 F/BW/DQ/VL: the AVX-512 kernel cannot run here";
-  }
-};
+class SimdParity : public testing::SimdIsaTest {};
 
 // Stated tolerance (docs/performance.md, "Vectorised CPU path"; the same as the GL parity test):
 // discrete decisions (coverage class; lobe kept or removed as insignificant) agree on
