@@ -340,10 +340,13 @@ TEST(LiveFit, InterruptedCpuSimdRoundsStopBetweenSlicesAndConvergeAsUninterrupte
     EXPECT_LT(reached, 64 + 64);
   }
 
-  // Stops at ever later checks, as in the CPU reference's test above.
+  // Stops at ever later checks, as in the CPU reference's test above (the shared fit asks
+  // from its worker threads too, hence the lock).
   long checks = 0, next_stop = 1;
   int k = 0;
+  std::mutex checks_mu;
   const InterruptCheck interrupt = [&] {
+    std::lock_guard<std::mutex> lock(checks_mu);
     if (++checks < next_stop) return false;
     ++k;
     next_stop = checks + 2L + k * k;
